@@ -1,0 +1,297 @@
+//! The grounded planning task that search and heuristics work on.
+//!
+//! A [`Task`] is STRIPS with conditional effects and action costs over a compact fact
+//! index. Every condition in it is positive: the grounder compiles a negative condition
+//! `(not p)` into a complement fact that every effect on `p` keeps in step, and a goal
+//! that is not a conjunction of literals into an auxiliary operator. Heuristics thus see
+//! only positive preconditions, which keeps them simple and well informed.
+
+use std::fmt;
+
+/// Index of a ground fact in [`Task::facts`].
+pub type FactId = u32;
+/// Index of a ground operator in [`Task::operators`].
+pub type OpId = u32;
+
+/// What a fact of the task stands for.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub enum FactKind {
+    /// A ground atom of the problem, e.g. `(at ball1 rooma)`.
+    Atom,
+    /// The negation of the atom with the given id, kept in step by the grounder so that
+    /// negative conditions become positive ones.
+    Complement(FactId),
+    /// A fact made up by the grounder (e.g. "the goal formula holds").
+    Auxiliary,
+}
+
+/// A ground fact: its printable name and what it stands for.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub struct Fact {
+    /// Predicate name, lower case.
+    pub predicate: String,
+    /// Object names, lower case.
+    pub args: Vec<String>,
+    pub kind: FactKind,
+}
+
+impl fmt::Display for Fact {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let negated = matches!(self.kind, FactKind::Complement(_));
+        if negated {
+            write!(f, "(not ")?;
+        }
+        write!(f, "({}", self.predicate)?;
+        for arg in &self.args {
+            write!(f, " {arg}")?;
+        }
+        write!(f, ")")?;
+        if negated {
+            write!(f, ")")?;
+        }
+        Ok(())
+    }
+}
+
+/// An effect that fires when all of its condition facts hold in the state the operator
+/// is applied to.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct ConditionalEffect {
+    pub condition: Vec<FactId>,
+    pub add: Vec<FactId>,
+    pub delete: Vec<FactId>,
+}
+
+/// A ground operator. Applying it evaluates every effect condition against the state
+/// before the operator, then removes the deleted facts and adds the added ones (adds
+/// win, as PDDL prescribes).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Operator {
+    /// Action name, lower case.
+    pub name: String,
+    /// Object names bound to the action's parameters, lower case.
+    pub args: Vec<String>,
+    /// Facts that must hold; sorted, without duplicates.
+    pub precondition: Vec<FactId>,
+    /// Unconditional effects.
+    pub add: Vec<FactId>,
+    pub delete: Vec<FactId>,
+    pub conditional: Vec<ConditionalEffect>,
+    /// Non-negative cost; 1 for every operator when the problem has no cost metric.
+    pub cost: u32,
+    /// True for operators the grounder made up (e.g. to reach a complex goal); they are
+    /// left out of printed plans.
+    pub auxiliary: bool,
+}
+
+impl Operator {
+    /// The plan line in IPC format: `(name arg ...)`.
+    pub fn ipc_line(&self) -> String {
+        let mut line = format!("({}", self.name);
+        for arg in &self.args {
+            line.push(' ');
+            line.push_str(arg);
+        }
+        line.push(')');
+        line
+    }
+
+    /// True when every precondition fact holds in `state`.
+    pub fn is_applicable(&self, state: &State) -> bool {
+        self.precondition.iter().all(|&f| state.contains(f))
+    }
+
+    /// The state that applying this operator to `state` leads to.
+    pub fn apply(&self, state: &State) -> State {
+        let mut next = state.clone();
+        for &f in &self.delete {
+            next.remove(f);
+        }
+        let fired: Vec<&ConditionalEffect> = self
+            .conditional
+            .iter()
+            .filter(|e| e.condition.iter().all(|&f| state.contains(f)))
+            .collect();
+        for effect in &fired {
+            for &f in &effect.delete {
+                next.remove(f);
+            }
+        }
+        for &f in &self.add {
+            next.insert(f);
+        }
+        for effect in &fired {
+            for &f in &effect.add {
+                next.insert(f);
+            }
+        }
+        next
+    }
+}
+
+/// A grounded task ready for search.
+#[derive(Debug, Clone)]
+pub struct Task {
+    pub facts: Vec<Fact>,
+    pub operators: Vec<Operator>,
+    pub initial: State,
+    /// Facts that must all hold at the end; sorted, without duplicates.
+    pub goal: Vec<FactId>,
+    /// True when the problem minimises `(total-cost)`; plan costs are then "general".
+    pub has_cost_metric: bool,
+}
+
+impl Task {
+    pub fn num_facts(&self) -> usize {
+        self.facts.len()
+    }
+
+    pub fn is_goal(&self, state: &State) -> bool {
+        self.goal.iter().all(|&f| state.contains(f))
+    }
+
+    /// Sum of the costs of the given operators.
+    pub fn plan_cost(&self, plan: &[OpId]) -> u64 {
+        plan.iter()
+            .map(|&op| u64::from(self.operators[op as usize].cost))
+            .sum()
+    }
+
+    /// The true atoms of a state, as printable facts (complements and auxiliary facts
+    /// left out), in fact order.
+    pub fn atoms_of<'a>(&'a self, state: &'a State) -> impl Iterator<Item = &'a Fact> + 'a {
+        state
+            .iter()
+            .map(|f| &self.facts[f as usize])
+            .filter(|fact| fact.kind == FactKind::Atom)
+    }
+}
+
+/// A set of facts as a fixed-size bitset.
+#[derive(Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct State {
+    words: Box<[u64]>,
+}
+
+impl State {
+    /// The empty state over `num_facts` facts.
+    pub fn empty(num_facts: usize) -> Self {
+        State {
+            words: vec![0; num_facts.div_ceil(64)].into_boxed_slice(),
+        }
+    }
+
+    /// The state in which exactly the given facts hold.
+    pub fn from_facts(num_facts: usize, facts: impl IntoIterator<Item = FactId>) -> Self {
+        let mut state = State::empty(num_facts);
+        for f in facts {
+            state.insert(f);
+        }
+        state
+    }
+
+    pub fn contains(&self, fact: FactId) -> bool {
+        let f = fact as usize;
+        self.words
+            .get(f / 64)
+            .is_some_and(|word| word & (1 << (f % 64)) != 0)
+    }
+
+    /// Sets the fact; ids beyond the state's size are a caller bug and panic.
+    pub fn insert(&mut self, fact: FactId) {
+        let f = fact as usize;
+        self.words[f / 64] |= 1 << (f % 64);
+    }
+
+    pub fn remove(&mut self, fact: FactId) {
+        let f = fact as usize;
+        if let Some(word) = self.words.get_mut(f / 64) {
+            *word &= !(1 << (f % 64));
+        }
+    }
+
+    /// The packed words, for compact storage in search.
+    pub fn words(&self) -> &[u64] {
+        &self.words
+    }
+
+    /// Rebuilds a state from words produced by [`State::words`].
+    pub fn from_words(words: &[u64]) -> Self {
+        State {
+            words: words.into(),
+        }
+    }
+
+    /// The facts that hold, in increasing order.
+    pub fn iter(&self) -> impl Iterator<Item = FactId> + '_ {
+        self.words.iter().enumerate().flat_map(|(i, &word)| {
+            let mut rest = word;
+            std::iter::from_fn(move || {
+                if rest == 0 {
+                    return None;
+                }
+                let bit = rest.trailing_zeros();
+                rest &= rest - 1;
+                Some((i * 64) as FactId + bit)
+            })
+        })
+    }
+
+    pub fn len(&self) -> usize {
+        self.words.iter().map(|w| w.count_ones() as usize).sum()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.words.iter().all(|&w| w == 0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn op(pre: &[FactId], add: &[FactId], del: &[FactId]) -> Operator {
+        Operator {
+            name: "a".into(),
+            args: vec!["x".into()],
+            precondition: pre.to_vec(),
+            add: add.to_vec(),
+            delete: del.to_vec(),
+            conditional: vec![],
+            cost: 1,
+            auxiliary: false,
+        }
+    }
+
+    #[test]
+    fn state_bitset_round_trips_facts_across_words() {
+        let state = State::from_facts(130, [0, 63, 64, 129]);
+        assert_eq!(state.iter().collect::<Vec<_>>(), vec![0, 63, 64, 129]);
+        assert_eq!(state.len(), 4);
+        assert!(state.contains(64) && !state.contains(65));
+        assert!(!state.contains(1000), "out of range facts are simply false");
+        assert_eq!(State::from_words(state.words()), state);
+    }
+
+    #[test]
+    fn add_wins_over_delete_and_conditions_read_the_old_state() {
+        let mut o = op(&[0], &[1], &[1, 0]);
+        o.conditional.push(ConditionalEffect {
+            condition: vec![0],
+            add: vec![2],
+            delete: vec![],
+        });
+        o.conditional.push(ConditionalEffect {
+            condition: vec![1],
+            add: vec![3],
+            delete: vec![],
+        });
+        let s = State::from_facts(4, [0]);
+        assert!(o.is_applicable(&s));
+        let next = o.apply(&s);
+        // fact 1 is both deleted and added: added; fact 0 deleted; the effect
+        // conditioned on 0 fires (old state), the one on 1 does not.
+        assert_eq!(next.iter().collect::<Vec<_>>(), vec![1, 2]);
+        assert_eq!(o.ipc_line(), "(a x)");
+    }
+}
