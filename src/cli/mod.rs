@@ -21,7 +21,11 @@ use clap::{Parser, Subcommand};
 pub const EXIT_BAD_INPUT: u8 = 2;
 
 #[derive(Parser)]
-#[command(name = "souschef", version, about = "Supervise a cooking robot that cooks from a plain-language recipe")]
+#[command(
+    name = "souschef",
+    version,
+    about = "Supervise a cooking robot that cooks from a plain-language recipe"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
