@@ -3,7 +3,9 @@
 //! default and end conditions), step-by-step and whole-recipe planning, and the offline
 //! converter.
 
+pub mod bundled;
 pub mod function;
+pub mod goals;
 pub mod scene;
 pub mod sequence;
 mod sexpr;
@@ -11,6 +13,7 @@ mod sexpr;
 use std::fmt;
 
 pub use function::{CookingFunction, Kind};
+pub use goals::{Literal, StepGoal, StepKind, compile_goals};
 pub use scene::{Atom, Scene};
 pub use sequence::{
     FunctionCall, FunctionSequence, SequenceError, SequenceProblem, SequenceReport,

@@ -1,0 +1,22 @@
+; Scene `all-in-kitchen` for the recipe `poached-egg`. Poached egg; the pot starts empty and the measuring cup is on the worktop, so the water comes from the sink.
+; In this scene everything the recipe needs stands on the worktop (the kitchen spot) and
+; the robot fetches it.
+; A scene is the kitchen before cooking, as a PDDL problem without a goal: the objects
+; besides the domain's constants, and the facts that hold (all others are false). The
+; robot starts at the stove with both arms free, the tap closed and both burners off.
+; The recipe's functions give the goals; new target states they name are added as
+; objects. Copy this file and edit it to describe another kitchen.
+(define (problem poached-egg-all-in-kitchen)
+  (:domain kitchen)
+  (:objects
+    egg - ingredient
+    bowl - vessel
+    spoon - tool
+    boiled-water vortexed-water three-minutes - state)
+  (:init
+    (robot-at stove) (arm-free arm1) (arm-free arm2)
+    (at measuring-cup kitchen)
+    (in egg bowl)
+    (at bowl kitchen)
+    (at pot kitchen)
+    (at spoon kitchen)))

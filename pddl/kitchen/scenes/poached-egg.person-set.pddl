@@ -1,0 +1,22 @@
+; Scene `person-set` for the recipe `poached-egg`. Poached egg; the pot starts empty and the measuring cup is on the worktop, so the water comes from the sink.
+; In this scene the operator has put what the recipe needs where it is used (at the stove,
+; or on the worktop for mixing), so plans are short.
+; A scene is the kitchen before cooking, as a PDDL problem without a goal: the objects
+; besides the domain's constants, and the facts that hold (all others are false). The
+; robot starts at the stove with both arms free, the tap closed and both burners off.
+; The recipe's functions give the goals; new target states they name are added as
+; objects. Copy this file and edit it to describe another kitchen.
+(define (problem poached-egg-person-set)
+  (:domain kitchen)
+  (:objects
+    egg - ingredient
+    bowl - vessel
+    spoon - tool
+    boiled-water vortexed-water three-minutes - state)
+  (:init
+    (robot-at stove) (arm-free arm1) (arm-free arm2)
+    (at measuring-cup kitchen)
+    (in egg bowl)
+    (at bowl stove)
+    (at pot stove)
+    (at spoon stove)))

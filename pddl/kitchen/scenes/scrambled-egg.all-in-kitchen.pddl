@@ -1,0 +1,27 @@
+; Scene `all-in-kitchen` for the recipe `scrambled-egg`. Scrambled egg; in person-set the mixing things are on the worktop, the pan things at the stove.
+; In this scene everything the recipe needs stands on the worktop (the kitchen spot) and
+; the robot fetches it.
+; A scene is the kitchen before cooking, as a PDDL problem without a goal: the objects
+; besides the domain's constants, and the facts that hold (all others are false). The
+; robot starts at the stove with both arms free, the tap closed and both burners off.
+; The recipe's functions give the goals; new target states they name are added as
+; objects. Copy this file and edit it to describe another kitchen.
+(define (problem scrambled-egg-all-in-kitchen)
+  (:domain kitchen)
+  (:objects
+    egg milk salt butter - ingredient
+    egg-mixture - mixture
+    bowl small-bowl - vessel
+    whisk wooden-spatula - tool
+    melt surroundings-hardened whole-mixture-tender - state)
+  (:init
+    (robot-at stove) (arm-free arm1) (arm-free arm2)
+    (in egg bowl)
+    (at bowl kitchen)
+    (at salt kitchen)
+    (at milk kitchen)
+    (at whisk kitchen)
+    (in butter small-bowl)
+    (at small-bowl kitchen)
+    (at frying-pan kitchen)
+    (at wooden-spatula kitchen)))

@@ -1,0 +1,20 @@
+; Scene `all-in-kitchen` for the recipe `sunny-side-up`. Sunny-side up fried in salad oil.
+; In this scene everything the recipe needs stands on the worktop (the kitchen spot) and
+; the robot fetches it.
+; A scene is the kitchen before cooking, as a PDDL problem without a goal: the objects
+; besides the domain's constants, and the facts that hold (all others are false). The
+; robot starts at the stove with both arms free, the tap closed and both burners off.
+; The recipe's functions give the goals; new target states they name are added as
+; objects. Copy this file and edit it to describe another kitchen.
+(define (problem sunny-side-up-all-in-kitchen)
+  (:domain kitchen)
+  (:objects
+    salad-oil egg - ingredient
+    bowl - vessel
+    thirty-seconds cooked-egg - state)
+  (:init
+    (robot-at stove) (arm-free arm1) (arm-free arm2)
+    (at salad-oil kitchen)
+    (in egg bowl)
+    (at bowl kitchen)
+    (at frying-pan kitchen)))
