@@ -1,2 +1,278 @@
 //! The robot interface and its backends: the simulated kitchen (world, heat physics,
 //! camera renderer) that is the default, and a rosbridge client for real robots.
+//!
+//! A [`Robot`] runs one ground action at a time. It is driven by its caller's clock:
+//! every call takes `now`, the time since the session started, and [`Robot::poll`]
+//! returns what happened since the last poll (progress, done or failed, connection
+//! changes, camera frames). The simulator advances its world to `now`, so tests and
+//! the headless runner run faster than real time; the rosbridge client drains what its
+//! network task received.
+
+pub mod sim;
+
+use std::fmt;
+use std::sync::Arc;
+use std::time::Duration;
+
+use image::RgbImage;
+
+/// Identifies one action sent to a robot; every event about it carries the same id.
+pub type ActionId = u64;
+
+/// A ground action of the kitchen domain as a robot receives it: name and arguments.
+#[derive(Debug, Clone, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+pub struct GroundAction {
+    /// Action name, lower case (e.g. `turn-on-stove`).
+    pub name: String,
+    /// Object names bound to its parameters, lower case.
+    pub args: Vec<String>,
+}
+
+impl GroundAction {
+    /// An action from its name and arguments, lower-cased as PDDL names are.
+    pub fn new<S: AsRef<str>>(name: &str, args: &[S]) -> Self {
+        GroundAction {
+            name: name.to_ascii_lowercase(),
+            args: args
+                .iter()
+                .map(|a| a.as_ref().to_ascii_lowercase())
+                .collect(),
+        }
+    }
+
+    /// Parses the IPC plan form `(name arg ...)`; `None` when it is not one.
+    pub fn parse(text: &str) -> Option<Self> {
+        let inner = text.trim().strip_prefix('(')?.strip_suffix(')')?;
+        let mut words = inner.split_whitespace();
+        let name = words.next()?;
+        if name.contains(['(', ')']) {
+            return None;
+        }
+        let args: Vec<&str> = words.collect();
+        if args.iter().any(|a| a.contains(['(', ')'])) {
+            return None;
+        }
+        Some(GroundAction::new(name, &args))
+    }
+
+    /// How this action ends: the open-ended cooking actions (heat, boil, cook, stir,
+    /// stir-fry) run until the executor finishes them; every other action ends itself.
+    pub fn completion(&self) -> Completion {
+        match self.name.as_str() {
+            "heat" | "boil" | "cook" | "stir" | "stir-fry" => Completion::ByExecutor,
+            _ => Completion::ByRobot,
+        }
+    }
+
+    /// The target state of an open-ended cooking action (its state argument).
+    pub fn target_state(&self) -> Option<&str> {
+        let index = match self.name.as_str() {
+            "heat" => 2,
+            "cook" | "boil" => 1,
+            "stir" => 3,
+            "stir-fry" => 3,
+            _ => return None,
+        };
+        self.args.get(index).map(String::as_str)
+    }
+
+    /// The ingredient an open-ended cooking action works on.
+    pub fn ingredient(&self) -> Option<&str> {
+        match self.completion() {
+            Completion::ByExecutor => self.args.first().map(String::as_str),
+            Completion::ByRobot => None,
+        }
+    }
+}
+
+impl fmt::Display for GroundAction {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "({}", self.name)?;
+        for arg in &self.args {
+            write!(f, " {arg}")?;
+        }
+        write!(f, ")")
+    }
+}
+
+/// Who decides that an action is over.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Completion {
+    /// The robot reports done when its motion is complete (walking, grasping, pouring).
+    ByRobot,
+    /// The action keeps going (waiting on the heat, stirring) until the executor calls
+    /// [`Robot::finish`]; the robot then confirms that it stopped.
+    ByExecutor,
+}
+
+/// Whether the robot can be talked to.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum ConnectionState {
+    /// Commands can be sent and events arrive.
+    Connected,
+    /// Trying to (re)connect; `attempt` counts from 1.
+    Connecting { attempt: u32 },
+    /// No connection and none being attempted right now.
+    Disconnected { reason: String },
+}
+
+impl ConnectionState {
+    /// True when commands can be sent.
+    pub fn is_connected(&self) -> bool {
+        matches!(self, ConnectionState::Connected)
+    }
+}
+
+/// The pixels of one camera frame, decoded or as the robot sent them.
+#[derive(Debug, Clone)]
+pub enum FrameImage {
+    /// Decoded RGB pixels (the simulator renders these).
+    Rgb(Arc<RgbImage>),
+    /// JPEG bytes as received.
+    Jpeg(Arc<Vec<u8>>),
+    /// PNG bytes as received.
+    Png(Arc<Vec<u8>>),
+}
+
+/// One timestamped frame of a vessel view.
+#[derive(Debug, Clone)]
+pub struct CameraFrame {
+    /// Name of the view (see [`ViewInfo::name`]).
+    pub view: String,
+    /// Capture time as a ROS stamp: time since the UNIX epoch.
+    pub stamp: Duration,
+    pub image: FrameImage,
+}
+
+/// A pixel rectangle `[x0, x1) x [y0, y1)` in a view's image.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct PixelRect {
+    pub x0: u32,
+    pub y0: u32,
+    pub x1: u32,
+    pub y1: u32,
+}
+
+/// A camera view of one vessel, with the gazing areas that recognition crops.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ViewInfo {
+    /// Short name, e.g. `pan` or `pot`.
+    pub name: String,
+    /// The vessel it films (a PDDL object name).
+    pub vessel: String,
+    /// The topic the frames are recorded under.
+    pub topic: String,
+    pub width: u32,
+    pub height: u32,
+    /// Where the food is (the paper's better gazing area), when known.
+    pub content: Option<PixelRect>,
+    /// The whole vessel, when known.
+    pub entire: Option<PixelRect>,
+}
+
+/// Something a robot reports.
+#[derive(Debug, Clone)]
+pub enum RobotEvent {
+    /// The action advanced; `fraction` is in [0, 1] when the robot knows it.
+    Progress {
+        id: ActionId,
+        fraction: Option<f32>,
+        note: String,
+    },
+    /// The robot confirmed the action complete.
+    Done { id: ActionId },
+    /// The action did not complete; the reason is the robot's own words.
+    Failed { id: ActionId, reason: String },
+    /// A stop was carried out; `id` is the action it cancelled, if one was running.
+    Stopped { id: Option<ActionId> },
+    /// The connection changed.
+    Connection(ConnectionState),
+    /// A camera frame.
+    Frame(CameraFrame),
+}
+
+/// What can go wrong when asking a robot to do something.
+#[derive(Debug, thiserror::Error)]
+pub enum RobotError {
+    #[error("the robot is not connected ({0})")]
+    NotConnected(String),
+    #[error("action {running} is still running; {requested} cannot start before it ends")]
+    Busy {
+        running: ActionId,
+        requested: ActionId,
+    },
+    #[error("no action with id {0} is running")]
+    NotRunning(ActionId),
+    #[error("cannot send {action}: {reason}")]
+    Unsupported { action: String, reason: String },
+    #[error("robot configuration: {0}")]
+    Config(String),
+}
+
+/// A cooking robot: one action at a time, stop at any time, and its camera views.
+pub trait Robot: Send {
+    /// The camera views this robot films.
+    fn views(&self) -> Vec<ViewInfo>;
+    /// The current connection state.
+    fn connection(&self) -> ConnectionState;
+    /// Starts `action` under `id`. Events about it arrive through [`Robot::poll`].
+    fn execute(
+        &mut self,
+        now: Duration,
+        id: ActionId,
+        action: &GroundAction,
+    ) -> Result<(), RobotError>;
+    /// Ends the running open-ended action `id` successfully (its target state was
+    /// reached); the robot confirms with [`RobotEvent::Done`].
+    fn finish(&mut self, now: Duration, id: ActionId) -> Result<(), RobotError>;
+    /// Stops at once: cancels the running action and any motion.
+    fn stop(&mut self, now: Duration);
+    /// What happened up to `now` since the previous poll.
+    fn poll(&mut self, now: Duration) -> Vec<RobotEvent>;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_and_prints_ipc_actions() {
+        let action = GroundAction::parse(" (HEAT butter frying-pan melt) ").unwrap();
+        assert_eq!(action.name, "heat");
+        assert_eq!(action.args, vec!["butter", "frying-pan", "melt"]);
+        assert_eq!(action.to_string(), "(heat butter frying-pan melt)");
+        assert_eq!(action.completion(), Completion::ByExecutor);
+        assert_eq!(action.target_state(), Some("melt"));
+        assert_eq!(action.ingredient(), Some("butter"));
+        assert!(GroundAction::parse("heat butter").is_none());
+        assert!(GroundAction::parse("(a (b))").is_none());
+        assert!(GroundAction::parse("()").is_none());
+    }
+
+    #[test]
+    fn target_states_come_from_the_state_parameter() {
+        let stir_fry = GroundAction::new(
+            "stir-fry",
+            &[
+                "broccoli",
+                "frying-pan",
+                "spatula",
+                "twenty-seconds",
+                "stove",
+                "arm1",
+                "arm2",
+            ],
+        );
+        assert_eq!(stir_fry.target_state(), Some("twenty-seconds"));
+        let cook = GroundAction::new("cook", &["egg", "cooked-egg"]);
+        assert_eq!(cook.target_state(), Some("cooked-egg"));
+        let stir = GroundAction::new(
+            "stir",
+            &["water", "spoon", "pot", "vortexed-water", "stove", "arm1"],
+        );
+        assert_eq!(stir.target_state(), Some("vortexed-water"));
+        let walk = GroundAction::new("move-to", &["stove", "kitchen"]);
+        assert_eq!(walk.completion(), Completion::ByRobot);
+        assert_eq!(walk.target_state(), None);
+    }
+}

@@ -1,0 +1,272 @@
+//! Synthetic camera timelines of one state change, for training and evaluating the
+//! recognisers: a vessel set up just before the change (butter in a pan, water in a
+//! pot, an egg in a buttered pan), its burner lit, filmed at a fixed rate, with the
+//! true time of the change from the physics.
+
+use std::time::Duration;
+
+use image::RgbImage;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+use super::physics::{AMBIENT_C, Change, Level, Physics, VesselKind};
+use super::render::Renderer;
+use super::{DEFAULT_EPOCH, view_topic};
+use crate::robot::ViewInfo;
+
+/// Longest timeline (s); a change must happen before it.
+pub const MAX_DURATION_S: f64 = 1800.0;
+
+/// What to record.
+#[derive(Debug, Clone)]
+pub struct TimelineSpec {
+    pub change: Change,
+    pub seed: u64,
+    pub heat: Level,
+    pub fps: f64,
+    /// Length in seconds; by default about twice the time of the change.
+    pub duration: Option<f64>,
+    pub width: u32,
+    pub height: u32,
+}
+
+/// Why a timeline cannot be made.
+#[derive(Debug, thiserror::Error)]
+pub enum TimelineError {
+    #[error("--fps must be a positive number of frames per second, not {0}")]
+    BadFps(f64),
+    #[error("--duration must be a positive number of seconds up to {MAX_DURATION_S}, not {0}")]
+    BadDuration(f64),
+    #[error(
+        "{change} happens at {at:.1} s, after the end of the {duration:.1} s recording; give a longer --duration"
+    )]
+    ChangeAfterEnd {
+        change: &'static str,
+        at: f64,
+        duration: f64,
+    },
+    #[error("{change} does not happen within {MAX_DURATION_S} s at {heat} heat")]
+    NoChange {
+        change: &'static str,
+        heat: &'static str,
+    },
+}
+
+/// A planned timeline: its length, its view and the true time of the change.
+#[derive(Debug, Clone)]
+pub struct Timeline {
+    pub spec: TimelineSpec,
+    /// Length in seconds.
+    pub duration: f64,
+    /// Seconds from the first frame to the change.
+    pub change_at: f64,
+    pub view: ViewInfo,
+    /// ROS stamp of the first frame.
+    pub epoch: Duration,
+    vessel: VesselKind,
+    initial: Physics,
+}
+
+impl Timeline {
+    /// Sets the scene up and finds when the change happens.
+    pub fn plan(spec: TimelineSpec) -> Result<Timeline, TimelineError> {
+        if !(spec.fps.is_finite() && spec.fps > 0.0 && spec.fps <= 1000.0) {
+            return Err(TimelineError::BadFps(spec.fps));
+        }
+        if let Some(d) = spec.duration
+            && !(d.is_finite() && d > 0.0 && d <= MAX_DURATION_S)
+        {
+            return Err(TimelineError::BadDuration(d));
+        }
+        let (vessel, initial) = scene(spec.change, spec.heat, spec.seed);
+        let mut probe = initial.clone();
+        let mut change_at = None;
+        let mut t = 0.0;
+        while t < MAX_DURATION_S && change_at.is_none() {
+            t += 1.0;
+            probe.advance_to(Duration::from_secs_f64(t));
+            change_at = probe
+                .crossings()
+                .iter()
+                .find(|c| c.change == spec.change)
+                .map(|c| c.at.as_secs_f64());
+        }
+        let Some(change_at) = change_at else {
+            return Err(TimelineError::NoChange {
+                change: spec.change.name(),
+                heat: spec.heat.name(),
+            });
+        };
+        let duration = match spec.duration {
+            Some(d) => d,
+            None => (change_at * 2.0)
+                .max(change_at + 20.0)
+                .ceil()
+                .min(MAX_DURATION_S),
+        };
+        if change_at >= duration {
+            return Err(TimelineError::ChangeAfterEnd {
+                change: spec.change.name(),
+                at: change_at,
+                duration,
+            });
+        }
+        let name = match vessel {
+            VesselKind::FryingPan => "pan",
+            VesselKind::Pot => "pot",
+        };
+        let renderer = Renderer::new(vessel, spec.width, spec.height, spec.seed);
+        let view = ViewInfo {
+            name: name.to_string(),
+            vessel: vessel.name().to_string(),
+            topic: view_topic(name),
+            width: spec.width,
+            height: spec.height,
+            content: Some(renderer.content_rect()),
+            entire: Some(renderer.entire_rect()),
+        };
+        Ok(Timeline {
+            spec,
+            duration,
+            change_at,
+            view,
+            epoch: DEFAULT_EPOCH,
+            vessel,
+            initial,
+        })
+    }
+
+    /// Number of frames.
+    pub fn frame_count(&self) -> usize {
+        (self.duration * self.spec.fps).floor() as usize
+    }
+
+    /// The frames in order, each with its time from the start.
+    pub fn frames(&self) -> impl Iterator<Item = (Duration, RgbImage)> + '_ {
+        let mut physics = self.initial.clone();
+        let mut renderer = Renderer::new(
+            self.vessel,
+            self.spec.width,
+            self.spec.height,
+            self.spec.seed,
+        );
+        (0..self.frame_count()).map(move |i| {
+            let t = Duration::from_secs_f64(i as f64 / self.spec.fps);
+            physics.advance_to(t);
+            let mut image = RgbImage::new(self.spec.width, self.spec.height);
+            renderer.render(physics.vessel(self.vessel), t.as_secs_f64(), &mut image);
+            (t, image)
+        })
+    }
+}
+
+/// The cooktop just before the change, with the burner lit at `heat`.
+fn scene(change: Change, heat: Level, seed: u64) -> (VesselKind, Physics) {
+    let mut physics = Physics::new(ChaCha8Rng::seed_from_u64(seed));
+    let preheated = |physics: &mut Physics| {
+        physics.set_burner(VesselKind::FryingPan, Some(heat));
+        let target = match heat {
+            Level::Low => 104.0,
+            Level::Middle => 172.0,
+            Level::High => 262.0,
+        };
+        physics.pan.temp_c = AMBIENT_C + (target - AMBIENT_C) * 0.85;
+        physics.add(VesselKind::FryingPan, "butter");
+        if let Some(butter) = physics.pan.contents.last_mut() {
+            butter.progress = 1.0;
+        }
+    };
+    let vessel = match change {
+        Change::ButterMelting => {
+            physics.add(VesselKind::FryingPan, "butter");
+            VesselKind::FryingPan
+        }
+        Change::WaterBoiling => {
+            physics.add(VesselKind::Pot, "water");
+            VesselKind::Pot
+        }
+        Change::EggCooking => {
+            preheated(&mut physics);
+            physics.add(VesselKind::FryingPan, "egg");
+            VesselKind::FryingPan
+        }
+        Change::BroccoliBoiling => {
+            physics.add(VesselKind::Pot, "water");
+            physics.pot.temp_c = 100.0;
+            physics.add(VesselKind::Pot, "broccoli");
+            VesselKind::Pot
+        }
+        Change::BroccoliSauteing => {
+            preheated(&mut physics);
+            physics.add(VesselKind::FryingPan, "broccoli");
+            if let Some(broccoli) = physics.pan.contents.last_mut() {
+                broccoli.progress = 0.9;
+            }
+            VesselKind::FryingPan
+        }
+    };
+    physics.set_burner(vessel, Some(heat));
+    (vessel, physics)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn spec(change: Change, seed: u64) -> TimelineSpec {
+        TimelineSpec {
+            change,
+            seed,
+            heat: Level::Middle,
+            fps: 2.0,
+            duration: None,
+            width: 160,
+            height: 120,
+        }
+    }
+
+    #[test]
+    fn each_state_changes_within_its_timeline_and_seeds_differ() {
+        for change in [
+            Change::ButterMelting,
+            Change::WaterBoiling,
+            Change::EggCooking,
+        ] {
+            let a = Timeline::plan(spec(change, 1)).unwrap();
+            let b = Timeline::plan(spec(change, 2)).unwrap();
+            assert!(
+                a.change_at > 10.0 && a.change_at < a.duration,
+                "{change:?} at {}",
+                a.change_at
+            );
+            assert!(
+                (a.change_at - b.change_at).abs() > 0.05,
+                "{change:?}: seeds vary"
+            );
+            assert_eq!(a.frame_count(), (a.duration * 2.0) as usize);
+        }
+    }
+
+    #[test]
+    fn a_short_duration_that_misses_the_change_is_refused() {
+        let mut s = spec(Change::WaterBoiling, 1);
+        s.duration = Some(5.0);
+        assert!(matches!(
+            Timeline::plan(s),
+            Err(TimelineError::ChangeAfterEnd { .. })
+        ));
+        let mut s = spec(Change::WaterBoiling, 1);
+        s.fps = 0.0;
+        assert!(matches!(Timeline::plan(s), Err(TimelineError::BadFps(_))));
+    }
+
+    #[test]
+    fn frames_come_at_the_frame_rate() {
+        let mut s = spec(Change::ButterMelting, 3);
+        s.duration = Some(60.0);
+        let timeline = Timeline::plan(s).unwrap();
+        let frames: Vec<_> = timeline.frames().take(3).collect();
+        assert_eq!(frames[1].0, Duration::from_millis(500));
+        assert_eq!((frames[0].1.width(), frames[0].1.height()), (160, 120));
+    }
+}
