@@ -1,3 +1,149 @@
 //! Food state recognition: frames and gazing-area crops, image encoders (CLIP through
 //! ONNX Runtime, and a built-in feature extractor), the embedding cache, the
 //! logistic-regression probe, the streaming change detector and its evaluation.
+//!
+//! The pipeline is `Frame -> GazingArea::view -> Encoder::encode -> Probe::probability
+//! -> Detector::push`. Nothing here knows the recording file format: a frame is a
+//! timestamp and an RGB image, so the same code runs on MCAP recordings, directories of
+//! image files and the simulator's in-memory frames.
+
+pub mod dataset;
+pub mod detector;
+pub mod encoder;
+
+pub mod fetch;
+pub mod frame;
+pub mod gaze;
+pub mod probe;
+
+pub use dataset::{LabelledTimeline, TrainingSet};
+pub use detector::{DecisionRule, Detection, Detector, DetectorConfig};
+pub use encoder::{Encoder, EncoderSpec};
+pub use frame::Frame;
+pub use gaze::{CropKind, CropView, GazingArea};
+pub use probe::{Probe, ProbeOptions};
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong while recognising food states.
+#[derive(Debug, thiserror::Error)]
+pub enum VisionError {
+    /// An image could not be decoded.
+    #[error("cannot decode image {what}: {source}")]
+    Decode {
+        /// Which image (file or frame index).
+        what: String,
+        /// The decoder's error.
+        #[source]
+        source: image::ImageError,
+    },
+    /// A gazing area does not fit the frame or is malformed.
+    #[error("gazing area {area}: {reason}")]
+    Gaze {
+        /// The gazing area as written.
+        area: String,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// An encoder specification (`builtin`, `clip:PATH`) is not understood.
+    #[error("encoder `{spec}`: {reason}")]
+    EncoderSpec {
+        /// The specification as given.
+        spec: String,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// ONNX Runtime's shared library could not be loaded.
+    #[error(
+        "cannot load ONNX Runtime from `{path}`: {reason}. Set ORT_DYLIB_PATH to the full path of libonnxruntime.so (version 1.{min_minor} or newer; the PyPI `onnxruntime` wheel ships it under onnxruntime/capi/) or set `onnxruntime = \"PATH\"` under [vision] in the souschef config file"
+    )]
+    RuntimeLibrary {
+        /// The path that was tried.
+        path: String,
+        /// Why loading failed.
+        reason: String,
+        /// The lowest minor version of ONNX Runtime that works.
+        min_minor: u32,
+    },
+    /// The ONNX model does not look like an image encoder.
+    #[error("model {path}: {reason}")]
+    Model {
+        /// The model file.
+        path: PathBuf,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// ONNX Runtime failed while running or loading a model.
+    #[error("onnxruntime: {0}")]
+    Runtime(String),
+    /// A file could not be read or written.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The underlying error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A probe or cache file is malformed.
+    #[error("{path}: {reason}")]
+    Format {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// Training data cannot produce a probe (for example only one class).
+    #[error("training data: {0}")]
+    Training(String),
+    /// Embeddings of different sizes or from different encoders were mixed.
+    #[error("embedding mismatch: {0}")]
+    Mismatch(String),
+    /// A model download failed.
+    #[error("download {url}: {reason}")]
+    Download {
+        /// The address.
+        url: String,
+        /// What went wrong.
+        reason: String,
+    },
+    /// Evaluation could not be carried out.
+    #[error("evaluation: {0}")]
+    Eval(String),
+}
+
+impl VisionError {
+    /// Wraps an I/O error with the path it concerns.
+    pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        VisionError::Io {
+            path: path.into(),
+            source,
+        }
+    }
+}
+
+/// Writes `bytes` to `path` atomically: a temporary file in the same directory, fsynced,
+/// then renamed over the target.
+pub fn write_atomically(path: &std::path::Path, bytes: &[u8]) -> Result<(), VisionError> {
+    use std::io::Write;
+    let dir = match path.parent() {
+        Some(dir) if !dir.as_os_str().is_empty() => dir.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    std::fs::create_dir_all(&dir).map_err(|e| VisionError::io(&dir, e))?;
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "file".into());
+    let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
+    let mut file = std::fs::File::create(&tmp).map_err(|e| VisionError::io(&tmp, e))?;
+    file.write_all(bytes)
+        .map_err(|e| VisionError::io(&tmp, e))?;
+    file.sync_all().map_err(|e| VisionError::io(&tmp, e))?;
+    drop(file);
+    std::fs::rename(&tmp, path).map_err(|e| VisionError::io(path, e))?;
+    if let Ok(d) = std::fs::File::open(&dir) {
+        let _ = d.sync_all();
+    }
+    Ok(())
+}

@@ -1,0 +1,374 @@
+//! The built-in encoder: hand-made features that need no model file. The crop is
+//! reduced to a small working grid by box averaging, converted to Oklab (a perceptual
+//! colour space), and described by per-cell colour statistics on a 4x4 spatial grid,
+//! colour histograms, and gradient and texture statistics of the lightness.
+
+use std::sync::OnceLock;
+
+use super::{CropView, Encoder, VisionError};
+
+/// Side of the working grid the crop is averaged down to.
+const WORK: usize = 48;
+/// Side of the spatial grid of colour statistics.
+const GRID: usize = 4;
+/// Source pixels sampled per working pixel along each axis, at most.
+const SAMPLES_PER_CELL: u32 = 2;
+
+const L_BINS: usize = 8;
+const AB_BINS: usize = 6;
+const CHROMA_BINS: usize = 6;
+const HUE_BINS: usize = 8;
+const ORIENT_BINS: usize = 8;
+
+/// Number of values in a builtin embedding.
+pub const BUILTIN_DIM: usize =
+    GRID * GRID * 4 + 7 + L_BINS + 2 * AB_BINS + CHROMA_BINS + HUE_BINS + 3 + ORIENT_BINS + 6;
+
+/// Colour, histogram, gradient and texture statistics of a crop; about 30 µs a crop.
+#[derive(Debug, Default, Clone)]
+pub struct BuiltinEncoder;
+
+impl BuiltinEncoder {
+    /// The encoder (it has no parameters).
+    pub fn new() -> Self {
+        BuiltinEncoder
+    }
+
+    /// Embeds one crop.
+    pub fn embed(&self, crop: &CropView<'_>) -> Vec<f32> {
+        let work = WorkImage::from_crop(crop);
+        let mut out = Vec::with_capacity(BUILTIN_DIM);
+        grid_colour(&work, &mut out);
+        global_colour(&work, &mut out);
+        histograms(&work, &mut out);
+        gradients_and_texture(&work, &mut out);
+        debug_assert_eq!(out.len(), BUILTIN_DIM);
+        out
+    }
+}
+
+impl Encoder for BuiltinEncoder {
+    fn identity(&self) -> &str {
+        "builtin-v1"
+    }
+    fn dim(&self) -> usize {
+        BUILTIN_DIM
+    }
+    fn max_batch(&self) -> usize {
+        64
+    }
+    fn encode(&mut self, crops: &[CropView<'_>]) -> Result<Vec<Vec<f32>>, VisionError> {
+        Ok(crops.iter().map(|c| self.embed(c)).collect())
+    }
+}
+
+/// sRGB byte to linear light.
+fn srgb_to_linear() -> &'static [f32; 256] {
+    static LUT: OnceLock<[f32; 256]> = OnceLock::new();
+    LUT.get_or_init(|| {
+        let mut lut = [0f32; 256];
+        for (i, v) in lut.iter_mut().enumerate() {
+            let c = i as f32 / 255.0;
+            *v = if c <= 0.04045 {
+                c / 12.92
+            } else {
+                ((c + 0.055) / 1.055).powf(2.4)
+            };
+        }
+        lut
+    })
+}
+
+/// Linear sRGB to Oklab (Björn Ottosson's matrices).
+fn oklab(r: f32, g: f32, b: f32) -> [f32; 3] {
+    let l = 0.412_221_46 * r + 0.536_332_55 * g + 0.051_445_995 * b;
+    let m = 0.211_903_5 * r + 0.680_699_5 * g + 0.107_396_96 * b;
+    let s = 0.088_302_46 * r + 0.281_718_85 * g + 0.629_978_7 * b;
+    let (l, m, s) = (l.cbrt(), m.cbrt(), s.cbrt());
+    [
+        0.210_454_26 * l + 0.793_617_8 * m - 0.004_072_047 * s,
+        1.977_998_5 * l - 2.428_592_2 * m + 0.450_593_7 * s,
+        0.025_904_037 * l + 0.782_771_77 * m - 0.808_675_77 * s,
+    ]
+}
+
+/// The crop averaged down to `WORK x WORK` Oklab pixels; pixels with no unmasked
+/// source pixel are marked invalid.
+struct WorkImage {
+    lab: Vec<[f32; 3]>,
+    valid: Vec<bool>,
+    w: usize,
+    h: usize,
+}
+
+impl WorkImage {
+    fn from_crop(crop: &CropView<'_>) -> Self {
+        let (cw, ch) = (crop.width() as usize, crop.height() as usize);
+        let w = cw.min(WORK);
+        let h = ch.min(WORK);
+        let step_x = ((cw / (w * SAMPLES_PER_CELL as usize)).max(1)) as u32;
+        let step_y = ((ch / (h * SAMPLES_PER_CELL as usize)).max(1)) as u32;
+        let mut sums = vec![[0u32; 4]; w * h];
+        let col_of: Vec<usize> = (0..cw).map(|x| x * w / cw).collect();
+        let masked = crop.is_masked();
+        let mut y = 0u32;
+        while (y as usize) < ch {
+            let oy = y as usize * h / ch;
+            let row = crop.row(y);
+            let out_row = &mut sums[oy * w..(oy + 1) * w];
+            let mut x = 0u32;
+            while (x as usize) < cw {
+                if !masked || crop.inside(x, y) {
+                    let i = x as usize * 3;
+                    let cell = &mut out_row[col_of[x as usize]];
+                    cell[0] += row[i] as u32;
+                    cell[1] += row[i + 1] as u32;
+                    cell[2] += row[i + 2] as u32;
+                    cell[3] += 1;
+                }
+                x += step_x;
+            }
+            y += step_y;
+        }
+        let lut = srgb_to_linear();
+        let mut lab = vec![[0f32; 3]; w * h];
+        let mut valid = vec![false; w * h];
+        for (i, s) in sums.iter().enumerate() {
+            if s[3] == 0 {
+                continue;
+            }
+            let n = s[3];
+            let byte = |v: u32| ((v + n / 2) / n).min(255) as usize;
+            lab[i] = oklab(lut[byte(s[0])], lut[byte(s[1])], lut[byte(s[2])]);
+            valid[i] = true;
+        }
+        WorkImage { lab, valid, w, h }
+    }
+}
+
+/// Mean and standard deviation of weighted samples.
+#[derive(Default, Clone, Copy)]
+struct Moments {
+    n: f32,
+    sum: f32,
+    sum_sq: f32,
+}
+
+impl Moments {
+    fn add(&mut self, v: f32) {
+        self.n += 1.0;
+        self.sum += v;
+        self.sum_sq += v * v;
+    }
+    fn mean(&self) -> f32 {
+        if self.n > 0.0 { self.sum / self.n } else { 0.0 }
+    }
+    fn std(&self) -> f32 {
+        if self.n > 0.0 {
+            let m = self.mean();
+            (self.sum_sq / self.n - m * m).max(0.0).sqrt()
+        } else {
+            0.0
+        }
+    }
+}
+
+fn grid_colour(work: &WorkImage, out: &mut Vec<f32>) {
+    let mut cells = [[Moments::default(); 4]; GRID * GRID];
+    for y in 0..work.h {
+        let gy = y * GRID / work.h;
+        for x in 0..work.w {
+            let i = y * work.w + x;
+            if !work.valid[i] {
+                continue;
+            }
+            let gx = x * GRID / work.w;
+            let [l, a, b] = work.lab[i];
+            let cell = &mut cells[gy * GRID + gx];
+            cell[0].add(l);
+            cell[1].add(a);
+            cell[2].add(b);
+        }
+    }
+    for cell in &cells {
+        out.extend([
+            cell[0].mean(),
+            cell[1].mean(),
+            cell[2].mean(),
+            cell[0].std(),
+        ]);
+    }
+}
+
+fn global_colour(work: &WorkImage, out: &mut Vec<f32>) {
+    let mut m = [Moments::default(); 4];
+    for (lab, _) in work.lab.iter().zip(&work.valid).filter(|(_, v)| **v) {
+        m[0].add(lab[0]);
+        m[1].add(lab[1]);
+        m[2].add(lab[2]);
+        m[3].add(lab[1].hypot(lab[2]));
+    }
+    out.extend([
+        m[0].mean(),
+        m[1].mean(),
+        m[2].mean(),
+        m[0].std(),
+        m[1].std(),
+        m[2].std(),
+        m[3].mean(),
+    ]);
+}
+
+fn bin(v: f32, lo: f32, hi: f32, bins: usize) -> usize {
+    let t = ((v - lo) / (hi - lo) * bins as f32).floor();
+    (t.max(0.0) as usize).min(bins - 1)
+}
+
+fn histograms(work: &WorkImage, out: &mut Vec<f32>) {
+    let mut l_hist = [0f32; L_BINS];
+    let mut a_hist = [0f32; AB_BINS];
+    let mut b_hist = [0f32; AB_BINS];
+    let mut c_hist = [0f32; CHROMA_BINS];
+    let mut h_hist = [0f32; HUE_BINS];
+    let mut n = 0f32;
+    let mut chroma_total = 0f32;
+    for (lab, _) in work.lab.iter().zip(&work.valid).filter(|(_, v)| **v) {
+        let [l, a, b] = *lab;
+        n += 1.0;
+        l_hist[bin(l, 0.0, 1.0, L_BINS)] += 1.0;
+        a_hist[bin(a, -0.2, 0.2, AB_BINS)] += 1.0;
+        b_hist[bin(b, -0.2, 0.2, AB_BINS)] += 1.0;
+        let c = a.hypot(b);
+        c_hist[bin(c, 0.0, 0.3, CHROMA_BINS)] += 1.0;
+        let hue = b.atan2(a);
+        h_hist[bin(hue, -std::f32::consts::PI, std::f32::consts::PI, HUE_BINS)] += c;
+        chroma_total += c;
+    }
+    let n = n.max(1.0);
+    let chroma_total = chroma_total.max(1e-6);
+    out.extend(l_hist.iter().map(|v| v / n));
+    out.extend(a_hist.iter().map(|v| v / n));
+    out.extend(b_hist.iter().map(|v| v / n));
+    out.extend(c_hist.iter().map(|v| v / n));
+    out.extend(h_hist.iter().map(|v| v / chroma_total));
+}
+
+fn gradients_and_texture(work: &WorkImage, out: &mut Vec<f32>) {
+    let (w, h) = (work.w, work.h);
+    let l = |x: usize, y: usize| work.lab[y * w + x][0];
+    let ok = |x: usize, y: usize| work.valid[y * w + x];
+    let mut mag = Moments::default();
+    let mut orient = [0f32; ORIENT_BINS];
+    let mut lap = Moments::default();
+    let mut strong = [0f32; 2];
+    let mut bright = Moments::default();
+    let mut local_std = Moments::default();
+    for y in 1..h.saturating_sub(1) {
+        for x in 1..w.saturating_sub(1) {
+            if !(ok(x, y) && ok(x - 1, y) && ok(x + 1, y) && ok(x, y - 1) && ok(x, y + 1)) {
+                continue;
+            }
+            let gx = 0.5 * (l(x + 1, y) - l(x - 1, y));
+            let gy = 0.5 * (l(x, y + 1) - l(x, y - 1));
+            let m = gx.hypot(gy);
+            mag.add(m);
+            let theta = gy.atan2(gx).rem_euclid(std::f32::consts::PI);
+            orient[bin(theta, 0.0, std::f32::consts::PI, ORIENT_BINS)] += m;
+            lap.add((l(x + 1, y) + l(x - 1, y) + l(x, y + 1) + l(x, y - 1) - 4.0 * l(x, y)).abs());
+            strong[0] += (m > 0.02) as u8 as f32;
+            strong[1] += (m > 0.08) as u8 as f32;
+            let c = l(x, y);
+            bright.add(c);
+            let mut s = Moments::default();
+            for v in [c, l(x + 1, y), l(x - 1, y), l(x, y + 1), l(x, y - 1)] {
+                s.add(v);
+            }
+            local_std.add(s.std());
+        }
+    }
+    let total = mag.sum.max(1e-6);
+    let n = mag.n.max(1.0);
+    out.extend([mag.mean(), mag.std(), lap.mean()]);
+    out.extend(orient.iter().map(|v| v / total));
+    let highlights = work
+        .lab
+        .iter()
+        .zip(&work.valid)
+        .filter(|(lab, v)| **v && lab[0] > 0.9)
+        .count() as f32;
+    let valid = work.valid.iter().filter(|v| **v).count().max(1) as f32;
+    out.extend([
+        strong[0] / n,
+        strong[1] / n,
+        local_std.mean(),
+        local_std.std(),
+        highlights / valid,
+        bright.std(),
+    ]);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::vision::{CropKind, GazingArea};
+    use image::RgbImage;
+
+    #[test]
+    fn oklab_of_white_and_black() {
+        let white = oklab(1.0, 1.0, 1.0);
+        assert!((white[0] - 1.0).abs() < 1e-3 && white[1].abs() < 1e-3 && white[2].abs() < 1e-3);
+        let black = oklab(0.0, 0.0, 0.0);
+        assert!(black[0].abs() < 1e-6);
+    }
+
+    #[test]
+    fn features_separate_colours_and_textures() {
+        let enc = BuiltinEncoder::new();
+        let yellow = RgbImage::from_pixel(120, 90, image::Rgb([240, 200, 40]));
+        let white = RgbImage::from_pixel(120, 90, image::Rgb([245, 245, 240]));
+        let stripes = RgbImage::from_fn(120, 90, |x, _| {
+            if (x / 3) % 2 == 0 {
+                image::Rgb([0, 0, 0])
+            } else {
+                image::Rgb([255, 255, 255])
+            }
+        });
+        let fy = enc.embed(&CropView::whole(&yellow));
+        let fw = enc.embed(&CropView::whole(&white));
+        let fs = enc.embed(&CropView::whole(&stripes));
+        assert_eq!(fy.len(), BUILTIN_DIM);
+        assert!(fy.iter().all(|v| v.is_finite()));
+        // Yellow has strongly positive Oklab b; white does not.
+        assert!(fy[GRID * GRID * 4 + 2] > 0.1 && fw[GRID * GRID * 4 + 2].abs() < 0.02);
+        // Flat images have no gradient; stripes do.
+        let grad = GRID * GRID * 4 + 7 + L_BINS + 2 * AB_BINS + CHROMA_BINS + HUE_BINS;
+        assert!(fy[grad] < 1e-4 && fs[grad] > 0.05);
+    }
+
+    #[test]
+    fn mask_excludes_pixels() {
+        let enc = BuiltinEncoder::new();
+        let img = RgbImage::from_fn(100, 100, |x, _| {
+            if x < 50 {
+                image::Rgb([255, 0, 0])
+            } else {
+                image::Rgb([0, 0, 255])
+            }
+        });
+        let left_half = GazingArea {
+            kind: CropKind::Content,
+            rect: [0, 0, 100, 100],
+            mask: Some(vec![[0.0, 0.0], [50.0, 0.0], [50.0, 100.0], [0.0, 100.0]]),
+        };
+        let red = RgbImage::from_pixel(50, 100, image::Rgb([255, 0, 0]));
+        let masked = enc.embed(&left_half.view(&img).unwrap());
+        let plain = enc.embed(&CropView::whole(&red));
+        let g = GRID * GRID * 4;
+        for k in 0..3 {
+            assert!(
+                (masked[g + k] - plain[g + k]).abs() < 1e-3,
+                "global mean {k}"
+            );
+        }
+    }
+}

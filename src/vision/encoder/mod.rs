@@ -1,0 +1,113 @@
+//! Image encoders: turn gazing-area crops into fixed-length embeddings. Every encoder has
+//! an identity string that is stored with each probe and cache entry, so embeddings of
+//! different encoders are never mixed.
+
+pub mod builtin;
+pub mod clip;
+pub mod preprocess;
+
+use std::fmt;
+use std::path::PathBuf;
+use std::str::FromStr;
+
+use super::{CropView, VisionError};
+
+pub use builtin::BuiltinEncoder;
+pub use clip::{ClipEncoder, ClipOptions};
+
+/// An image encoder: crops in, one embedding per crop out.
+pub trait Encoder: Send {
+    /// A stable string naming the encoder and its model, e.g. `builtin-v1`.
+    fn identity(&self) -> &str;
+    /// Length of each embedding.
+    fn dim(&self) -> usize;
+    /// The largest number of crops worth passing to one `encode` call.
+    fn max_batch(&self) -> usize;
+    /// Embeds each crop; the result has one vector of `dim()` values per crop.
+    fn encode(&mut self, crops: &[CropView<'_>]) -> Result<Vec<Vec<f32>>, VisionError>;
+}
+
+/// Which encoder to use, as written on the command line and in `session.toml`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum EncoderSpec {
+    /// The built-in colour and texture feature extractor.
+    Builtin,
+    /// A CLIP image tower in ONNX: a file path or the name of a fetched model.
+    Clip(String),
+}
+
+impl FromStr for EncoderSpec {
+    type Err = VisionError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        if s == "builtin" {
+            return Ok(EncoderSpec::Builtin);
+        }
+        match s.strip_prefix("clip:") {
+            Some(rest) if !rest.is_empty() => Ok(EncoderSpec::Clip(rest.to_string())),
+            _ => Err(VisionError::EncoderSpec {
+                spec: s.to_string(),
+                reason:
+                    "expected `builtin` or `clip:PATH` (an ONNX file or a fetched model's name)"
+                        .into(),
+            }),
+        }
+    }
+}
+
+impl fmt::Display for EncoderSpec {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            EncoderSpec::Builtin => f.write_str("builtin"),
+            EncoderSpec::Clip(p) => write!(f, "clip:{p}"),
+        }
+    }
+}
+
+impl EncoderSpec {
+    /// Opens the encoder. `clip:NAME` that is not a file is looked up among the fetched
+    /// models (see [`crate::vision::fetch`]).
+    pub fn open(&self, options: &ClipOptions) -> Result<Box<dyn Encoder>, VisionError> {
+        match self {
+            EncoderSpec::Builtin => Ok(Box::new(BuiltinEncoder::new())),
+            EncoderSpec::Clip(name) => {
+                let path = resolve_model(name)?;
+                Ok(Box::new(ClipEncoder::open(&path, options)?))
+            }
+        }
+    }
+}
+
+/// Resolves `clip:NAME`: an existing file path, or a model registered by `model fetch`.
+pub fn resolve_model(name: &str) -> Result<PathBuf, VisionError> {
+    let path = PathBuf::from(name);
+    if path.is_file() {
+        return Ok(path);
+    }
+    match super::fetch::registered_model(name)? {
+        Some(p) => Ok(p),
+        None => Err(VisionError::EncoderSpec {
+            spec: format!("clip:{name}"),
+            reason:
+                "no such ONNX file and no fetched model of that name (see `souschef model fetch`)"
+                    .into(),
+        }),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn specs_parse_and_print() {
+        assert_eq!(
+            "builtin".parse::<EncoderSpec>().unwrap(),
+            EncoderSpec::Builtin
+        );
+        let clip: EncoderSpec = "clip:models/vit.onnx".parse().unwrap();
+        assert_eq!(clip, EncoderSpec::Clip("models/vit.onnx".into()));
+        assert_eq!(clip.to_string(), "clip:models/vit.onnx");
+        assert!("clip:".parse::<EncoderSpec>().is_err());
+        assert!("resnet".parse::<EncoderSpec>().is_err());
+    }
+}

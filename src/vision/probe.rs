@@ -1,0 +1,611 @@
+//! The linear probe: L2-regularised logistic regression on normalised embeddings
+//! (each embedding scaled to unit length, then standardised per dimension with the
+//! training set's mean and deviation), fitted with L-BFGS. The regularisation strength
+//! C is chosen on a validation split by a coarse sweep over powers of ten followed by a
+//! log-space bisection around the best value, as CLIP's linear-probe evaluation does.
+//! A probe is saved as a small JSON file that names its encoder, crop and training data.
+
+use std::path::Path;
+
+use nalgebra::{DMatrix, DVector};
+use serde::{Deserialize, Serialize};
+
+use super::VisionError;
+use super::dataset::TrainingSet;
+
+/// Objective of L2-regularised logistic regression, as scikit-learn defines it:
+/// `C * sum_i s_i * log(1 + exp(-y_i (w.x_i + b))) + |w|^2 / 2`, with the intercept
+/// not penalised and `s_i` the sample (class) weights.
+#[derive(Debug, Clone)]
+pub struct LogisticRegression {
+    /// Inverse regularisation strength.
+    pub c: f64,
+    /// Weight classes inversely to their frequency (scikit-learn's `balanced`).
+    pub balanced: bool,
+    /// Stop when the largest gradient component of the per-sample objective is below this.
+    pub tol: f64,
+    /// Iteration limit of L-BFGS.
+    pub max_iter: usize,
+}
+
+/// Weights and intercept of a fitted logistic regression.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinearModel {
+    /// One weight per feature.
+    pub weights: DVector<f64>,
+    /// The intercept.
+    pub bias: f64,
+}
+
+impl LinearModel {
+    /// The decision values `w.x + b` of the rows of `x`.
+    pub fn decision(&self, x: &DMatrix<f64>) -> DVector<f64> {
+        let mut z = x * &self.weights;
+        z.add_scalar_mut(self.bias);
+        z
+    }
+}
+
+/// Numerically stable `log(1 + exp(-m))`.
+fn log1p_exp_neg(m: f64) -> f64 {
+    if m > 0.0 {
+        (-m).exp().ln_1p()
+    } else {
+        -m + m.exp().ln_1p()
+    }
+}
+
+fn sigmoid(z: f64) -> f64 {
+    if z >= 0.0 {
+        1.0 / (1.0 + (-z).exp())
+    } else {
+        let e = z.exp();
+        e / (1.0 + e)
+    }
+}
+
+impl LogisticRegression {
+    /// A model with scikit-learn's defaults apart from `c`.
+    pub fn new(c: f64) -> Self {
+        LogisticRegression {
+            c,
+            balanced: false,
+            tol: 1e-6,
+            max_iter: 1000,
+        }
+    }
+
+    /// Per-sample weights: 1, or `n / (2 n_class)` when balanced.
+    pub fn sample_weights(&self, y: &[bool]) -> Vec<f64> {
+        if !self.balanced {
+            return vec![1.0; y.len()];
+        }
+        let pos = y.iter().filter(|v| **v).count() as f64;
+        let neg = y.len() as f64 - pos;
+        let n = y.len() as f64;
+        y.iter()
+            .map(|&v| {
+                let k = if v { pos } else { neg };
+                if k > 0.0 { n / (2.0 * k) } else { 0.0 }
+            })
+            .collect()
+    }
+
+    /// Fits on rows of `x` with labels `y`, starting from `warm` when given.
+    pub fn fit(&self, x: &DMatrix<f64>, y: &[bool], warm: Option<&LinearModel>) -> LinearModel {
+        let (n, d) = x.shape();
+        let sw = self.sample_weights(y);
+        let sw_sum: f64 = sw.iter().sum::<f64>().max(1e-300);
+        // Objective divided by C * sum(sw), so tolerances do not depend on n or C.
+        let reg = 1.0 / (self.c * sw_sum);
+        let sign: Vec<f64> = y.iter().map(|&v| if v { 1.0 } else { -1.0 }).collect();
+        let mut z = DVector::<f64>::zeros(n);
+        let mut r = DVector::<f64>::zeros(n);
+        let mut eval = |theta: &DVector<f64>, grad: &mut DVector<f64>| -> f64 {
+            let w = theta.rows(0, d);
+            z.gemv(1.0, x, &w, 0.0);
+            let b = theta[d];
+            let mut loss = 0.0;
+            let mut gb = 0.0;
+            for i in 0..n {
+                let m = sign[i] * (z[i] + b);
+                loss += sw[i] * log1p_exp_neg(m);
+                // d loss / d z_i = -y_i * sigmoid(-m) * s_i
+                let g = -sign[i] * sigmoid(-m) * sw[i];
+                r[i] = g;
+                gb += g;
+            }
+            let mut gw = grad.rows_mut(0, d);
+            gw.gemv_tr(1.0 / sw_sum, x, &r, 0.0);
+            gw.axpy(reg, &w, 1.0);
+            grad[d] = gb / sw_sum;
+            loss / sw_sum + 0.5 * reg * w.norm_squared()
+        };
+        let mut theta = DVector::<f64>::zeros(d + 1);
+        if let Some(m) = warm
+            && m.weights.len() == d
+        {
+            theta.rows_mut(0, d).copy_from(&m.weights);
+            theta[d] = m.bias;
+        }
+        let theta = lbfgs(&mut eval, theta, self.tol, self.max_iter);
+        LinearModel {
+            weights: theta.rows(0, d).into_owned(),
+            bias: theta[d],
+        }
+    }
+}
+
+/// Minimises a smooth convex function with limited-memory BFGS (10 pairs) and a
+/// backtracking line search satisfying the Armijo condition.
+fn lbfgs(
+    f: &mut dyn FnMut(&DVector<f64>, &mut DVector<f64>) -> f64,
+    mut x: DVector<f64>,
+    tol: f64,
+    max_iter: usize,
+) -> DVector<f64> {
+    const M: usize = 10;
+    let dim = x.len();
+    let mut g = DVector::zeros(dim);
+    let mut fx = f(&x, &mut g);
+    let mut s_hist: Vec<DVector<f64>> = Vec::with_capacity(M);
+    let mut y_hist: Vec<DVector<f64>> = Vec::with_capacity(M);
+    let mut rho_hist: Vec<f64> = Vec::with_capacity(M);
+    let mut g_new = DVector::zeros(dim);
+    for _ in 0..max_iter {
+        if g.amax() <= tol {
+            break;
+        }
+        // Two-loop recursion for the search direction.
+        let mut q = g.clone();
+        let k = s_hist.len();
+        let mut alpha = vec![0.0; k];
+        for i in (0..k).rev() {
+            alpha[i] = rho_hist[i] * s_hist[i].dot(&q);
+            q.axpy(-alpha[i], &y_hist[i], 1.0);
+        }
+        let gamma = if k > 0 {
+            s_hist[k - 1].dot(&y_hist[k - 1]) / y_hist[k - 1].norm_squared()
+        } else {
+            1.0 / g.norm().max(1e-12)
+        };
+        q *= gamma;
+        for i in 0..k {
+            let beta = rho_hist[i] * y_hist[i].dot(&q);
+            q.axpy(alpha[i] - beta, &s_hist[i], 1.0);
+        }
+        let mut dir = -q;
+        let mut slope = g.dot(&dir);
+        if slope >= 0.0 {
+            // Not a descent direction (numerical trouble): restart from steepest descent.
+            s_hist.clear();
+            y_hist.clear();
+            rho_hist.clear();
+            dir = -g.clone() / g.norm().max(1e-12);
+            slope = g.dot(&dir);
+        }
+        let mut step = 1.0;
+        let mut accepted = None;
+        for _ in 0..50 {
+            let x_new = &x + &dir * step;
+            let f_new = f(&x_new, &mut g_new);
+            if f_new.is_finite() && f_new <= fx + 1e-4 * step * slope {
+                accepted = Some((x_new, f_new));
+                break;
+            }
+            step *= 0.5;
+        }
+        let Some((x_new, f_new)) = accepted else {
+            break;
+        };
+        let s = &x_new - &x;
+        let yv = &g_new - &g;
+        let sy = s.dot(&yv);
+        let improvement = fx - f_new;
+        x = x_new;
+        fx = f_new;
+        std::mem::swap(&mut g, &mut g_new);
+        if sy > 1e-12 {
+            if s_hist.len() == M {
+                s_hist.remove(0);
+                y_hist.remove(0);
+                rho_hist.remove(0);
+            }
+            s_hist.push(s);
+            y_hist.push(yv);
+            rho_hist.push(1.0 / sy);
+        }
+        if improvement.abs() <= f64::EPSILON * 64.0 * fx.abs().max(1.0) && g.amax() <= tol * 100.0 {
+            break;
+        }
+    }
+    x
+}
+
+/// How to train a probe.
+#[derive(Debug, Clone)]
+pub struct ProbeOptions {
+    /// A fixed C; `None` chooses C on the validation split.
+    pub c: Option<f64>,
+    /// Weight the classes inversely to their frequency.
+    pub balanced: bool,
+    /// One validation block out of this many consecutive blocks.
+    pub validation_every: usize,
+    /// Samples per validation block (consecutive frames of one recording).
+    pub block: usize,
+}
+
+impl Default for ProbeOptions {
+    fn default() -> Self {
+        ProbeOptions {
+            c: None,
+            balanced: true,
+            validation_every: 5,
+            block: 20,
+        }
+    }
+}
+
+/// One training recording of a probe.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrainingSource {
+    /// The recording (path or name) as given.
+    pub recording: String,
+    /// The annotated change time, seconds from the recording's start.
+    pub annotation: f64,
+}
+
+/// Figures about a probe's fit.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ProbeMetrics {
+    /// Samples the final probe was fitted on.
+    pub samples: usize,
+    /// Of which labelled post-change.
+    pub positives: usize,
+    /// Accuracy on the training samples.
+    pub train_accuracy: f64,
+    /// Accuracy on the validation split with the chosen C (None with a fixed C).
+    pub validation_accuracy: Option<f64>,
+    /// Mean log-loss on the validation split.
+    pub validation_log_loss: Option<f64>,
+}
+
+/// A trained probe: normalisation, weights and where it came from.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Probe {
+    /// File format marker.
+    pub format: String,
+    /// The state whose change the probe detects, e.g. `butter-melting`.
+    pub state: String,
+    /// Identity of the encoder the embeddings came from.
+    pub encoder: String,
+    /// The encoder specification to reopen it (`builtin`, `clip:PATH`).
+    pub encoder_spec: String,
+    /// Crop kind (`content` or `entire`).
+    pub crop: super::CropKind,
+    /// The camera topic, when recordings have several.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub topic: Option<String>,
+    /// Recordings and annotations it was trained on.
+    pub training: Vec<TrainingSource>,
+    /// The chosen inverse regularisation strength.
+    pub c: f64,
+    /// Whether classes were balanced.
+    pub balanced: bool,
+    /// Per-dimension mean after L2 normalisation.
+    pub mean: Vec<f32>,
+    /// Per-dimension reciprocal deviation after L2 normalisation.
+    pub inv_std: Vec<f32>,
+    /// Weights on standardised features.
+    pub weights: Vec<f64>,
+    /// The intercept.
+    pub bias: f64,
+    /// Fit figures.
+    pub metrics: ProbeMetrics,
+}
+
+/// Format marker of probe files.
+pub const PROBE_FORMAT: &str = "souschef-probe-1";
+
+/// Scales an embedding to unit length.
+pub fn l2_normalise(v: &[f32]) -> Vec<f32> {
+    let n = v.iter().map(|x| x * x).sum::<f32>().sqrt();
+    if n > 0.0 {
+        v.iter().map(|x| x / n).collect()
+    } else {
+        v.to_vec()
+    }
+}
+
+/// What a probe is for, given when training it.
+#[derive(Debug, Clone)]
+pub struct ProbeMeta {
+    /// The state name.
+    pub state: String,
+    /// Encoder identity.
+    pub encoder: String,
+    /// Encoder specification.
+    pub encoder_spec: String,
+    /// Crop kind.
+    pub crop: super::CropKind,
+    /// Camera topic.
+    pub topic: Option<String>,
+}
+
+fn accuracy(model: &LinearModel, x: &DMatrix<f64>, y: &[bool]) -> f64 {
+    let z = model.decision(x);
+    let right = z.iter().zip(y).filter(|(z, y)| (**z > 0.0) == **y).count();
+    right as f64 / y.len().max(1) as f64
+}
+
+fn log_loss(model: &LinearModel, x: &DMatrix<f64>, y: &[bool]) -> f64 {
+    let z = model.decision(x);
+    let total: f64 = z
+        .iter()
+        .zip(y)
+        .map(|(z, y)| log1p_exp_neg(if *y { *z } else { -*z }))
+        .sum();
+    total / y.len().max(1) as f64
+}
+
+fn rows_to_matrix(rows: &[&[f32]], mean: &[f32], inv_std: &[f32]) -> DMatrix<f64> {
+    let d = mean.len();
+    DMatrix::from_fn(rows.len(), d, |i, j| {
+        ((rows[i][j] - mean[j]) * inv_std[j]) as f64
+    })
+}
+
+impl Probe {
+    /// Trains a probe on a training set, choosing C by validation unless fixed.
+    pub fn train(
+        set: &TrainingSet,
+        meta: ProbeMeta,
+        options: &ProbeOptions,
+    ) -> Result<Probe, VisionError> {
+        let positives = set.labels.iter().filter(|v| **v).count();
+        if positives == 0 || positives == set.labels.len() {
+            return Err(VisionError::Training(format!(
+                "need frames both before and after the change; got {} before and {positives} after",
+                set.labels.len() - positives
+            )));
+        }
+        let normalised: Vec<Vec<f32>> = set.embeddings.iter().map(|e| l2_normalise(e)).collect();
+        let d = set.dim;
+        let n = normalised.len();
+        let mut mean = vec![0f64; d];
+        for e in &normalised {
+            for (m, v) in mean.iter_mut().zip(e) {
+                *m += *v as f64;
+            }
+        }
+        mean.iter_mut().for_each(|m| *m /= n as f64);
+        let mut var = vec![0f64; d];
+        for e in &normalised {
+            for ((s, v), m) in var.iter_mut().zip(e).zip(&mean) {
+                *s += (*v as f64 - m).powi(2);
+            }
+        }
+        let mean_f: Vec<f32> = mean.iter().map(|m| *m as f32).collect();
+        let inv_std: Vec<f32> = var
+            .iter()
+            .map(|s| {
+                let sd = (s / n as f64).sqrt();
+                if sd > 1e-8 { (1.0 / sd) as f32 } else { 0.0 }
+            })
+            .collect();
+        let all_rows: Vec<&[f32]> = normalised.iter().map(|e| e.as_slice()).collect();
+        let x_all = rows_to_matrix(&all_rows, &mean_f, &inv_std);
+
+        let mut lr = LogisticRegression::new(1.0);
+        lr.balanced = options.balanced;
+        let (c, val_acc, val_loss) = match options.c {
+            Some(c) => (c, None, None),
+            None => {
+                let (train_idx, val_idx) =
+                    set.validation_split(options.block, options.validation_every);
+                let pick = |idx: &[usize]| -> (DMatrix<f64>, Vec<bool>) {
+                    let rows: Vec<&[f32]> = idx.iter().map(|&i| normalised[i].as_slice()).collect();
+                    (
+                        rows_to_matrix(&rows, &mean_f, &inv_std),
+                        idx.iter().map(|&i| set.labels[i]).collect(),
+                    )
+                };
+                let (xt, yt) = pick(&train_idx);
+                let (xv, yv) = pick(&val_idx);
+                let (c, acc, loss) = choose_c(&lr, &xt, &yt, &xv, &yv);
+                (c, Some(acc), Some(loss))
+            }
+        };
+        lr.c = c;
+        let model = lr.fit(&x_all, &set.labels, None);
+        let train_accuracy = accuracy(&model, &x_all, &set.labels);
+        Ok(Probe {
+            format: PROBE_FORMAT.into(),
+            state: meta.state,
+            encoder: meta.encoder,
+            encoder_spec: meta.encoder_spec,
+            crop: meta.crop,
+            topic: meta.topic,
+            training: set.sources.clone(),
+            c,
+            balanced: options.balanced,
+            mean: mean_f,
+            inv_std,
+            weights: model.weights.iter().copied().collect(),
+            bias: model.bias,
+            metrics: ProbeMetrics {
+                samples: n,
+                positives,
+                train_accuracy,
+                validation_accuracy: val_acc,
+                validation_log_loss: val_loss,
+            },
+        })
+    }
+
+    /// The embedding length the probe expects.
+    pub fn dim(&self) -> usize {
+        self.weights.len()
+    }
+
+    /// p(post-change) for one embedding.
+    pub fn probability(&self, embedding: &[f32]) -> Result<f64, VisionError> {
+        if embedding.len() != self.dim() {
+            return Err(VisionError::Mismatch(format!(
+                "probe for {} expects {} values, embedding has {}",
+                self.encoder,
+                self.dim(),
+                embedding.len()
+            )));
+        }
+        let e = l2_normalise(embedding);
+        let mut z = self.bias;
+        for (((v, m), s), w) in e
+            .iter()
+            .zip(&self.mean)
+            .zip(&self.inv_std)
+            .zip(&self.weights)
+        {
+            z += ((v - m) * s) as f64 * w;
+        }
+        Ok(sigmoid(z))
+    }
+
+    /// Writes the probe as JSON, atomically.
+    pub fn save(&self, path: &Path) -> Result<(), VisionError> {
+        let text = serde_json::to_string_pretty(self).map_err(|e| VisionError::Format {
+            path: path.to_path_buf(),
+            reason: e.to_string(),
+        })?;
+        super::write_atomically(path, text.as_bytes())
+    }
+
+    /// Reads a probe file, checking that its parts agree in length.
+    pub fn load(path: &Path) -> Result<Probe, VisionError> {
+        let text = std::fs::read_to_string(path).map_err(|e| VisionError::io(path, e))?;
+        let probe: Probe = serde_json::from_str(&text).map_err(|e| VisionError::Format {
+            path: path.to_path_buf(),
+            reason: format!("not a probe file: {e}"),
+        })?;
+        if probe.format != PROBE_FORMAT {
+            return Err(VisionError::Format {
+                path: path.to_path_buf(),
+                reason: format!("format `{}`, expected `{PROBE_FORMAT}`", probe.format),
+            });
+        }
+        if probe.mean.len() != probe.dim() || probe.inv_std.len() != probe.dim() {
+            return Err(VisionError::Format {
+                path: path.to_path_buf(),
+                reason: "mean, inv_std and weights differ in length".into(),
+            });
+        }
+        Ok(probe)
+    }
+}
+
+/// Sweeps C over powers of ten from 1e-6 to 1e6, then bisects in log space around the
+/// best; returns C with its validation accuracy and log-loss. Ties in accuracy go to
+/// the lower log-loss.
+fn choose_c(
+    base: &LogisticRegression,
+    xt: &DMatrix<f64>,
+    yt: &[bool],
+    xv: &DMatrix<f64>,
+    yv: &[bool],
+) -> (f64, f64, f64) {
+    let mut lr = base.clone();
+    lr.tol = 1e-5;
+    lr.max_iter = 300;
+    let mut warm: Option<LinearModel> = None;
+    let mut score = |log_c: f64, warm: &mut Option<LinearModel>| -> (f64, f64) {
+        lr.c = 10f64.powf(log_c);
+        let model = lr.fit(xt, yt, warm.as_ref());
+        let s = (accuracy(&model, xv, yv), log_loss(&model, xv, yv));
+        *warm = Some(model);
+        s
+    };
+    let better =
+        |a: (f64, f64), b: (f64, f64)| a.0 > b.0 + 1e-12 || (a.0 >= b.0 - 1e-12 && a.1 < b.1);
+    let mut best = (0.0, (f64::NEG_INFINITY, f64::INFINITY));
+    for k in -6..=6 {
+        let s = score(k as f64, &mut warm);
+        if better(s, best.1) {
+            best = (k as f64, s);
+        }
+    }
+    let mut delta = 0.5;
+    for _ in 0..3 {
+        for cand in [best.0 - delta, best.0 + delta] {
+            if !(-6.0..=6.0).contains(&cand) {
+                continue;
+            }
+            let s = score(cand, &mut warm);
+            if better(s, best.1) {
+                best = (cand, s);
+            }
+        }
+        delta /= 2.0;
+    }
+    (10f64.powf(best.0), best.1.0, best.1.1)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    fn blobs(n: usize, d: usize, sep: f64, seed: u64) -> (DMatrix<f64>, Vec<bool>) {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let y: Vec<bool> = (0..n).map(|i| i % 3 == 0).collect();
+        let x = DMatrix::from_fn(n, d, |i, j| {
+            let shift = if y[i] && j < 3 { sep } else { 0.0 };
+            rng.random_range(-1.0..1.0) + shift
+        });
+        (x, y)
+    }
+
+    #[test]
+    fn gradient_is_zero_at_the_fit() {
+        let (x, y) = blobs(300, 5, 1.0, 1);
+        let lr = LogisticRegression::new(0.7);
+        let m = lr.fit(&x, &y, None);
+        // Check stationarity with a finite-difference probe of the objective.
+        let obj = |w: &DVector<f64>, b: f64| {
+            let z = x.clone() * w;
+            let loss: f64 = z
+                .iter()
+                .zip(&y)
+                .map(|(z, y)| log1p_exp_neg(if *y { z + b } else { -(z + b) }))
+                .sum();
+            0.7 * loss + 0.5 * w.norm_squared()
+        };
+        let f0 = obj(&m.weights, m.bias);
+        for j in 0..5 {
+            let mut w = m.weights.clone();
+            w[j] += 1e-3;
+            assert!(obj(&w, m.bias) >= f0 - 1e-9);
+            w[j] -= 2e-3;
+            assert!(obj(&w, m.bias) >= f0 - 1e-9);
+        }
+        assert!(obj(&m.weights, m.bias + 1e-3) >= f0 - 1e-9);
+        assert!(accuracy(&m, &x, &y) > 0.8);
+    }
+
+    #[test]
+    fn balanced_weights_favour_the_rare_class() {
+        let lr = LogisticRegression {
+            balanced: true,
+            ..LogisticRegression::new(1.0)
+        };
+        let w = lr.sample_weights(&[true, false, false, false]);
+        assert_eq!(w, vec![2.0, 2.0 / 3.0, 2.0 / 3.0, 2.0 / 3.0]);
+    }
+
+    #[test]
+    fn stronger_regularisation_shrinks_weights() {
+        let (x, y) = blobs(200, 4, 1.5, 2);
+        let small = LogisticRegression::new(1e-3).fit(&x, &y, None);
+        let large = LogisticRegression::new(10.0).fit(&x, &y, None);
+        assert!(small.weights.norm() < large.weights.norm());
+    }
+}
