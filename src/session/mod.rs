@@ -7,6 +7,7 @@
 
 pub mod fs;
 pub mod image;
+pub mod journal;
 pub mod labels;
 pub mod recording;
 pub mod ros2;
