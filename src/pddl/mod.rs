@@ -8,6 +8,8 @@
 //! plans in the IPC format.
 
 pub mod check;
+pub mod heuristic;
+pub mod search;
 pub mod syntax;
 pub mod task;
 

@@ -1,0 +1,243 @@
+//! `h_max`, `h_add` and `h_FF`: one relaxed exploration with two ways of combining
+//! precondition costs, plus relaxed-plan extraction for `h_FF`.
+
+use super::relaxed::{MonotoneQueue, NO_OPERATOR, RelaxedTask, for_each_fact};
+use super::{CostModel, Estimate, Heuristic};
+use crate::pddl::task::{FactId, OpId, Task};
+
+const UNREACHED: u64 = u64::MAX;
+const NO_SUPPORTER: u32 = u32::MAX;
+
+/// How an operator's precondition costs add up.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Combine {
+    Max,
+    Sum,
+}
+
+/// Buffers of one exploration, kept between calls.
+#[derive(Debug, Clone)]
+struct Exploration {
+    relaxed: RelaxedTask,
+    pre_counts: Vec<u32>,
+    unsatisfied: Vec<u32>,
+    op_cost: Vec<u64>,
+    fact_cost: Vec<u64>,
+    supporter: Vec<u32>,
+    queue: MonotoneQueue,
+}
+
+impl Exploration {
+    fn new(task: &Task, costs: CostModel) -> Self {
+        let relaxed = RelaxedTask::new(task, costs);
+        let pre_counts = relaxed.pre_counts();
+        Exploration {
+            unsatisfied: pre_counts.clone(),
+            op_cost: vec![0; relaxed.num_ops()],
+            fact_cost: vec![UNREACHED; relaxed.num_facts],
+            supporter: vec![NO_SUPPORTER; relaxed.num_facts],
+            queue: MonotoneQueue::default(),
+            pre_counts,
+            relaxed,
+        }
+    }
+
+    /// Runs the exploration from `state` until the goal fact is reached; returns its
+    /// cost or [`UNREACHED`].
+    fn run(&mut self, state: &[u64], combine: Combine) -> u64 {
+        let rt = &self.relaxed;
+        self.unsatisfied.copy_from_slice(&self.pre_counts);
+        self.op_cost.fill(0);
+        self.fact_cost.fill(UNREACHED);
+        self.queue.clear();
+        let (fact_cost, supporter, queue) =
+            (&mut self.fact_cost, &mut self.supporter, &mut self.queue);
+        for_each_fact(state, rt.num_task_facts, |f| {
+            fact_cost[f as usize] = 0;
+            supporter[f as usize] = NO_SUPPORTER;
+            queue.push(0, f);
+        });
+        fact_cost[rt.true_fact as usize] = 0;
+        supporter[rt.true_fact as usize] = NO_SUPPORTER;
+        queue.push(0, rt.true_fact);
+        while let Some((cost, fact)) = queue.pop() {
+            if cost > fact_cost[fact as usize] {
+                continue;
+            }
+            if fact == rt.goal_fact {
+                return cost;
+            }
+            for &u in rt.pre_of(fact) {
+                let ui = u as usize;
+                match combine {
+                    Combine::Sum => self.op_cost[ui] = self.op_cost[ui].saturating_add(cost),
+                    Combine::Max => self.op_cost[ui] = self.op_cost[ui].max(cost),
+                }
+                self.unsatisfied[ui] -= 1;
+                if self.unsatisfied[ui] == 0 {
+                    let reached = self.op_cost[ui].saturating_add(rt.cost[ui]);
+                    for &e in rt.eff(u) {
+                        if reached < fact_cost[e as usize] {
+                            fact_cost[e as usize] = reached;
+                            supporter[e as usize] = u;
+                            queue.push(reached, e);
+                        }
+                    }
+                }
+            }
+        }
+        UNREACHED
+    }
+}
+
+fn fact_in(state: &[u64], fact: FactId) -> bool {
+    let f = fact as usize;
+    state.get(f / 64).is_some_and(|w| w & (1 << (f % 64)) != 0)
+}
+
+fn estimate(cost: u64) -> Estimate {
+    if cost == UNREACHED {
+        Estimate::DeadEnd
+    } else {
+        Estimate::Value(cost)
+    }
+}
+
+/// `h_max` (Bonet and Geffner): the cost of the most expensive precondition chain;
+/// admissible, weakly informed.
+#[derive(Debug, Clone)]
+pub struct MaxHeuristic {
+    exploration: Exploration,
+}
+
+impl MaxHeuristic {
+    /// Builds `h_max` for `task` with the given costs.
+    pub fn new(task: &Task, costs: CostModel) -> Self {
+        MaxHeuristic {
+            exploration: Exploration::new(task, costs),
+        }
+    }
+}
+
+impl Heuristic for MaxHeuristic {
+    fn evaluate(&mut self, state: &[u64]) -> Estimate {
+        estimate(self.exploration.run(state, Combine::Max))
+    }
+}
+
+/// `h_add` (Bonet and Geffner): preconditions are assumed independent and their costs
+/// summed; inadmissible, well informed for greedy search.
+#[derive(Debug, Clone)]
+pub struct AdditiveHeuristic {
+    exploration: Exploration,
+}
+
+impl AdditiveHeuristic {
+    /// Builds `h_add` for `task` with the given costs.
+    pub fn new(task: &Task, costs: CostModel) -> Self {
+        AdditiveHeuristic {
+            exploration: Exploration::new(task, costs),
+        }
+    }
+}
+
+impl Heuristic for AdditiveHeuristic {
+    fn evaluate(&mut self, state: &[u64]) -> Estimate {
+        estimate(self.exploration.run(state, Combine::Sum))
+    }
+}
+
+/// `h_FF` (Hoffmann and Nebel): the cost of a relaxed plan read off the `h_add`
+/// supporters, each original operator counted once. Its preferred operators are the
+/// relaxed plan's operators that are applicable in the evaluated state.
+#[derive(Debug, Clone)]
+pub struct FfHeuristic {
+    exploration: Exploration,
+    op_cost: Vec<u64>,
+    fact_marked: Vec<bool>,
+    op_marked: Vec<bool>,
+    marked_ops: Vec<OpId>,
+    stack: Vec<FactId>,
+    touched: Vec<FactId>,
+    preferred: Vec<OpId>,
+}
+
+impl FfHeuristic {
+    /// Builds `h_FF` for `task` with the given costs.
+    pub fn new(task: &Task, costs: CostModel) -> Self {
+        let exploration = Exploration::new(task, costs);
+        let op_cost = task
+            .operators
+            .iter()
+            .map(|op| match costs {
+                CostModel::Actual => u64::from(op.cost),
+                CostModel::Unit => 1,
+            })
+            .collect();
+        FfHeuristic {
+            fact_marked: vec![false; exploration.relaxed.num_facts],
+            op_marked: vec![false; task.operators.len()],
+            exploration,
+            op_cost,
+            marked_ops: Vec::new(),
+            stack: Vec::new(),
+            touched: Vec::new(),
+            preferred: Vec::new(),
+        }
+    }
+}
+
+impl Heuristic for FfHeuristic {
+    fn evaluate(&mut self, state: &[u64]) -> Estimate {
+        self.preferred.clear();
+        let goal_cost = self.exploration.run(state, Combine::Sum);
+        if goal_cost == UNREACHED {
+            return Estimate::DeadEnd;
+        }
+        let ex = &self.exploration;
+        let rt = &ex.relaxed;
+        self.stack.clear();
+        self.stack.push(rt.goal_fact);
+        self.fact_marked[rt.goal_fact as usize] = true;
+        self.touched.push(rt.goal_fact);
+        let mut total = 0u64;
+        while let Some(fact) = self.stack.pop() {
+            let u = ex.supporter[fact as usize];
+            if u == NO_SUPPORTER {
+                continue;
+            }
+            let origin = rt.origin[u as usize];
+            if origin != NO_OPERATOR && !self.op_marked[origin as usize] {
+                self.op_marked[origin as usize] = true;
+                self.marked_ops.push(origin);
+                total = total.saturating_add(self.op_cost[origin as usize]);
+                // Preferred when the whole precondition (effect condition included)
+                // holds in the state, so the operator is applicable there.
+                let holds = |p: FactId| p == rt.true_fact || fact_in(state, p);
+                if ex.op_cost[u as usize] == 0 && rt.pre(u).iter().all(|&p| holds(p)) {
+                    self.preferred.push(origin);
+                }
+            }
+            for &p in rt.pre(u) {
+                if !self.fact_marked[p as usize] {
+                    self.fact_marked[p as usize] = true;
+                    self.touched.push(p);
+                    self.stack.push(p);
+                }
+            }
+        }
+        for &f in &self.touched {
+            self.fact_marked[f as usize] = false;
+        }
+        self.touched.clear();
+        for &o in &self.marked_ops {
+            self.op_marked[o as usize] = false;
+        }
+        self.marked_ops.clear();
+        Estimate::Value(total)
+    }
+
+    fn preferred_operators(&self) -> &[OpId] {
+        &self.preferred
+    }
+}

@@ -1,0 +1,42 @@
+//! Goal-distance estimates for search, all computed on the delete relaxation.
+//!
+//! Every heuristic here works on one [`relaxed::RelaxedTask`] built once per task: each
+//! operator becomes one relaxed operator per effect group (its unconditional adds, and
+//! each conditional effect with the effect condition joined to the precondition).
+//! `h_max` and `h_add` are Dijkstra-style explorations with per-operator counters,
+//! `h_FF` extracts a relaxed plan from the `h_add` supporters and names preferred
+//! operators, and LM-cut finds disjunctive action landmarks by repeated `h_max` cuts.
+//! Evaluations reuse their buffers, so a call allocates nothing after the first one.
+
+mod exploration;
+mod lmcut;
+mod relaxed;
+
+pub use exploration::{AdditiveHeuristic, FfHeuristic, MaxHeuristic};
+pub use lmcut::LmCutHeuristic;
+pub use relaxed::{CostModel, RelaxedTask};
+
+use super::task::OpId;
+
+/// A heuristic value: an estimate of the cost to reach the goal, or a proof that the
+/// goal cannot be reached from the state at all.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Estimate {
+    /// Estimated remaining cost.
+    Value(u64),
+    /// The goal is unreachable even in the delete relaxation, so the state is a dead end.
+    DeadEnd,
+}
+
+/// A state evaluator used by search. States are given as the packed words of
+/// [`super::task::State::words`].
+pub trait Heuristic {
+    /// Estimates the cost to the goal from `state`.
+    fn evaluate(&mut self, state: &[u64]) -> Estimate;
+
+    /// Operators that the last evaluation considers promising in its state (applicable
+    /// there); empty for heuristics that name none.
+    fn preferred_operators(&self) -> &[OpId] {
+        &[]
+    }
+}

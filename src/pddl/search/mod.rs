@@ -1,0 +1,230 @@
+//! Search for plans in a grounded [`Task`]: A* (optimal), eager and lazy greedy
+//! best-first search (satisficing), each paired with a heuristic and chosen by name.
+//!
+//! [`solve`] is the one entry point: it takes a task and a [`SearchConfig`] (algorithm,
+//! time and memory limits, an optional cancel flag) and returns the outcome with
+//! statistics. States are stored once, packed, in a hash-consed registry; search nodes
+//! are compact records indexed by state id; successors come from a precondition index
+//! rather than a scan of all operators.
+
+mod astar;
+mod gbfs;
+mod lazy;
+mod open_list;
+mod registry;
+mod space;
+mod successors;
+
+use std::fmt;
+use std::str::FromStr;
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+use std::time::Duration;
+
+use super::heuristic::{CostModel, FfHeuristic, Heuristic, LmCutHeuristic, MaxHeuristic};
+use super::task::{OpId, Task};
+use space::Space;
+
+/// A search algorithm together with its heuristic.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Algorithm {
+    /// A* with LM-cut: optimal, handles conditional effects.
+    AstarLmcut,
+    /// A* with `h_max`: optimal, weaker than LM-cut.
+    AstarHmax,
+    /// Eager greedy best-first search with `h_FF` and preferred operators.
+    GbfsFf,
+    /// Lazy greedy best-first search with `h_FF`, preferred operators first.
+    LazyFf,
+}
+
+impl Algorithm {
+    /// Every algorithm, in the order the command line lists them.
+    pub const ALL: [Algorithm; 4] = [
+        Algorithm::AstarLmcut,
+        Algorithm::AstarHmax,
+        Algorithm::GbfsFf,
+        Algorithm::LazyFf,
+    ];
+
+    /// The name used on the command line, e.g. `astar-lmcut`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Algorithm::AstarLmcut => "astar-lmcut",
+            Algorithm::AstarHmax => "astar-hmax",
+            Algorithm::GbfsFf => "gbfs-ff",
+            Algorithm::LazyFf => "lazy-ff",
+        }
+    }
+
+    /// True when the plans found are guaranteed to be of minimal cost.
+    pub fn is_optimal(self) -> bool {
+        matches!(self, Algorithm::AstarLmcut | Algorithm::AstarHmax)
+    }
+}
+
+impl fmt::Display for Algorithm {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Errors of the search module.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum SearchError {
+    /// A search name that is not in [`Algorithm::ALL`].
+    #[error("unknown search `{0}` (known: astar-lmcut, astar-hmax, gbfs-ff, lazy-ff)")]
+    UnknownAlgorithm(String),
+}
+
+impl FromStr for Algorithm {
+    type Err = SearchError;
+
+    fn from_str(name: &str) -> Result<Self, Self::Err> {
+        Algorithm::ALL
+            .into_iter()
+            .find(|a| a.name().eq_ignore_ascii_case(name.trim()))
+            .ok_or_else(|| SearchError::UnknownAlgorithm(name.to_string()))
+    }
+}
+
+/// What to run and within which limits.
+#[derive(Debug, Clone)]
+pub struct SearchConfig {
+    pub algorithm: Algorithm,
+    /// Wall-clock budget of the search; none when unset.
+    pub time_limit: Option<Duration>,
+    /// Budget in bytes for the search's own data (states, nodes, open lists).
+    pub memory_limit: Option<u64>,
+    /// Set from another thread to stop the search early.
+    pub cancel: Option<Arc<AtomicBool>>,
+}
+
+impl SearchConfig {
+    /// A configuration for `algorithm` without limits.
+    pub fn new(algorithm: Algorithm) -> Self {
+        SearchConfig {
+            algorithm,
+            time_limit: None,
+            memory_limit: None,
+            cancel: None,
+        }
+    }
+}
+
+/// Which limit stopped a search.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Limit {
+    Time,
+    Memory,
+    /// The cancel flag was set.
+    Cancelled,
+}
+
+impl fmt::Display for Limit {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Limit::Time => "time limit reached",
+            Limit::Memory => "memory limit reached",
+            Limit::Cancelled => "search cancelled",
+        })
+    }
+}
+
+/// How a search ended.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Outcome {
+    /// A plan (auxiliary operators included) and its cost.
+    Plan { ops: Vec<OpId>, cost: u64 },
+    /// The whole reachable space was searched (or the initial state is a relaxed dead
+    /// end): no plan exists.
+    Unsolvable,
+    /// A limit stopped the search before it was decided.
+    LimitReached(Limit),
+}
+
+/// Counters of one search run.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct SearchStats {
+    pub expanded: u64,
+    pub generated: u64,
+    pub evaluated: u64,
+    /// Closed states put back on the open list on a cheaper path (A* only).
+    pub reopened: u64,
+    /// Evaluated states the heuristic proved to be dead ends.
+    pub dead_ends: u64,
+    /// Distinct states registered.
+    pub states: u64,
+    pub search_time: Duration,
+    /// Peak of the estimated bytes held by the search.
+    pub peak_memory_bytes: u64,
+}
+
+impl fmt::Display for SearchStats {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "expanded {}, generated {}, evaluated {}, reopened {}, states {}, search time {:.3} s, search memory {:.1} MB",
+            self.expanded,
+            self.generated,
+            self.evaluated,
+            self.reopened,
+            self.states,
+            self.search_time.as_secs_f64(),
+            self.peak_memory_bytes as f64 / 1e6
+        )
+    }
+}
+
+/// The outcome of [`solve`] with its statistics.
+#[derive(Debug, Clone)]
+pub struct SearchResult {
+    pub outcome: Outcome,
+    pub stats: SearchStats,
+}
+
+/// Searches `task` with the configured algorithm and limits. Plain and blocking: run it
+/// on a worker thread when the caller must stay responsive, and stop it through
+/// [`SearchConfig::cancel`].
+pub fn solve(task: &Task, config: &SearchConfig) -> SearchResult {
+    let mut space = Space::new(task, config);
+    let outcome = match config.algorithm {
+        Algorithm::AstarLmcut => {
+            let mut h = LmCutHeuristic::new(task);
+            astar::astar(&mut space, &mut h)
+        }
+        Algorithm::AstarHmax => {
+            let mut h = MaxHeuristic::new(task, CostModel::Actual);
+            astar::astar(&mut space, &mut h)
+        }
+        Algorithm::GbfsFf => {
+            let mut h = FfHeuristic::new(task, CostModel::Unit);
+            gbfs::eager_greedy(&mut space, &mut h)
+        }
+        Algorithm::LazyFf => {
+            let mut h = FfHeuristic::new(task, CostModel::Unit);
+            lazy::lazy_greedy(&mut space, &mut h)
+        }
+    };
+    SearchResult {
+        outcome,
+        stats: space.finish(),
+    }
+}
+
+/// Runs A* with any heuristic; for comparing heuristics in tests and benchmarks.
+pub fn astar_with(
+    task: &Task,
+    config: &SearchConfig,
+    heuristic: &mut dyn Heuristic,
+) -> SearchResult {
+    let mut space = Space::new(task, config);
+    let outcome = astar::astar(&mut space, heuristic);
+    SearchResult {
+        outcome,
+        stats: space.finish(),
+    }
+}
+
+#[cfg(test)]
+mod tests;
