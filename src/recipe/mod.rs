@@ -4,6 +4,7 @@
 //! converter.
 
 pub mod bundled;
+pub mod compile;
 pub mod function;
 pub mod goals;
 pub mod scene;

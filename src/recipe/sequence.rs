@@ -12,7 +12,7 @@ use std::fmt;
 
 use super::Span;
 use super::function::{CookingFunction, Kind, closest, closest_function};
-use super::scene::Scene;
+use super::scene::{BURNER_VESSELS, Scene};
 
 /// One call of a cooking function, e.g. `pour(egg, frying-pan)`.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -161,6 +161,11 @@ pub enum SequenceProblem {
         arg: String,
         found: Kind,
     },
+    /// A stove function on a vessel that has no burner under it.
+    NoBurner {
+        function: CookingFunction,
+        arg: String,
+    },
     /// A line that holds something call-like but is not one clean call.
     Malformed { text: String, reason: String },
     /// The text holds no call at all.
@@ -260,6 +265,11 @@ impl fmt::Display for SequenceProblem {
                 }
                 Ok(())
             }
+            SequenceProblem::NoBurner { function, arg } => write!(
+                f,
+                "`{arg}` has no burner under it: `{function}` works on {}",
+                BURNER_VESSELS.join(" or ")
+            ),
             SequenceProblem::Malformed { text, reason } => write!(f, "{reason}: `{text}`"),
             SequenceProblem::NoCalls => write!(
                 f,
@@ -525,6 +535,14 @@ impl Reader<'_> {
                         found: args.len(),
                     },
                 );
+            } else if let Some((arg, at)) = stove_vessel(function, &args) {
+                self.error(
+                    at,
+                    SequenceProblem::NoBurner {
+                        function,
+                        arg: arg.to_string(),
+                    },
+                );
             } else if self.check_args(function, &args) {
                 self.report.sequence.calls.push(FunctionCall {
                     function,
@@ -641,6 +659,16 @@ impl Reader<'_> {
         }
         ok
     }
+}
+
+/// The vessel argument of a stove function when it is not a vessel with a burner.
+fn stove_vessel(function: CookingFunction, args: &[(String, Span)]) -> Option<(&str, Span)> {
+    let stove = matches!(
+        function,
+        CookingFunction::TurnOnStove | CookingFunction::SetStove | CookingFunction::TurnOffStove
+    );
+    let (vessel, at) = args.last()?;
+    (stove && !BURNER_VESSELS.contains(&vessel.as_str())).then_some((vessel.as_str(), *at))
 }
 
 /// Finds a call-like `name(` inside a prose line, where `name` is a cooking function or
@@ -850,6 +878,17 @@ mod tests {
         // a new state cannot then be poured
         let e = errors("heat(egg, runny)\npour(runny, bowl)", Some(&s));
         assert!(e[0].contains("`runny` is a state"), "{}", e[0]);
+    }
+
+    #[test]
+    fn stove_functions_need_a_vessel_with_a_burner() {
+        let e = errors("turn-on-stove(bowl)\nset-stove(low, pot)", None);
+        assert_eq!(
+            e,
+            [
+                "f.txt:1:15: `bowl` has no burner under it: `turn-on-stove` works on pot or frying-pan"
+            ]
+        );
     }
 
     #[test]
