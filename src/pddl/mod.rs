@@ -8,6 +8,7 @@
 //! plans in the IPC format.
 
 pub mod check;
+pub mod ground;
 pub mod heuristic;
 pub mod search;
 pub mod syntax;
@@ -16,6 +17,10 @@ pub mod task;
 use std::path::Path;
 
 pub use check::check;
+pub use ground::{
+    Achiever, GroundAtom, GroundError, GroundedTask, StateError, Unreachable, explain_unreachable,
+    ground,
+};
 pub use syntax::{Diagnostic, Diagnostics, Domain, Problem, parse_domain, parse_problem};
 
 /// Why a domain/problem pair could not be loaded.
