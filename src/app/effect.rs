@@ -1,0 +1,186 @@
+//! What flows in and out of [`App::update`](super::App::update): messages in (commands,
+//! typed text, reports of background work, ticks) and effects out (slow work for the
+//! runtime to start). Reports carry plain view data, so the core modules' types stay
+//! behind the runtime that calls them.
+
+use serde::Serialize;
+
+use super::command::{Command, PlanMode};
+use super::state::{Connection, LabellingView, Picture, PlanStep, TextEdit};
+
+/// Everything the application reacts to, through one channel.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Message {
+    /// A named command from a key, the palette, a mouse click or a script.
+    Command(Command),
+    /// A key typed into the open prompt or palette.
+    Text(TextEdit),
+    /// The result of background work.
+    Report(Report),
+    /// Time passed (drives playback on the labelling screen).
+    Tick,
+}
+
+impl From<Command> for Message {
+    fn from(command: Command) -> Self {
+        Message::Command(command)
+    }
+}
+
+impl From<Report> for Message {
+    fn from(report: Report) -> Self {
+        Message::Report(report)
+    }
+}
+
+/// A request to plan the sequence, or its rest.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanRequest {
+    /// The function calls of the whole sequence, in text form.
+    pub calls: Vec<String>,
+    pub mode: PlanMode,
+    /// The first step to plan (0-based); the steps before it are kept.
+    pub from_step: usize,
+    /// The facts to start from; `None` starts from the scene's initial state.
+    pub start: Option<Vec<String>>,
+}
+
+/// Slow work or I/O that the runtime carries out; results come back as [`Report`]s.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Effect {
+    /// Convert the recipe text into a function sequence.
+    Convert { recipe: String },
+    /// Plan (part of) the sequence.
+    Plan(PlanRequest),
+    /// Plan the actions that make the kitchen safe from these facts.
+    PlanSafeShutdown { start: Vec<String> },
+    /// Send one approved action to the robot.
+    Execute {
+        step: usize,
+        action: usize,
+        text: String,
+    },
+    /// Tell the robot to stop now.
+    Stop,
+    /// The operator confirmed that the awaited food state is reached.
+    ConfirmChange { step: usize, action: usize },
+    /// Add a state-change label at this time to the current recording.
+    MarkChange { at: f64 },
+    /// Retrain the probe of this state from its labelled recordings.
+    Retrain { state: String },
+    /// Save the sequence and the world state in the session.
+    Save {
+        calls: Vec<String>,
+        facts: Vec<String>,
+    },
+    /// Open a recording on the labelling screen (`None`: the latest).
+    OpenRecording { name: Option<String> },
+    /// Decode the recording's frame at this time.
+    LoadFrame { at: f64 },
+    /// Write (or remove, when `present` is false) a label of the open recording.
+    WriteLabel {
+        state: String,
+        at: f64,
+        present: bool,
+    },
+    /// Append an event to the session journal (and, headless, print it).
+    Record(Event),
+    /// End the application.
+    Quit,
+}
+
+/// A line of the application's journal.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Event {
+    /// Seconds on the application clock.
+    pub t: f64,
+    /// What happened, e.g. `command`, `action-done`, `plan`.
+    pub event: String,
+    /// Details as JSON.
+    pub detail: serde_json::Value,
+}
+
+/// The result of a conversion, as the console shows it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Converted {
+    pub backend: String,
+    pub model: String,
+    /// Each call with the recipe section it came from, when known.
+    pub calls: Vec<(String, Option<usize>)>,
+    /// Per attempt, what was wrong with the reply.
+    pub attempts: Vec<Vec<String>>,
+    pub warnings: Vec<String>,
+}
+
+/// The result of planning, as the console shows it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Planned {
+    pub mode: PlanMode,
+    /// The first step these steps replace (0-based).
+    pub from_step: usize,
+    pub steps: Vec<PlanStep>,
+    /// The facts before `steps[0]`.
+    pub initial_state: Vec<String>,
+}
+
+/// Background results and robot events.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Report {
+    Converted(Result<Converted, String>),
+    Planned(Result<Planned, String>),
+    /// The safe-shutdown plan, to run as one step.
+    SafeShutdownPlanned(Result<PlanStep, String>),
+    ActionStarted {
+        step: usize,
+        action: usize,
+    },
+    /// The action completed; `facts` is the world state the robot's confirmation leads to.
+    ActionDone {
+        step: usize,
+        action: usize,
+        facts: Vec<String>,
+    },
+    ActionFailed {
+        step: usize,
+        action: usize,
+        reason: String,
+    },
+    /// The robot confirmed the stop.
+    Stopped,
+    Connection(Connection),
+    /// The running action waits on a food state that has no recogniser.
+    NeedsConfirmation {
+        target: String,
+        reason: String,
+    },
+    /// The recogniser started watching a step.
+    Watching {
+        target: String,
+        encoder: String,
+        probe: Option<String>,
+        threshold: f64,
+    },
+    /// One recognition result.
+    Confidence {
+        t: f64,
+        p: f64,
+        fps: f64,
+    },
+    /// The newest gazing-area crop.
+    Crop(Picture),
+    /// The detector decided the change happened at `t`.
+    ChangeDetected {
+        t: f64,
+    },
+    RecordingOpened(Result<LabellingView, String>),
+    Frame(Picture),
+    /// A label was written (or removed) on disk.
+    LabelWritten(Result<String, String>),
+    Saved(Result<String, String>),
+    Retrained(Result<String, String>),
+    /// A note for the log.
+    Log {
+        error: bool,
+        text: String,
+    },
+}

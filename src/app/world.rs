@@ -1,0 +1,130 @@
+//! The world state as the operator reads it: facts grouped by the object they are
+//! about, the groups ordered by the spot where that object is.
+
+use std::collections::{BTreeMap, BTreeSet};
+
+/// A group of facts about one object (or the robot, or the kitchen itself).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct FactGroup {
+    /// The object, `robot` or `kitchen`.
+    pub subject: String,
+    /// Where the object is, when the facts say so (`stove`, `in frying-pan`, `arm1`).
+    pub place: Option<String>,
+    /// The facts, true now or removed by the last step, in order.
+    pub facts: Vec<String>,
+}
+
+fn words(fact: &str) -> Vec<&str> {
+    fact.trim_start_matches('(')
+        .trim_end_matches(')')
+        .split_whitespace()
+        .collect()
+}
+
+fn subject_of(fact: &str) -> String {
+    let w = words(fact);
+    match w.as_slice() {
+        ["robot-at", ..] | ["arm-free", ..] | ["holding", ..] => "robot".to_string(),
+        ["tap-open"] => "kitchen".to_string(),
+        [_, first, ..] => first.to_string(),
+        _ => "kitchen".to_string(),
+    }
+}
+
+/// Groups facts by subject; `removed` facts are listed in their group too, so a
+/// vanished fact shows where it was. Groups of objects at a spot come first, by spot.
+pub fn group_facts(facts: &BTreeSet<String>, removed: &BTreeSet<String>) -> Vec<FactGroup> {
+    let mut places: BTreeMap<String, String> = BTreeMap::new();
+    for fact in facts {
+        match words(fact).as_slice() {
+            ["at", object, spot] => {
+                places.insert(object.to_string(), spot.to_string());
+            }
+            ["in", object, vessel] => {
+                places.insert(object.to_string(), format!("in {vessel}"));
+            }
+            ["holding", arm, object] => {
+                places.insert(object.to_string(), format!("held by {arm}"));
+            }
+            ["robot-at", spot] => {
+                places.insert("robot".to_string(), spot.to_string());
+            }
+            _ => {}
+        }
+    }
+    let mut groups: BTreeMap<String, Vec<String>> = BTreeMap::new();
+    for fact in facts.iter().chain(removed.iter()) {
+        groups.entry(subject_of(fact)).or_default().push(fact.clone());
+    }
+    let spot_of = |subject: &str| -> String {
+        // Follow `in vessel` to the vessel's spot, so contents sit next to their vessel.
+        let mut place = places.get(subject).cloned().unwrap_or_default();
+        for _ in 0..4 {
+            match place.strip_prefix("in ") {
+                Some(vessel) => place = places.get(vessel).cloned().unwrap_or_default(),
+                None => break,
+            }
+        }
+        place
+    };
+    let mut out: Vec<FactGroup> = groups
+        .into_iter()
+        .map(|(subject, mut facts)| {
+            facts.sort();
+            FactGroup {
+                place: places.get(&subject).cloned(),
+                subject,
+                facts,
+            }
+        })
+        .collect();
+    out.sort_by_key(|g| {
+        let rank = match g.subject.as_str() {
+            "robot" => 0,
+            "kitchen" => 2,
+            _ => 1,
+        };
+        let spot = spot_of(&g.subject);
+        (rank, spot.is_empty(), spot, g.subject.clone())
+    });
+    out
+}
+
+/// The facts true now, in the order the world pane lists them.
+pub fn display_order(facts: &BTreeSet<String>) -> Vec<String> {
+    group_facts(facts, &BTreeSet::new())
+        .into_iter()
+        .flat_map(|g| g.facts)
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn set(facts: &[&str]) -> BTreeSet<String> {
+        facts.iter().map(|s| s.to_string()).collect()
+    }
+
+    #[test]
+    fn facts_group_by_object_and_contents_sit_by_their_vessel() {
+        let facts = set(&[
+            "(robot-at stove)",
+            "(arm-free arm1)",
+            "(at frying-pan stove)",
+            "(in butter frying-pan)",
+            "(at egg-bowl kitchen)",
+            "(stove-on frying-pan)",
+            "(tap-open)",
+        ]);
+        let groups = group_facts(&facts, &set(&["(at butter kitchen)"]));
+        let subjects: Vec<&str> = groups.iter().map(|g| g.subject.as_str()).collect();
+        assert_eq!(subjects, ["robot", "egg-bowl", "butter", "frying-pan", "kitchen"]);
+        let pan = groups.iter().find(|g| g.subject == "frying-pan").unwrap();
+        assert_eq!(pan.facts, ["(at frying-pan stove)", "(stove-on frying-pan)"]);
+        let butter = groups.iter().find(|g| g.subject == "butter").unwrap();
+        assert_eq!(butter.place.as_deref(), Some("in frying-pan"));
+        assert!(butter.facts.contains(&"(at butter kitchen)".to_string()));
+        assert_eq!(display_order(&facts).len(), facts.len());
+    }
+}
