@@ -25,7 +25,7 @@ use serde_json::json;
 use tokio::sync::mpsc::UnboundedReceiver;
 
 use crate::app::command::Command;
-use crate::app::effect::{Message, Report};
+use crate::app::effect::{Effect, Message, Report};
 use crate::app::runtime::{Runtime, Services, channel};
 use crate::app::state::{AppState, ExecMode, Overlay, Screen, StepStatus, WorkStatus};
 use crate::app::update::{App, normalize_fact};
@@ -172,7 +172,11 @@ fn parse_condition(text: &str) -> Result<Condition, String> {
             "step" => ExecMode::Step,
             "auto" => ExecMode::Auto,
             "stopped" => ExecMode::Stopped,
-            other => return Err(format!("unknown mode `{other}` (manual, step, auto, stopped)")),
+            other => {
+                return Err(format!(
+                    "unknown mode `{other}` (manual, step, auto, stopped)"
+                ));
+            }
         })),
         "screen" => Ok(Condition::Screen(match rest {
             "main" => Screen::Main,
@@ -265,10 +269,9 @@ impl Script {
                     parse_duration(rest)
                         .ok_or_else(|| error(format!("`{rest}` is not a duration like 1.5s")))?,
                 ),
-                _ => Instruction::Command(
-                    text.parse::<Command>()
-                        .map_err(|e| error(e.to_string()))?,
-                ),
+                _ => {
+                    Instruction::Command(text.parse::<Command>().map_err(|e| error(e.to_string()))?)
+                }
             };
             lines.push((line, instruction));
         }
@@ -361,8 +364,15 @@ fn check(condition: &Condition, state: &AppState, seen: Seen, mark: Seen) -> Res
             format!("the plan has {} actions", state.plan.total_actions()),
         ),
         Condition::Message(text) => {
-            let found = state.message.as_ref().map(|(_, m)| m.as_str()).unwrap_or("");
-            ok(found.contains(text.as_str()), format!("the message is `{found}`"))
+            let found = state
+                .message
+                .as_ref()
+                .map(|(_, m)| m.as_str())
+                .unwrap_or("");
+            ok(
+                found.contains(text.as_str()),
+                format!("the message is `{found}`"),
+            )
         }
     }
 }
@@ -386,6 +396,12 @@ impl<W: Write> Runner<'_, W> {
         }
         let mut go_on = true;
         for effect in self.app.update(message) {
+            if let Effect::Record(event) = &effect
+                && let Ok(line) = serde_json::to_string(event)
+            {
+                // The journal goes out as it happens; a closed stdout must not stop the run.
+                let _ = writeln!(self.out, "{line}");
+            }
             go_on &= self.effects.run(effect);
         }
         go_on
@@ -425,8 +441,7 @@ pub async fn run_script<W: Write>(
     out: &mut W,
 ) -> Result<AppState, HeadlessError> {
     let (reporter, inbox) = channel();
-    let mut effects = Runtime::new(services, reporter);
-    effects.echo_journal = true;
+    let effects = Runtime::new(services, reporter);
     let mut runner = Runner {
         app,
         effects,

@@ -516,7 +516,10 @@ mod tests {
             let text = example(spec);
             let command: Command = text.parse().unwrap_or_else(|e| panic!("{text}: {e}"));
             assert_eq!(command.name(), spec.name);
-            assert_eq!(command.to_string().parse::<Command>().as_ref(), Ok(&command));
+            assert_eq!(
+                command.to_string().parse::<Command>().as_ref(),
+                Ok(&command)
+            );
             assert!(!command.doc().is_empty(), "{} has no doc", spec.name);
         }
     }

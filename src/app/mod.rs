@@ -10,6 +10,7 @@ pub mod clock;
 pub mod command;
 pub mod effect;
 pub mod runtime;
+pub mod services;
 pub mod state;
 pub mod update;
 pub mod world;

@@ -72,8 +72,6 @@ pub struct Runtime {
     services: Arc<dyn Services>,
     reporter: Reporter,
     latest_frame: Arc<AtomicU64>,
-    /// When set, every journal event is also printed to stdout as a JSON line.
-    pub echo_journal: bool,
 }
 
 impl Runtime {
@@ -83,7 +81,6 @@ impl Runtime {
             services,
             reporter,
             latest_frame: Arc::new(AtomicU64::new(0)),
-            echo_journal: false,
         }
     }
 
@@ -147,7 +144,10 @@ impl Runtime {
                             reporter.report(Report::Frame(picture));
                         }
                         Ok(_) => {}
-                        Err(error) => reporter.report(Report::Log { error: true, text: error }),
+                        Err(error) => reporter.report(Report::Log {
+                            error: true,
+                            text: error,
+                        }),
                     }
                 });
             }
@@ -155,11 +155,6 @@ impl Runtime {
                 self.blocking(move |s| Report::LabelWritten(s.write_label(&state, at, present)));
             }
             Effect::Record(event) => {
-                if self.echo_journal
-                    && let Ok(line) = serde_json::to_string(&event)
-                {
-                    println!("{line}");
-                }
                 if let Err(error) = self.services.journal(&event) {
                     self.reporter.report(Report::Log {
                         error: true,

@@ -302,7 +302,11 @@ impl PlanStep {
     pub fn status(&self) -> StepStatus {
         if self.explanation.is_some() {
             StepStatus::Unplanned
-        } else if self.actions.iter().any(|a| a.status == ActionStatus::Failed) {
+        } else if self
+            .actions
+            .iter()
+            .any(|a| a.status == ActionStatus::Failed)
+        {
             StepStatus::Failed
         } else if self.actions.iter().all(|a| a.status == ActionStatus::Done) {
             StepStatus::Done

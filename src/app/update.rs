@@ -9,23 +9,23 @@ use super::clock::Clock;
 use super::command::{Command, Pane};
 use super::effect::{Converted, Effect, Event, Message, PlanRequest, Planned, Report};
 use super::state::{
-    ActionStatus, AppState, Attempt, ExecMode, LabellingView, Level, LineInput, LogEntry,
-    Overlay, PlanStep, PromptPurpose, Question, Screen, SequenceStep, TextEdit, TimelineLabel,
-    WorkStatus,
+    ActionStatus, AppState, Attempt, ExecMode, LabellingView, Level, LineInput, LogEntry, Overlay,
+    PlanStep, PromptPurpose, Question, Screen, SequenceStep, TextEdit, TimelineLabel, WorkStatus,
 };
 
-/// Checks one cooking-function call as the operator types it (live validation).
+/// Checks the function sequence as the operator edits it (live validation).
 pub trait CallChecker: Send + Sync {
-    /// The call in canonical form, or what is wrong with it.
-    fn check(&self, call: &str) -> Result<String, String>;
+    /// For each call, in order: its canonical form, or what is wrong with it. Calls are
+    /// checked in context, so a mixture made by an earlier call is known to later ones.
+    fn check(&self, calls: &[String]) -> Vec<Result<String, String>>;
 }
 
-/// Checks only the shape `name(arg, ...)`; used until a scene-aware checker is given.
+/// Checks only the shape `name(arg, ...)`; used when no scene is known.
 #[derive(Debug, Default)]
 pub struct ShapeChecker;
 
-impl CallChecker for ShapeChecker {
-    fn check(&self, call: &str) -> Result<String, String> {
+impl ShapeChecker {
+    fn check_one(call: &str) -> Result<String, String> {
         let call = call.trim();
         let open = call
             .find('(')
@@ -42,6 +42,12 @@ impl CallChecker for ShapeChecker {
             return Err(format!("`{call}` has an empty argument"));
         }
         Ok(format!("{name}({})", args.join(", ")))
+    }
+}
+
+impl CallChecker for ShapeChecker {
+    fn check(&self, calls: &[String]) -> Vec<Result<String, String>> {
+        calls.iter().map(|c| ShapeChecker::check_one(c)).collect()
     }
 }
 
@@ -338,7 +344,9 @@ impl App {
                 self.command(Command::ReplanFromState, out);
             }
             (Question::ConfirmState { target, .. }, false) => {
-                self.say(format!("still waiting for `{target}`; confirm-change when it is"));
+                self.say(format!(
+                    "still waiting for `{target}`; confirm-change when it is"
+                ));
             }
             (_, false) => {}
         }
@@ -449,22 +457,31 @@ impl App {
         }
     }
 
-    fn checked(&self, call: &str) -> SequenceStep {
-        match self.checker.check(call) {
-            Ok(canonical) => SequenceStep {
-                call: canonical,
-                section: None,
-                problem: None,
-            },
-            Err(problem) => SequenceStep {
-                call: call.trim().to_string(),
-                section: None,
-                problem: Some(problem),
-            },
+    fn unchecked(call: &str, section: Option<usize>) -> SequenceStep {
+        SequenceStep {
+            call: call.trim().to_string(),
+            section,
+            problem: None,
+        }
+    }
+
+    /// Runs live validation over the whole sequence.
+    fn revalidate(&mut self) {
+        let calls: Vec<String> = self.state.sequence.iter().map(|s| s.call.clone()).collect();
+        let results = self.checker.check(&calls);
+        for (step, result) in self.state.sequence.iter_mut().zip(results) {
+            match result {
+                Ok(canonical) => {
+                    step.call = canonical;
+                    step.problem = None;
+                }
+                Err(problem) => step.problem = Some(problem),
+            }
         }
     }
 
     fn sequence_edited(&mut self) {
+        self.revalidate();
         self.state.session.unsaved = true;
         self.mark_plan_stale();
     }
@@ -482,18 +499,18 @@ impl App {
                 };
             }
             Some(text) => {
-                let section = current.section;
-                let mut step = self.checked(&text);
-                step.section = section;
                 let i = self.state.selected_step;
-                self.report_problem(i, &step);
-                self.state.sequence[i] = step;
+                self.state.sequence[i] = App::unchecked(&text, current.section);
                 self.sequence_edited();
+                self.report_problem(i);
             }
         }
     }
 
-    fn report_problem(&mut self, index: usize, step: &SequenceStep) {
+    fn report_problem(&mut self, index: usize) {
+        let Some(step) = self.state.sequence.get(index).cloned() else {
+            return;
+        };
         match &step.problem {
             Some(problem) => self.warn(format!("step {}: {problem}", index + 1)),
             None => self.say(format!("step {}: {}", index + 1, step.call)),
@@ -509,16 +526,15 @@ impl App {
                 };
             }
             Some(text) => {
-                let step = self.checked(&text);
                 let at = if self.state.sequence.is_empty() {
                     0
                 } else {
                     (self.state.selected_step + 1).min(self.state.sequence.len())
                 };
-                self.report_problem(at, &step);
-                self.state.sequence.insert(at, step);
+                self.state.sequence.insert(at, App::unchecked(&text, None));
                 self.state.selected_step = at;
                 self.sequence_edited();
+                self.report_problem(at);
             }
         }
     }
@@ -688,7 +704,11 @@ impl App {
                 step == finished_step
             }
             (ExecMode::Auto, Some(at)) => {
-                let waits = self.state.plan.action(at).is_some_and(|a| waits_on_food(&a.text));
+                let waits = self
+                    .state
+                    .plan
+                    .action(at)
+                    .is_some_and(|a| waits_on_food(&a.text));
                 if waits {
                     self.state.exec = ExecMode::Manual;
                     self.say("auto paused before a step that waits on the food: approve it");
@@ -783,11 +803,14 @@ impl App {
             Report::SafeShutdownPlanned(Ok(step)) => {
                 let n = step.actions.len();
                 let plan = &mut self.state.plan;
-                plan.steps.retain(|s| s.status() == super::state::StepStatus::Done);
+                plan.steps
+                    .retain(|s| s.status() == super::state::StepStatus::Done);
                 plan.steps.push(step);
                 plan.stale = false;
                 self.state.selected_step = plan.steps.len() - 1;
-                self.say(format!("safe shutdown: {n} actions; approve-step runs them"));
+                self.say(format!(
+                    "safe shutdown: {n} actions; approve-step runs them"
+                ));
                 self.record(out, "safe-shutdown-planned", json!({"actions": n}));
             }
             Report::SafeShutdownPlanned(Err(error)) => {
@@ -844,8 +867,7 @@ impl App {
                 );
                 self.log(Level::Error, format!("action failed: {reason}"));
                 if !matches!(self.state.overlay, Overlay::Confirm(_)) {
-                    self.state.overlay =
-                        Overlay::Confirm(Question::ReplanAfterFailure { reason });
+                    self.state.overlay = Overlay::Confirm(Question::ReplanAfterFailure { reason });
                 }
             }
             Report::Stopped => {
@@ -942,12 +964,9 @@ impl App {
         self.state.sequence = converted
             .calls
             .into_iter()
-            .map(|(call, section)| {
-                let mut step = self.checked(&call);
-                step.section = section;
-                step
-            })
+            .map(|(call, section)| App::unchecked(&call, section))
             .collect();
+        self.revalidate();
         self.state.selected_step = 0;
         self.state.session.unsaved = true;
         self.mark_plan_stale();
@@ -987,7 +1006,10 @@ impl App {
             .count();
         match failed {
             Some(i) => {
-                let why = self.state.plan.steps[i].explanation.clone().unwrap_or_default();
+                let why = self.state.plan.steps[i]
+                    .explanation
+                    .clone()
+                    .unwrap_or_default();
                 self.state.selected_step = i;
                 self.log(Level::Error, format!("step {} has no plan: {why}", i + 1));
             }
@@ -1041,10 +1063,8 @@ impl App {
                 };
                 return;
             }
-            Command::NextLabelState => {
-                if !view.states.is_empty() {
-                    view.current_state = (view.current_state + 1) % view.states.len();
-                }
+            Command::NextLabelState if !view.states.is_empty() => {
+                view.current_state = (view.current_state + 1) % view.states.len();
             }
             Command::ToggleLabel => {
                 let Some(state) = view.state().map(str::to_string) else {
@@ -1131,7 +1151,12 @@ pub fn normalize_fact(text: &str) -> Result<String, String> {
 }
 
 /// The labelling view a fresh recording opens with.
-pub fn new_labelling_view(recording: &str, duration: f64, fps: f64, states: Vec<String>) -> LabellingView {
+pub fn new_labelling_view(
+    recording: &str,
+    duration: f64,
+    fps: f64,
+    states: Vec<String>,
+) -> LabellingView {
     LabellingView {
         recording: recording.to_string(),
         duration,

@@ -54,7 +54,10 @@ pub fn group_facts(facts: &BTreeSet<String>, removed: &BTreeSet<String>) -> Vec<
     }
     let mut groups: BTreeMap<String, Vec<String>> = BTreeMap::new();
     for fact in facts.iter().chain(removed.iter()) {
-        groups.entry(subject_of(fact)).or_default().push(fact.clone());
+        groups
+            .entry(subject_of(fact))
+            .or_default()
+            .push(fact.clone());
     }
     let spot_of = |subject: &str| -> String {
         // Follow `in vessel` to the vessel's spot, so contents sit next to their vessel.
@@ -119,9 +122,15 @@ mod tests {
         ]);
         let groups = group_facts(&facts, &set(&["(at butter kitchen)"]));
         let subjects: Vec<&str> = groups.iter().map(|g| g.subject.as_str()).collect();
-        assert_eq!(subjects, ["robot", "egg-bowl", "butter", "frying-pan", "kitchen"]);
+        assert_eq!(
+            subjects,
+            ["robot", "egg-bowl", "butter", "frying-pan", "kitchen"]
+        );
         let pan = groups.iter().find(|g| g.subject == "frying-pan").unwrap();
-        assert_eq!(pan.facts, ["(at frying-pan stove)", "(stove-on frying-pan)"]);
+        assert_eq!(
+            pan.facts,
+            ["(at frying-pan stove)", "(stove-on frying-pan)"]
+        );
         let butter = groups.iter().find(|g| g.subject == "butter").unwrap();
         assert_eq!(butter.place.as_deref(), Some("in frying-pan"));
         assert!(butter.facts.contains(&"(at butter kitchen)".to_string()));

@@ -1,13 +1,121 @@
-//! `souschef run` (and `souschef` with no subcommand): the console or the headless runner.
+//! `souschef run` (and `souschef` with no subcommand): the console on a session, or a
+//! headless script against the same application core.
 
+use std::io::IsTerminal;
+use std::path::PathBuf;
 use std::process::ExitCode;
+use std::sync::Arc;
+
+use anyhow::Context;
+use souschef::app::services::{
+    KitchenServices, SessionSetup, bundled_session_dir, data_root, initial_state,
+};
+use souschef::app::{App, SystemClock};
+use souschef::headless::{Script, run_blocking};
+use souschef::tui::keymap::{Keymap, user_keymap_path};
+use souschef::tui::terminal::run_console;
+use souschef::tui::{Theme, Ui};
 
 #[derive(clap::Args, Default)]
 pub struct RunArgs {
-    #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
-    rest: Vec<String>,
+    /// The session directory (default: the bundled example session).
+    #[arg(long)]
+    session: Option<PathBuf>,
+    /// Run a script of commands instead of the console.
+    #[arg(long, requires = "script")]
+    headless: bool,
+    /// The script for --headless: one command, `wait`, `expect` or `pause` per line.
+    #[arg(long, requires = "headless")]
+    script: Option<PathBuf>,
+    /// The bundled key bindings to start from: default or vim.
+    #[arg(long)]
+    keymap: Option<String>,
+    /// The scene the session starts in: person-set or all-in-kitchen.
+    #[arg(long)]
+    scene: Option<String>,
+    /// Use no colours (as a non-empty NO_COLOR does).
+    #[arg(long)]
+    no_color: bool,
 }
 
-pub fn run(_args: RunArgs) -> anyhow::Result<ExitCode> {
-    super::not_built("run")
+pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
+    let dir = match &args.session {
+        Some(dir) => dir.clone(),
+        None => bundled_session_dir(&data_root())
+            .context("cannot prepare the bundled example session")?,
+    };
+    let scene = args.scene.as_deref().unwrap_or("person-set");
+    let setup = match SessionSetup::open(&dir, scene) {
+        Ok(setup) => setup,
+        Err(err) => {
+            eprintln!("error: {err}");
+            return Ok(ExitCode::from(super::EXIT_BAD_INPUT));
+        }
+    };
+    let state = initial_state(&setup);
+    let app = App::new(state, Arc::new(SystemClock::new()), setup.checker());
+    let services = Arc::new(KitchenServices::new(setup));
+
+    if args.headless {
+        let Some(path) = &args.script else {
+            eprintln!("error: --headless needs --script FILE");
+            return Ok(ExitCode::from(super::EXIT_BAD_INPUT));
+        };
+        let text = match std::fs::read_to_string(path) {
+            Ok(text) => text,
+            Err(err) => {
+                eprintln!("error: cannot read {}: {err}", path.display());
+                return Ok(ExitCode::from(super::EXIT_BAD_INPUT));
+            }
+        };
+        let script = match Script::parse(&path.display().to_string(), &text) {
+            Ok(script) => script,
+            Err(err) => {
+                eprintln!("error: {err}");
+                return Ok(ExitCode::from(super::EXIT_BAD_INPUT));
+            }
+        };
+        return Ok(match run_blocking(app, services, &script) {
+            Ok(_) => ExitCode::SUCCESS,
+            Err(err) => {
+                eprintln!("error: {err}");
+                ExitCode::from(if err.is_bad_input() {
+                    super::EXIT_BAD_INPUT
+                } else {
+                    1
+                })
+            }
+        });
+    }
+
+    if !std::io::stdout().is_terminal() || !std::io::stdin().is_terminal() {
+        eprintln!("error: the console needs a terminal; use --headless --script FILE");
+        return Ok(ExitCode::from(super::EXIT_BAD_INPUT));
+    }
+    let base = args.keymap.as_deref().unwrap_or("default");
+    let keymap = match Keymap::load(base, user_keymap_path().as_deref()) {
+        Ok(keymap) => keymap,
+        Err(err) => {
+            eprintln!("error: the keymap is not valid:\n{err}");
+            return Ok(ExitCode::from(super::EXIT_BAD_INPUT));
+        }
+    };
+    let theme = if args.no_color {
+        Theme::mono()
+    } else {
+        Theme::from_env()
+    };
+    let pictures_env = std::env::var("SOUSCHEF_PICTURES").unwrap_or_default();
+    let query_pictures = pictures_env != "halfblocks";
+    let stats = run_console(app, services, Ui::new(keymap, theme), query_pictures)
+        .context("the console failed")?;
+    if std::env::var_os("SOUSCHEF_STATS").is_some()
+        && let Some((mean, max)) = stats.summary()
+    {
+        eprintln!(
+            "key press to screen: mean {mean:.2} ms, worst {max:.2} ms over {} keys",
+            stats.samples.len()
+        );
+    }
+    Ok(ExitCode::SUCCESS)
 }

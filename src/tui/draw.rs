@@ -17,8 +17,7 @@ use super::picture::Pictures;
 use super::theme::Theme;
 use crate::app::command::{Command, Pane, complete};
 use crate::app::state::{
-    ActionStatus, AppState, ExecMode, LabellingView, Level, Overlay, Screen, StepStatus,
-    WorkStatus,
+    ActionStatus, AppState, ExecMode, LabellingView, Level, Overlay, Screen, StepStatus, WorkStatus,
 };
 use crate::app::world::group_facts;
 
@@ -81,6 +80,7 @@ fn pane_block<'a>(state: &AppState, ui: &Ui, pane: Pane, title: Line<'a>) -> Blo
 fn title<'a>(ui: &Ui, name: &'a str, extra: Vec<Span<'a>>) -> Line<'a> {
     let mut spans = vec![Span::styled(format!(" {name} "), ui.theme.title)];
     for span in extra {
+        spans.push(Span::styled("· ", ui.theme.dim));
         spans.push(span);
         spans.push(Span::raw(" "));
     }
@@ -171,7 +171,12 @@ fn draw_conversion(frame: &mut Frame, state: &AppState, ui: &Ui, area: Rect) {
         extra.push(Span::styled(model, t.dim));
     }
     extra.extend(work_status_span(ui, &c.status));
-    let block = pane_block(state, ui, Pane::Conversion, title(ui, Pane::Conversion.title(), extra));
+    let block = pane_block(
+        state,
+        ui,
+        Pane::Conversion,
+        title(ui, Pane::Conversion.title(), extra),
+    );
     let mut items: Vec<ListItem> = Vec::new();
     let mut selected_row = None;
     if state.sequence.is_empty() {
@@ -194,7 +199,11 @@ fn draw_conversion(frame: &mut Frame, state: &AppState, ui: &Ui, area: Rect) {
             Span::styled(format!("{mark}{:>2} ", i + 1), t.dim),
             Span::styled(
                 step.call.clone(),
-                if step.problem.is_some() { t.error } else { t.text },
+                if step.problem.is_some() {
+                    t.error
+                } else {
+                    t.text
+                },
             ),
         ];
         if let Some(section) = step.section {
@@ -226,13 +235,17 @@ fn draw_conversion(frame: &mut Frame, state: &AppState, ui: &Ui, area: Rect) {
         }
     }
     for warning in &c.warnings {
-        items.push(ListItem::new(Line::styled(format!("warning: {warning}"), t.warn)));
+        items.push(ListItem::new(Line::styled(
+            format!("warning: {warning}"),
+            t.warn,
+        )));
     }
     let mut list_state = ListState::default().with_selected(selected_row);
     let focused = state.focus == Pane::Conversion;
-    let list = List::new(items)
-        .block(block)
-        .highlight_style(if focused { t.selected } else { t.title });
+    let list =
+        List::new(items)
+            .block(block)
+            .highlight_style(if focused { t.selected } else { t.title });
     frame.render_stateful_widget(list, area, &mut list_state);
 }
 
@@ -335,9 +348,11 @@ fn draw_plan(frame: &mut Frame, state: &AppState, ui: &Ui, area: Rect) {
     }
     let focused = state.focus == Pane::Plan;
     let mut list_state = ListState::default().with_selected(selected_row);
-    let list = List::new(items)
-        .block(block)
-        .highlight_style(if focused { t.selected } else { Style::default() });
+    let list = List::new(items).block(block).highlight_style(if focused {
+        t.selected
+    } else {
+        Style::default()
+    });
     frame.render_stateful_widget(list, area, &mut list_state);
 }
 
@@ -356,7 +371,12 @@ fn draw_world(frame: &mut Frame, state: &AppState, ui: &Ui, area: Rect) {
     if world.edited {
         extra.push(Span::styled("edited", t.warn));
     }
-    let block = pane_block(state, ui, Pane::World, title(ui, Pane::World.title(), extra));
+    let block = pane_block(
+        state,
+        ui,
+        Pane::World,
+        title(ui, Pane::World.title(), extra),
+    );
     let mut items: Vec<ListItem> = Vec::new();
     let mut selected_row = None;
     let mut fact_index = 0;
@@ -390,7 +410,10 @@ fn draw_world(frame: &mut Frame, state: &AppState, ui: &Ui, area: Rect) {
                     (" ", t.text)
                 }
             };
-            items.push(ListItem::new(Line::styled(format!(" {mark} {fact}"), style)));
+            items.push(ListItem::new(Line::styled(
+                format!(" {mark} {fact}"),
+                style,
+            )));
         }
     }
     let focused = state.focus == Pane::World;
@@ -406,7 +429,12 @@ fn draw_recognition(frame: &mut Frame, state: &AppState, ui: &mut Ui, area: Rect
     if r.fps > 0.0 {
         extra.push(Span::styled(format!("{:.1} fps", r.fps), t.dim));
     }
-    let block = pane_block(state, ui, Pane::Recognition, title(ui, Pane::Recognition.title(), extra));
+    let block = pane_block(
+        state,
+        ui,
+        Pane::Recognition,
+        title(ui, Pane::Recognition.title(), extra),
+    );
     let inner = block.inner(area);
     frame.render_widget(block, area);
     let Some(target) = &r.target else {
@@ -436,7 +464,10 @@ fn draw_recognition(frame: &mut Frame, state: &AppState, ui: &mut Ui, area: Rect
         header.push(Span::styled(format!("  p={p:.2}"), t.confidence));
     }
     if let Some(change) = r.change_at {
-        header.push(Span::styled(format!("  changed at {change:.1} s"), t.change));
+        header.push(Span::styled(
+            format!("  changed at {change:.1} s"),
+            t.change,
+        ));
     }
     let [head, body] = Layout::vertical([Constraint::Length(1), Constraint::Fill(1)]).areas(inner);
     frame.render_widget(Paragraph::new(Line::from(header)), head);
@@ -514,7 +545,7 @@ fn draw_confidence_chart(
                 .labels(["0", "1"])
                 .style(t.dim),
         )
-        .hidden_legend_constraints((Constraint::Ratio(1, 1), Constraint::Ratio(1, 1)));
+        .legend_position(None);
     frame.render_widget(chart, area);
 }
 
@@ -545,9 +576,12 @@ fn draw_message_line(frame: &mut Frame, state: &AppState, ui: &Ui, area: Rect) {
     let t = &ui.theme;
     let line = match &state.overlay {
         Overlay::Palette(input) => input_line(":", &input.text, input.cursor, t),
-        Overlay::Prompt { purpose, input } => {
-            input_line(&format!("{}: ", purpose.label()), &input.text, input.cursor, t)
-        }
+        Overlay::Prompt { purpose, input } => input_line(
+            &format!("{}: ", purpose.label()),
+            &input.text,
+            input.cursor,
+            t,
+        ),
         _ => match &state.message {
             Some((level, text)) => Line::styled(
                 text.clone(),
@@ -573,7 +607,9 @@ fn input_line<'a>(prompt: &str, text: &str, cursor: usize, t: &Theme) -> Line<'a
         )
     };
     let mut after_chars = after.chars();
-    let at = after_chars.next().map_or(" ".to_string(), |c| c.to_string());
+    let at = after_chars
+        .next()
+        .map_or(" ".to_string(), |c| c.to_string());
     Line::from(vec![
         Span::styled(prompt.to_string(), t.key),
         Span::raw(before),
@@ -680,7 +716,11 @@ fn draw_help(frame: &mut Frame, state: &AppState, ui: &Ui, area: Rect) {
             ])
         })
         .collect();
-    let rect = popup(area.inner(ratatui::layout::Margin::new(1, 1)), 110, lines.len() as u16 + 2);
+    let rect = popup(
+        area.inner(ratatui::layout::Margin::new(1, 1)),
+        110,
+        lines.len() as u16 + 2,
+    );
     frame.render_widget(Clear, rect);
     let files = ui.keymap.files.join(" + ");
     let block = Block::default()
@@ -784,8 +824,18 @@ fn draw_labelling(frame: &mut Frame, state: &AppState, ui: &mut Ui, area: Rect) 
     draw_status(frame, state, ui, status);
 }
 
-fn draw_timeline_screen(frame: &mut Frame, view: &LabellingView, ui: &mut Ui, t: &Theme, body: Rect) {
-    let playing = if view.playing { "▶ playing" } else { "❚❚ paused" };
+fn draw_timeline_screen(
+    frame: &mut Frame,
+    view: &LabellingView,
+    ui: &mut Ui,
+    t: &Theme,
+    body: Rect,
+) {
+    let playing = if view.playing {
+        "▶ playing"
+    } else {
+        "❚❚ paused"
+    };
     let state_name = view.state().unwrap_or("(no state)");
     let header = Line::from(vec![
         Span::styled(format!(" {} ", view.recording), t.title),
@@ -818,7 +868,10 @@ fn draw_timeline_screen(frame: &mut Frame, view: &LabellingView, ui: &mut Ui, t:
                 frame.render_widget(Paragraph::new("(frame unreadable)"), picture);
             }
         }
-        None => frame.render_widget(Paragraph::new(Line::styled("loading frame…", t.dim)), picture),
+        None => frame.render_widget(
+            Paragraph::new(Line::styled("loading frame…", t.dim)),
+            picture,
+        ),
     }
     let duration = view.duration.max(1e-3);
     let cursor = [(view.cursor, 0.0), (view.cursor, 1.0)];
@@ -861,15 +914,23 @@ fn draw_timeline_screen(frame: &mut Frame, view: &LabellingView, ui: &mut Ui, t:
                 .labels(["0s".to_string(), format!("{duration:.0}s")])
                 .style(t.dim),
         )
-        .y_axis(Axis::default().bounds([0.0, 1.0]).labels(["0", "1"]).style(t.dim))
-        .hidden_legend_constraints((Constraint::Ratio(1, 1), Constraint::Ratio(1, 1)));
+        .y_axis(
+            Axis::default()
+                .bounds([0.0, 1.0])
+                .labels(["0", "1"])
+                .style(t.dim),
+        )
+        .legend_position(None);
     frame.render_widget(chart, timeline);
     let mut spans = vec![Span::styled("labels: ", t.dim)];
     if view.labels.is_empty() {
         spans.push(Span::styled("none", t.dim));
     }
     for label in &view.labels {
-        spans.push(Span::styled(format!("{} @ {:.2} s  ", label.state, label.at), t.change));
+        spans.push(Span::styled(
+            format!("{} @ {:.2} s  ", label.state, label.at),
+            t.change,
+        ));
     }
     frame.render_widget(Paragraph::new(Line::from(spans)), labels);
 }

@@ -273,7 +273,10 @@ impl Keymap {
                 continue;
             };
             let DeValue::Table(table) = value.get_ref() else {
-                problems.push(problem(offset, format!("`{}` must be a table", section.name())));
+                problems.push(problem(
+                    offset,
+                    format!("`{}` must be a table", section.name()),
+                ));
                 continue;
             };
             let mut seen: BTreeMap<Key, (String, usize)> = BTreeMap::new();
@@ -372,7 +375,10 @@ impl Keymap {
     }
 
     fn global(&self) -> impl Iterator<Item = &Binding> {
-        self.sections.get(&Section::Global).into_iter().flat_map(|m| m.values())
+        self.sections
+            .get(&Section::Global)
+            .into_iter()
+            .flat_map(|m| m.values())
     }
 
     /// The command bound to `key` on `screen` (the screen's section wins over global).
@@ -449,10 +455,13 @@ impl Keymap {
 /// The `base` a user file asks for, if any.
 fn user_base(text: &str) -> Option<String> {
     let document = DeTable::parse(text).ok()?;
-    document.get_ref().iter().find_map(|(k, v)| match v.get_ref() {
-        DeValue::String(s) if k.get_ref() == "base" => Some(s.to_string()),
-        _ => None,
-    })
+    document
+        .get_ref()
+        .iter()
+        .find_map(|(k, v)| match v.get_ref() {
+            DeValue::String(s) if k.get_ref() == "base" => Some(s.to_string()),
+            _ => None,
+        })
 }
 
 /// One line of the help overlay.
@@ -536,15 +545,21 @@ mod tests {
             "[global]\n\"space\" = \"no-op\"\n\"ctrl-space\" = \"no-op\"\n",
         );
         let found = problems(&[bundled_layers("default").unwrap().remove(0), unbind]);
-        assert!(found.iter().any(|p| p.contains("could not be stopped")), "{found:?}");
+        assert!(
+            found.iter().any(|p| p.contains("could not be stopped")),
+            "{found:?}"
+        );
     }
 
     #[test]
     fn no_op_unbinds_and_user_keys_override() {
         let user = Layer::new("u.toml", "[main]\n\"a\" = \"no-op\"\n\"x\" = \"approve\"\n");
-        let keymap = Keymap::from_layers(&[bundled_layers("default").unwrap().remove(0), user])
-            .unwrap();
-        assert_eq!(keymap.command(Screen::Main, &Key::parse("a").unwrap()), None);
+        let keymap =
+            Keymap::from_layers(&[bundled_layers("default").unwrap().remove(0), user]).unwrap();
+        assert_eq!(
+            keymap.command(Screen::Main, &Key::parse("a").unwrap()),
+            None
+        );
         assert_eq!(
             keymap.command(Screen::Main, &Key::parse("x").unwrap()),
             Some(&Command::Approve)

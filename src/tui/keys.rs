@@ -202,24 +202,42 @@ mod tests {
     #[test]
     fn written_and_reported_keys_agree() {
         let cases = [
-            ("ctrl-c", KeyEvent::new(KeyCode::Char('c'), KeyModifiers::CONTROL)),
+            (
+                "ctrl-c",
+                KeyEvent::new(KeyCode::Char('c'), KeyModifiers::CONTROL),
+            ),
             ("G", KeyEvent::new(KeyCode::Char('G'), KeyModifiers::SHIFT)),
-            ("shift-g", KeyEvent::new(KeyCode::Char('G'), KeyModifiers::SHIFT)),
-            ("shift-tab", KeyEvent::new(KeyCode::BackTab, KeyModifiers::SHIFT)),
+            (
+                "shift-g",
+                KeyEvent::new(KeyCode::Char('G'), KeyModifiers::SHIFT),
+            ),
+            (
+                "shift-tab",
+                KeyEvent::new(KeyCode::BackTab, KeyModifiers::SHIFT),
+            ),
             ("?", KeyEvent::new(KeyCode::Char('?'), KeyModifiers::SHIFT)),
-            ("space", KeyEvent::new(KeyCode::Char(' '), KeyModifiers::NONE)),
+            (
+                "space",
+                KeyEvent::new(KeyCode::Char(' '), KeyModifiers::NONE),
+            ),
             ("F5", KeyEvent::new(KeyCode::F(5), KeyModifiers::NONE)),
             ("shift-up", KeyEvent::new(KeyCode::Up, KeyModifiers::SHIFT)),
             ("-", KeyEvent::new(KeyCode::Char('-'), KeyModifiers::NONE)),
         ];
         for (text, event) in cases {
-            assert_eq!(Key::parse(text), Ok(Key::from_event(&event).unwrap()), "{text}");
+            assert_eq!(
+                Key::parse(text),
+                Ok(Key::from_event(&event).unwrap()),
+                "{text}"
+            );
         }
     }
 
     #[test]
     fn keys_print_in_the_form_they_are_read() {
-        for text in ["ctrl-c", "G", "backtab", "space", "f5", "shift-up", "pagedown"] {
+        for text in [
+            "ctrl-c", "G", "backtab", "space", "f5", "shift-up", "pagedown",
+        ] {
             let key = Key::parse(text).unwrap();
             assert_eq!(Key::parse(&key.to_string()), Ok(key));
         }

@@ -9,6 +9,7 @@ pub mod keymap;
 pub mod keys;
 pub mod layout;
 pub mod picture;
+pub mod sample;
 pub mod terminal;
 
 pub mod theme;

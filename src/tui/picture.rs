@@ -3,14 +3,26 @@
 
 use std::collections::HashMap;
 
+use image::imageops::FilterType;
 use image::{DynamicImage, RgbImage};
 use ratatui::Frame;
 use ratatui::layout::{Rect, Size};
 use ratatui_image::picker::Picker;
 use ratatui_image::protocol::Protocol;
-use ratatui_image::{Image, Resize};
+use ratatui_image::{FontSize, Image, Resize};
 
 use crate::app::state::Picture;
+
+/// Scales a picture up or down to the largest size that fits `cells` at `font` pixels per
+/// cell, keeping its aspect ratio (the protocol itself only ever shrinks pictures).
+fn scale_to_fill(image: DynamicImage, font: FontSize, cells: Size) -> DynamicImage {
+    let width = u32::from(cells.width) * u32::from(font.width.max(1));
+    let height = u32::from(cells.height) * u32::from(font.height.max(1));
+    if width == 0 || height == 0 || image.width() == 0 || image.height() == 0 {
+        return image;
+    }
+    image.resize(width, height, FilterType::Triangle)
+}
 
 /// The picker (terminal protocol) and the encoded pictures of the last frames.
 pub struct Pictures {
@@ -49,10 +61,8 @@ impl Pictures {
                 return false;
             };
             let size = Size::new(area.width, area.height);
-            let Ok(protocol) =
-                self.picker
-                    .new_protocol(DynamicImage::ImageRgb8(rgb), size, Resize::Fit(None))
-            else {
+            let image = scale_to_fill(DynamicImage::ImageRgb8(rgb), self.picker.font_size(), size);
+            let Ok(protocol) = self.picker.new_protocol(image, size, Resize::Fit(None)) else {
                 return false;
             };
             // Keep only the newest few encodings: pictures change at the camera's rate.

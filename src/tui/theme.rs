@@ -58,7 +58,10 @@ impl Theme {
             confidence: base.fg(Color::LightGreen),
             threshold: base.fg(Color::Yellow),
             change: base.fg(Color::Magenta),
-            stop: base.bg(Color::Red).fg(Color::White).add_modifier(Modifier::BOLD),
+            stop: base
+                .bg(Color::Red)
+                .fg(Color::White)
+                .add_modifier(Modifier::BOLD),
         }
     }
 
@@ -110,11 +113,33 @@ mod tests {
     fn mono_theme_sets_no_colour_anywhere() {
         let t = Theme::mono();
         let all = [
-            t.text, t.dim, t.title, t.border, t.border_focused, t.selected, t.filled_in,
-            t.function_action, t.current, t.done, t.running, t.failed, t.added, t.removed,
-            t.warn, t.error, t.status_bar, t.key, t.confidence, t.threshold, t.change, t.stop,
+            t.text,
+            t.dim,
+            t.title,
+            t.border,
+            t.border_focused,
+            t.selected,
+            t.filled_in,
+            t.function_action,
+            t.current,
+            t.done,
+            t.running,
+            t.failed,
+            t.added,
+            t.removed,
+            t.warn,
+            t.error,
+            t.status_bar,
+            t.key,
+            t.confidence,
+            t.threshold,
+            t.change,
+            t.stop,
         ];
         assert!(all.iter().all(|s| s.fg.is_none() && s.bg.is_none()));
-        assert_ne!(t.filled_in, t.function_action, "filled-in actions must stand out");
+        assert_ne!(
+            t.filled_in, t.function_action,
+            "filled-in actions must stand out"
+        );
     }
 }

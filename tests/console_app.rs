@@ -1,0 +1,401 @@
+//! The application core driven by messages, as the console and the scripts drive it:
+//! approval, stop, quit, editing with live validation, the palette and labelling.
+
+use std::sync::Arc;
+
+use souschef::app::command::Pane;
+use souschef::app::effect::{Converted, Effect, Message, Planned, Report};
+use souschef::app::state::{
+    ActionStatus, AppState, ExecMode, LineInput, Overlay, PromptPurpose, Question, RecipeView,
+    Screen, StepStatus, TextEdit, WorkStatus,
+};
+use souschef::app::update::{App, ShapeChecker, new_labelling_view, waiting_step};
+use souschef::app::{ManualClock, PlanMode};
+
+fn app() -> (App, ManualClock) {
+    let clock = ManualClock::new();
+    let state = AppState {
+        recipe: RecipeView::from_text("r", "Melt the butter.\nFry the egg.\n"),
+        ..AppState::default()
+    };
+    (
+        App::new(state, Arc::new(clock.clone()), Arc::new(ShapeChecker)),
+        clock,
+    )
+}
+
+fn run(app: &mut App, command: &str) -> Vec<Effect> {
+    app.update(Message::Command(command.parse().unwrap()))
+}
+
+fn without_records(effects: Vec<Effect>) -> Vec<Effect> {
+    effects
+        .into_iter()
+        .filter(|e| !matches!(e, Effect::Record(_)))
+        .collect()
+}
+
+fn planned_app() -> App {
+    let (mut app, _) = app();
+    run(&mut app, "convert");
+    app.update(Message::Report(Report::Converted(Ok(Converted {
+        backend: "offline".into(),
+        model: String::new(),
+        calls: vec![
+            ("pour(butter, frying-pan)".into(), Some(1)),
+            ("heat(butter, melted-butter)".into(), Some(1)),
+        ],
+        attempts: vec![vec![]],
+        warnings: vec![],
+    }))));
+    let effects = without_records(run(&mut app, "plan"));
+    assert!(matches!(&effects[..], [Effect::Plan(r)] if r.from_step == 0 && r.calls.len() == 2));
+    app.update(Message::Report(Report::Planned(Ok(Planned {
+        mode: PlanMode::Stepwise,
+        from_step: 0,
+        steps: vec![
+            waiting_step(
+                "pour(butter, frying-pan)",
+                &[
+                    ("(hold butter arm1 stove)", true),
+                    ("(pour butter frying-pan arm1 stove)", false),
+                ],
+                &["(in butter frying-pan)"],
+            ),
+            waiting_step(
+                "heat(butter, melted-butter)",
+                &[
+                    ("(turn-on-stove frying-pan arm1)", true),
+                    ("(heat butter frying-pan melted-butter)", false),
+                ],
+                &["(heated butter melted-butter)"],
+            ),
+        ],
+        initial_state: vec!["(robot-at stove)".into(), "(at butter stove)".into()],
+    }))));
+    app
+}
+
+fn done(app: &mut App, step: usize, action: usize, facts: &[&str]) -> Vec<Effect> {
+    without_records(app.update(Message::Report(Report::ActionDone {
+        step,
+        action,
+        facts: facts.iter().map(|s| s.to_string()).collect(),
+    })))
+}
+
+#[test]
+fn approve_sends_one_action_at_a_time_and_marks_it_running() {
+    let mut app = planned_app();
+    assert_eq!(app.state().plan.status, WorkStatus::Done);
+    assert!(app.state().world.facts.contains("(robot-at stove)"));
+    let effects = without_records(run(&mut app, "approve"));
+    assert_eq!(
+        effects,
+        [Effect::Execute {
+            step: 0,
+            action: 0,
+            text: "(hold butter arm1 stove)".into()
+        }]
+    );
+    assert!(app.state().robot.moving);
+    // A second approval while the action runs sends nothing.
+    assert!(without_records(run(&mut app, "approve")).is_empty());
+    // Manual mode: when the action is done, nothing else starts.
+    assert!(done(&mut app, 0, 0, &["(holding arm1 butter)"]).is_empty());
+    assert!(app.state().world.facts.contains("(holding arm1 butter)"));
+    assert_eq!(
+        app.state().world.removed().cloned().collect::<Vec<_>>(),
+        ["(at butter stove)", "(robot-at stove)"]
+    );
+}
+
+#[test]
+fn approve_step_runs_the_rest_of_the_step_then_stops() {
+    let mut app = planned_app();
+    run(&mut app, "approve-step");
+    let next = done(&mut app, 0, 0, &[]);
+    assert!(matches!(
+        &next[..],
+        [Effect::Execute {
+            step: 0,
+            action: 1,
+            ..
+        }]
+    ));
+    let after_step = done(&mut app, 0, 1, &[]);
+    assert!(after_step.is_empty(), "{after_step:?}");
+    assert_eq!(app.state().plan.steps[0].status(), StepStatus::Done);
+    assert_eq!(app.state().exec, ExecMode::Manual);
+}
+
+#[test]
+fn auto_pauses_before_an_action_that_waits_on_the_food() {
+    let mut app = planned_app();
+    run(&mut app, "auto");
+    for action in 0..2 {
+        let next = done(&mut app, 0, action, &[]);
+        assert!(matches!(&next[..], [Effect::Execute { .. }]), "{next:?}");
+    }
+    // (turn-on-stove ...) is done; (heat ...) waits on the food, so auto pauses.
+    assert!(done(&mut app, 1, 0, &[]).is_empty());
+    assert_eq!(app.state().exec, ExecMode::Manual);
+    assert_eq!(app.state().plan.current(), Some((1, 1)));
+}
+
+#[test]
+fn stop_works_from_any_overlay_and_offers_the_safe_shutdown() {
+    let mut app = planned_app();
+    run(&mut app, "approve");
+    for overlay in [
+        Overlay::Help,
+        Overlay::Palette(LineInput::with_text("pla")),
+        Overlay::Confirm(Question::Quit { reason: "x".into() }),
+    ] {
+        let mut state = app.state().clone();
+        state.overlay = overlay;
+        let mut probe = App::new(state, Arc::new(ManualClock::new()), Arc::new(ShapeChecker));
+        let effects = without_records(run(&mut probe, "stop"));
+        assert_eq!(effects, [Effect::Stop]);
+        assert_eq!(probe.state().exec, ExecMode::Stopped);
+        assert_eq!(
+            probe.state().overlay,
+            Overlay::Confirm(Question::SafeShutdown)
+        );
+    }
+    run(&mut app, "stop");
+    app.update(Message::Report(Report::Stopped));
+    assert!(!app.state().robot.moving);
+    assert_eq!(
+        app.state().plan.steps[0].actions[0].status,
+        ActionStatus::Waiting
+    );
+    let effects = without_records(run(&mut app, "yes"));
+    assert!(matches!(&effects[..], [Effect::PlanSafeShutdown { start }] if !start.is_empty()));
+}
+
+#[test]
+fn quit_asks_while_the_robot_moves_or_work_is_unsaved() {
+    let mut app = planned_app();
+    run(&mut app, "approve");
+    assert!(without_records(run(&mut app, "quit")).is_empty());
+    assert!(matches!(
+        &app.state().overlay,
+        Overlay::Confirm(Question::Quit { reason }) if reason.contains("moving")
+    ));
+    run(&mut app, "no");
+    assert!(!app.state().quit);
+    let effects = without_records(run(&mut app, "quit"));
+    assert!(effects.is_empty());
+    let effects = without_records(run(&mut app, "yes"));
+    assert_eq!(
+        effects,
+        [Effect::Stop, Effect::Quit],
+        "the robot is stopped before quitting"
+    );
+    assert!(app.state().quit);
+
+    let (mut clean, _) = self::app();
+    assert_eq!(without_records(run(&mut clean, "quit")), [Effect::Quit]);
+}
+
+#[test]
+fn edits_are_validated_live_and_make_the_plan_stale() {
+    let mut app = planned_app();
+    run(&mut app, "select-step 1");
+    run(&mut app, "insert-step pour(egg frying-pan");
+    let inserted = &app.state().sequence[1];
+    assert!(inserted.problem.is_some(), "{inserted:?}");
+    assert!(app.state().plan.stale);
+    // Approving a stale plan is refused.
+    assert!(without_records(run(&mut app, "approve")).is_empty());
+    run(&mut app, "edit-step pour( egg ,frying-pan )");
+    assert_eq!(app.state().sequence[1].call, "pour(egg, frying-pan)");
+    assert_eq!(app.state().sequence[1].problem, None);
+    run(&mut app, "move-step-up");
+    assert_eq!(app.state().sequence[0].call, "pour(egg, frying-pan)");
+    run(&mut app, "delete-step");
+    assert_eq!(app.state().sequence.len(), 2);
+    assert!(app.state().session.unsaved);
+    // Re-planning from step 2 starts from the state after step 1.
+    run(&mut app, "select-step 2");
+    let effects = without_records(run(&mut app, "replan"));
+    match &effects[..] {
+        [Effect::Plan(request)] => {
+            assert_eq!(request.from_step, 1);
+            assert_eq!(
+                request.start.as_deref(),
+                Some(&["(in butter frying-pan)".to_string()][..])
+            );
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn edit_without_text_opens_a_prompt_that_submits_the_same_command() {
+    let mut app = planned_app();
+    run(&mut app, "edit-step");
+    assert!(matches!(
+        &app.state().overlay,
+        Overlay::Prompt { purpose: PromptPurpose::EditStep, input } if input.text == "pour(butter, frying-pan)"
+    ));
+    for _ in 0.."frying-pan)".len() {
+        app.update(Message::Text(TextEdit::Backspace));
+    }
+    for c in "pot)".chars() {
+        app.update(Message::Text(TextEdit::Insert(c)));
+    }
+    app.update(Message::Text(TextEdit::Submit));
+    assert_eq!(app.state().overlay, Overlay::None);
+    assert_eq!(app.state().sequence[0].call, "pour(butter, pot)");
+}
+
+#[test]
+fn world_edits_toggle_and_move_facts() {
+    let mut app = planned_app();
+    run(&mut app, "toggle-fact (tap-open)");
+    assert!(app.state().world.facts.contains("(tap-open)"));
+    assert!(app.state().world.edited);
+    run(&mut app, "toggle-fact (TAP-OPEN)");
+    assert!(!app.state().world.facts.contains("(tap-open)"));
+    run(&mut app, "move-object butter kitchen");
+    assert!(app.state().world.facts.contains("(at butter kitchen)"));
+    assert!(!app.state().world.facts.contains("(at butter stove)"));
+    let effects = without_records(run(&mut app, "replan-from-state"));
+    assert!(
+        matches!(&effects[..], [Effect::Plan(r)] if r.start.as_ref().is_some_and(|s| s.contains(&"(at butter kitchen)".to_string())))
+    );
+    run(&mut app, "focus world");
+    run(&mut app, "first");
+    let before = app.state().world.facts.len();
+    run(&mut app, "toggle-fact");
+    assert_eq!(
+        app.state().world.facts.len(),
+        before - 1,
+        "the selected fact is removed"
+    );
+}
+
+#[test]
+fn palette_completes_names_and_runs_commands() {
+    let (mut app, _) = app();
+    run(&mut app, "palette");
+    for c in "swi".chars() {
+        app.update(Message::Text(TextEdit::Insert(c)));
+    }
+    app.update(Message::Text(TextEdit::Complete));
+    assert_eq!(
+        app.state().overlay,
+        Overlay::Palette(LineInput::with_text("switch-mode "))
+    );
+    for c in "whole".chars() {
+        app.update(Message::Text(TextEdit::Insert(c)));
+    }
+    app.update(Message::Text(TextEdit::Submit));
+    assert_eq!(app.state().plan.mode, PlanMode::Whole);
+    run(&mut app, "palette");
+    for c in "aprove".chars() {
+        app.update(Message::Text(TextEdit::Insert(c)));
+    }
+    app.update(Message::Text(TextEdit::Submit));
+    let message = app.state().message.clone().unwrap().1;
+    assert!(message.contains("did you mean `approve`"), "{message}");
+}
+
+#[test]
+fn focus_cycles_and_the_log_joins_only_when_shown() {
+    let (mut app, _) = app();
+    assert_eq!(app.state().focus, Pane::Plan);
+    for expected in [Pane::World, Pane::Recognition, Pane::Recipe] {
+        run(&mut app, "focus-next");
+        assert_eq!(app.state().focus, expected);
+    }
+    run(&mut app, "toggle-log");
+    run(&mut app, "focus-prev");
+    assert_eq!(app.state().focus, Pane::Log);
+}
+
+#[test]
+fn labelling_marks_unmarks_and_seeks_within_the_recording() {
+    let (mut app, _) = app();
+    app.update(Message::Report(Report::RecordingOpened(Ok(
+        new_labelling_view(
+            "rec.mcap",
+            30.0,
+            10.0,
+            vec!["melted-butter".into(), "browned".into()],
+        ),
+    ))));
+    assert_eq!(app.state().screen, Screen::Labelling);
+    let effects = without_records(run(&mut app, "seek 12.5"));
+    assert_eq!(effects, [Effect::LoadFrame { at: 12.5 }]);
+    let effects = without_records(run(&mut app, "toggle-label"));
+    assert_eq!(
+        effects,
+        [Effect::WriteLabel {
+            state: "melted-butter".into(),
+            at: 12.5,
+            present: true
+        }]
+    );
+    run(&mut app, "frame-next");
+    run(&mut app, "frame-prev");
+    let effects = without_records(run(&mut app, "toggle-label"));
+    assert!(matches!(
+        &effects[..],
+        [Effect::WriteLabel { present: false, .. }]
+    ));
+    run(&mut app, "jump 100");
+    assert_eq!(app.state().labelling.as_ref().unwrap().cursor, 30.0);
+    run(&mut app, "next-label-state");
+    run(&mut app, "toggle-label");
+    let view = app.state().labelling.as_ref().unwrap();
+    assert_eq!(view.labels.len(), 1);
+    assert_eq!(view.labels[0].state, "browned");
+    run(&mut app, "play-pause");
+    run(&mut app, "seek 0");
+    app.update(Message::Tick);
+    assert!((app.state().labelling.as_ref().unwrap().cursor - 0.1).abs() < 1e-9);
+    run(&mut app, "main-screen");
+    assert_eq!(app.state().screen, Screen::Main);
+}
+
+#[test]
+fn mark_change_uses_the_injected_clock() {
+    let (mut app, clock) = app();
+    clock.advance(42.5);
+    let effects = without_records(run(&mut app, "mark-change"));
+    assert_eq!(effects, [Effect::MarkChange { at: 42.5 }]);
+    let journal: Vec<Effect> = run(&mut app, "help")
+        .into_iter()
+        .filter(|e| matches!(e, Effect::Record(_)))
+        .collect();
+    match &journal[..] {
+        [Effect::Record(event)] => {
+            assert_eq!(event.t, 42.5);
+            assert_eq!(event.event, "command");
+            assert_eq!(event.detail, serde_json::json!("help"));
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn a_failed_action_asks_to_replan_from_the_observed_state() {
+    let mut app = planned_app();
+    run(&mut app, "auto");
+    app.update(Message::Report(Report::ActionFailed {
+        step: 0,
+        action: 0,
+        reason: "the gripper slipped".into(),
+    }));
+    assert_eq!(app.state().exec, ExecMode::Manual);
+    assert_eq!(app.state().plan.steps[0].status(), StepStatus::Failed);
+    assert!(matches!(
+        app.state().overlay,
+        Overlay::Confirm(Question::ReplanAfterFailure { .. })
+    ));
+    let effects = without_records(run(&mut app, "yes"));
+    assert!(matches!(&effects[..], [Effect::Plan(r)] if r.start.is_some()));
+}

@@ -1,0 +1,266 @@
+//! Headless scripts against the application core: waits, expectations, the journal as
+//! JSON lines, and failures that end the run. The kitchen here is a small in-test
+//! implementation of `Services` whose robot finishes each action after a few
+//! milliseconds, so the runner's waiting and timing are exercised for real.
+
+use std::collections::BTreeSet;
+use std::process::Command as Process;
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+use souschef::app::effect::{Converted, Event, PlanRequest, Planned, Report};
+use souschef::app::runtime::{Reporter, Services};
+use souschef::app::state::{AppState, LabellingView, Picture, PlanStep, RecipeView};
+use souschef::app::update::{App, ShapeChecker, new_labelling_view, waiting_step};
+use souschef::app::{PlanMode, SystemClock};
+use souschef::headless::{HeadlessError, Script, run_script};
+
+/// A kitchen whose robot applies a fixed effect per action after a short delay.
+#[derive(Default)]
+struct TestKitchen {
+    facts: Mutex<BTreeSet<String>>,
+    labels: Mutex<Vec<(String, f64, bool)>>,
+    journal: Mutex<Vec<String>>,
+}
+
+impl Services for TestKitchen {
+    fn convert(&self, recipe: &str) -> Result<Converted, String> {
+        if !recipe.contains("butter") {
+            return Err("nothing to convert".into());
+        }
+        Ok(Converted {
+            backend: "test".into(),
+            model: String::new(),
+            calls: vec![
+                ("pour(butter, frying-pan)".into(), Some(1)),
+                ("heat(butter, melted-butter)".into(), Some(1)),
+            ],
+            attempts: vec![vec![]],
+            warnings: vec![],
+        })
+    }
+
+    fn plan(&self, request: &PlanRequest) -> Result<Planned, String> {
+        let all = [
+            waiting_step(
+                "pour(butter, frying-pan)",
+                &[
+                    ("(hold butter arm1 stove)", true),
+                    ("(pour butter frying-pan arm1 stove)", false),
+                ],
+                &["(in butter frying-pan)"],
+            ),
+            waiting_step(
+                "heat(butter, melted-butter)",
+                &[
+                    ("(turn-on-stove frying-pan arm1)", true),
+                    ("(heat butter frying-pan melted-butter)", false),
+                ],
+                &["(heated butter melted-butter)"],
+            ),
+        ];
+        *self.facts.lock().unwrap() = ["(robot-at stove)".to_string()].into();
+        Ok(Planned {
+            mode: request.mode,
+            from_step: request.from_step,
+            steps: all[request.from_step..].to_vec(),
+            initial_state: vec!["(robot-at stove)".into()],
+        })
+    }
+
+    fn plan_safe_shutdown(&self, _start: &[String]) -> Result<PlanStep, String> {
+        Ok(waiting_step(
+            "end",
+            &[("(turn-off-stove middle frying-pan arm1)", true)],
+            &[],
+        ))
+    }
+
+    fn execute(&self, step: usize, action: usize, text: &str, reports: Reporter) {
+        let added = match text.split_whitespace().next() {
+            Some("(pour") => "(in butter frying-pan)",
+            Some("(turn-on-stove") => "(stove-on frying-pan)",
+            Some("(heat") => "(heated butter melted-butter)",
+            _ => "(arm-free arm1)",
+        };
+        let facts = {
+            let mut facts = self.facts.lock().unwrap();
+            facts.insert(added.to_string());
+            facts.iter().cloned().collect()
+        };
+        let waits = text.starts_with("(heat");
+        std::thread::spawn(move || {
+            std::thread::sleep(Duration::from_millis(5));
+            reports.report(Report::ActionStarted { step, action });
+            if waits {
+                reports.report(Report::ChangeDetected { t: 1.0 });
+            }
+            reports.report(Report::ActionDone {
+                step,
+                action,
+                facts,
+            });
+        });
+    }
+
+    fn stop(&self, reports: Reporter) {
+        reports.report(Report::Stopped);
+    }
+
+    fn confirm_change(&self, _step: usize, _action: usize, _reports: Reporter) {}
+
+    fn mark_change(&self, at: f64) -> Result<String, String> {
+        Ok(format!("marked at {at}"))
+    }
+
+    fn retrain(&self, state: &str) -> Result<String, String> {
+        Ok(format!("retrained {state}"))
+    }
+
+    fn save(&self, calls: &[String], _facts: &[String]) -> Result<String, String> {
+        Ok(format!("saved {} functions", calls.len()))
+    }
+
+    fn open_recording(&self, name: Option<&str>) -> Result<LabellingView, String> {
+        Ok(new_labelling_view(
+            name.unwrap_or("latest.mcap"),
+            20.0,
+            10.0,
+            vec!["melted-butter".into()],
+        ))
+    }
+
+    fn load_frame(&self, _at: f64) -> Result<Picture, String> {
+        Ok(Picture {
+            width: 2,
+            height: 2,
+            rgb: vec![0; 12],
+            generation: 1,
+        })
+    }
+
+    fn write_label(&self, state: &str, at: f64, present: bool) -> Result<String, String> {
+        self.labels
+            .lock()
+            .unwrap()
+            .push((state.to_string(), at, present));
+        Ok(format!("label {state} at {at}"))
+    }
+
+    fn journal(&self, event: &Event) -> Result<(), String> {
+        self.journal.lock().unwrap().push(event.event.clone());
+        Ok(())
+    }
+}
+
+fn app() -> App {
+    let state = AppState {
+        recipe: RecipeView::from_text("r", "Melt the butter in the pan.\n"),
+        ..AppState::default()
+    };
+    App::new(state, Arc::new(SystemClock::new()), Arc::new(ShapeChecker))
+}
+
+async fn run(
+    text: &str,
+) -> (
+    Result<AppState, HeadlessError>,
+    Vec<serde_json::Value>,
+    Arc<TestKitchen>,
+) {
+    let kitchen = Arc::new(TestKitchen::default());
+    let script = Script::parse("test.script", text).unwrap();
+    let mut out = Vec::new();
+    let result = run_script(app(), kitchen.clone(), &script, &mut out).await;
+    let lines = String::from_utf8(out)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    (result, lines, kitchen)
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_full_session_converts_edits_plans_runs_and_stops() {
+    let (result, lines, kitchen) = run("convert\nwait converted 5s\nexpect message converted\n\
+         insert-step stir(butter, melted-butter, spatula)\ndelete-step\n\
+         switch-mode whole\nplan\nwait planned 5s\nexpect actions 4\n\
+         approve-step\nwait step 1 done 5s\nexpect fact (in butter frying-pan)\n\
+         approve\nwait action-done 5s\napprove\nwait state-change 5s\nwait idle 5s\n\
+         expect step 2 done\nstop\nwait question 2s\nyes\nwait actions 5 5s\n\
+         approve-step\nwait step 3 done 5s\nexpect mode manual\nquit\n")
+    .await;
+    let state = result.unwrap();
+    assert_eq!(state.plan.mode, PlanMode::Whole);
+    assert!(state.world.facts.contains("(heated butter melted-butter)"));
+    assert!(state.quit || state.overlay != Default::default());
+    let events: Vec<&str> = lines.iter().filter_map(|l| l["event"].as_str()).collect();
+    for expected in [
+        "command",
+        "converted",
+        "planned",
+        "approved",
+        "action-done",
+        "wait-ok",
+        "expect-ok",
+        "change-detected",
+        "safe-shutdown-planned",
+    ] {
+        assert!(events.contains(&expected), "no {expected} in {events:?}");
+    }
+    let journal = kitchen.journal.lock().unwrap();
+    assert!(journal.iter().filter(|e| *e == "action-done").count() >= 5);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_failed_expectation_ends_the_run_with_its_line() {
+    let (result, lines, _) = run("convert\nwait converted\nexpect step 1 done\nquit\n").await;
+    match result {
+        Err(HeadlessError::Expectation { line, found, .. }) => {
+            assert_eq!(line, 3);
+            assert!(found.contains("0 steps"), "{found}");
+        }
+        other => panic!("{other:?}"),
+    }
+    assert_eq!(lines.last().unwrap()["event"], "expect-failed");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_wait_that_never_holds_times_out() {
+    let (result, _, _) = run("wait planned 200ms\n").await;
+    assert!(
+        matches!(result, Err(HeadlessError::Timeout { line: 1, .. })),
+        "{result:?}"
+    );
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_labelling_script_writes_labels_through_the_services() {
+    let (result, _, kitchen) = run(
+        "open-labelling rec.mcap\nwait screen labelling 2s\nseek 7.5\ntoggle-label\n\
+         expect label melted-butter 7.5\npause 50ms\nmain-screen\n",
+    )
+    .await;
+    result.unwrap();
+    let labels = kitchen.labels.lock().unwrap();
+    assert_eq!(*labels, [("melted-butter".to_string(), 7.5, true)]);
+}
+
+#[test]
+fn the_binary_rejects_a_bad_script_with_exit_code_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let script = dir.path().join("bad.script");
+    std::fs::write(&script, "convert\nwait for-ever\n").unwrap();
+    let output = Process::new(env!("CARGO_BIN_EXE_souschef"))
+        .args(["run", "--headless", "--script"])
+        .arg(&script)
+        .env("SOUSCHEF_DATA", dir.path())
+        .output()
+        .unwrap();
+    assert_eq!(output.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        stderr.contains("bad.script:2: unknown condition `for-ever`"),
+        "{stderr}"
+    );
+}
