@@ -585,11 +585,11 @@ mod tests {
         let mut input = LineInput::with_text("pöur");
         input.edit(&TextEdit::Left);
         input.edit(&TextEdit::Backspace);
-        input.edit(&TextEdit::Insert('u'));
-        assert_eq!(input.text, "pöuur");
+        input.edit(&TextEdit::Insert('x'));
+        assert_eq!(input.text, "pöxr");
         input.edit(&TextEdit::Home);
         input.edit(&TextEdit::Delete);
-        assert_eq!(input.text, "öuur");
+        assert_eq!(input.text, "öxr");
         assert_eq!(input.cursor, 0);
     }
 
