@@ -10,9 +10,11 @@
 pub mod check;
 pub mod ground;
 pub mod heuristic;
+pub mod plan;
 pub mod search;
 pub mod syntax;
 pub mod task;
+pub mod validate;
 
 use std::path::Path;
 
@@ -21,7 +23,9 @@ pub use ground::{
     Achiever, GroundAtom, GroundError, GroundedTask, StateError, Unreachable, explain_unreachable,
     ground,
 };
+pub use plan::{PlanStep, format_plan, parse_plan};
 pub use syntax::{Diagnostic, Diagnostics, Domain, Problem, parse_domain, parse_problem};
+pub use validate::{Reason, ValidPlan, ValidationFailure, validate};
 
 /// Why a domain/problem pair could not be loaded.
 #[derive(Debug, thiserror::Error)]

@@ -106,7 +106,7 @@ impl<'s> Parser<'s> {
     fn expected(&self, what: &str, found: Option<&SExpr>, items: &Items) -> Diagnostic {
         match found {
             Some(item) => self.err(
-                item.span(),
+                item.head_span(),
                 format!("expected {what}, found {}", item.describe()),
             ),
             None => self.err(items.list.close, format!("expected {what}, found `)`")),
@@ -131,7 +131,7 @@ impl<'s> Parser<'s> {
         match items.peek() {
             None => Ok(()),
             Some(item) => Err(self.err(
-                item.span(),
+                item.head_span(),
                 format!("expected `)`, found {}", item.describe()),
             )),
         }
@@ -184,14 +184,14 @@ impl<'s> Parser<'s> {
             [SExpr::List(define), rest @ ..] => {
                 if let Some(extra) = rest.first() {
                     return Err(self.err(
-                        extra.span(),
+                        extra.head_span(),
                         format!("expected end of file, found {}", extra.describe()),
                     ));
                 }
                 Ok(define)
             }
             [first, ..] => Err(self.err(
-                first.span(),
+                first.head_span(),
                 format!("expected {what}, found {}", first.describe()),
             )),
         }
@@ -233,7 +233,7 @@ impl<'s> Parser<'s> {
         while let Some(item) = items.next() {
             let SExpr::List(section) = item else {
                 return Err(self.err(
-                    item.span(),
+                    item.head_span(),
                     format!("expected `(` opening {SECTIONS}, found {}", item.describe()),
                 ));
             };
@@ -492,10 +492,10 @@ impl<'s> Parser<'s> {
     }
 
     fn condition(&self, item: &SExpr, depth: usize) -> PResult<Condition> {
-        self.depth_check(depth, item.span())?;
+        self.depth_check(depth, item.head_span())?;
         let SExpr::List(list) = item else {
             return Err(self.err(
-                item.span(),
+                item.head_span(),
                 format!(
                     "expected `(` opening a condition, found {}",
                     item.describe()
@@ -579,10 +579,10 @@ impl<'s> Parser<'s> {
     }
 
     fn effect(&self, item: &SExpr, depth: usize) -> PResult<Effect> {
-        self.depth_check(depth, item.span())?;
+        self.depth_check(depth, item.head_span())?;
         let SExpr::List(list) = item else {
             return Err(self.err(
-                item.span(),
+                item.head_span(),
                 format!("expected `(` opening an effect, found {}", item.describe()),
             ));
         };
@@ -716,7 +716,7 @@ impl<'s> Parser<'s> {
         while let Some(item) = items.next() {
             let SExpr::List(section) = item else {
                 return Err(self.err(
-                    item.span(),
+                    item.head_span(),
                     format!("expected `(` opening {SECTIONS}, found {}", item.describe()),
                 ));
             };

@@ -52,6 +52,14 @@ impl SExpr {
         }
     }
 
+    /// Where a "found ..." message points: the symbol, or a list's `(`.
+    pub fn head_span(&self) -> Span {
+        match self {
+            SExpr::Symbol(s) => s.span,
+            SExpr::List(l) => l.open,
+        }
+    }
+
     /// How the node is named in "found ..." messages.
     pub fn describe(&self) -> String {
         match self {
