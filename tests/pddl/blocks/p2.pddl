@@ -1,0 +1,5 @@
+(define (problem blocks-swap-4)
+  (:domain BLOCKS-HAND)
+  (:objects A B C D)
+  (:init (CLEAR A) (CLEAR C) (ONTABLE B) (ONTABLE D) (ON A B) (ON C D) (HANDEMPTY))
+  (:goal (AND (ON A D) (ON C B))))

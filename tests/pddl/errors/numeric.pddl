@@ -1,0 +1,3 @@
+(define (domain fuel)
+  (:requirements :strips :numeric-fluents)
+  (:predicates (at ?x)))

@@ -1,0 +1,3 @@
+(define (domain stray)
+  (:predicates (p ?x)))
+)

@@ -1,0 +1,5 @@
+(define (problem mistakes)
+  (:domain gripper)
+  (:objects rooma roomb - room ball1 - ball left - hand)
+  (:init (at-robby rooma) (at ball1 rooma ball1) (free ball1) (at ball2 rooma))
+  (:goal (and (at ball1 roomb) (carry ball1))))

@@ -1,0 +1,6 @@
+(define (domain unclosed)
+  (:predicates (p ?x))
+  (:action a
+    :parameters (?x)
+    :precondition (p ?x)
+    :effect (not (p ?x))

@@ -1,0 +1,5 @@
+(define (problem gripper-one-ball)
+  (:domain gripper-typed)
+  (:objects rooma roomb - room ball1 - ball left - gripper)
+  (:init (at-robby rooma) (at ball1 rooma) (free left))
+  (:goal (at ball1 roomb)))

@@ -1,0 +1,30 @@
+; An elevator: stopping boards everyone waiting on the floor and lets out everyone
+; whose destination it is (conditional effects over all passengers).
+(define (domain lift)
+  (:requirements :adl)
+  (:types passenger floor)
+  (:predicates (lift-at ?f - floor)
+               (origin ?p - passenger ?f - floor)
+               (destin ?p - passenger ?f - floor)
+               (boarded ?p - passenger)
+               (served ?p - passenger)
+               (vip ?p - passenger))
+  (:action move
+    :parameters (?from ?to - floor)
+    :precondition (and (lift-at ?from) (not (= ?from ?to)))
+    :effect (and (lift-at ?to) (not (lift-at ?from))))
+  (:action stop
+    :parameters (?f - floor)
+    :precondition (and (lift-at ?f)
+                       ; vips ride alone: no one else may board while a vip is inside
+                       (forall (?v - passenger)
+                         (imply (and (vip ?v) (boarded ?v))
+                                (not (exists (?q - passenger)
+                                       (and (not (= ?q ?v)) (origin ?q ?f) (not (served ?q))
+                                            (not (boarded ?q))))))))
+    :effect (and (forall (?p - passenger)
+                   (when (and (origin ?p ?f) (not (served ?p)) (not (boarded ?p)))
+                         (boarded ?p)))
+                 (forall (?p - passenger)
+                   (when (and (boarded ?p) (destin ?p ?f))
+                         (and (not (boarded ?p)) (served ?p)))))))

@@ -1,0 +1,5 @@
+(define (problem lift-two)
+  (:domain lift)
+  (:objects f0 f1 f2 - floor p0 p1 - passenger)
+  (:init (lift-at f0) (origin p0 f1) (destin p0 f2) (origin p1 f2) (destin p1 f0))
+  (:goal (forall (?p - passenger) (served ?p))))

@@ -1,0 +1,8 @@
+(define (problem lift-vip)
+  (:domain lift)
+  (:objects f0 f1 f2 f3 - floor alice bob carol - passenger)
+  (:init (lift-at f0) (vip alice)
+         (origin alice f0) (destin alice f3)
+         (origin bob f1) (destin bob f3)
+         (origin carol f2) (destin carol f0))
+  (:goal (and (served alice) (or (served bob) (served carol)))))

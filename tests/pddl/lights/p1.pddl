@@ -1,0 +1,7 @@
+(define (problem three-lamps)
+  (:domain lights)
+  (:objects l1 l2 l3)
+  (:init (lamp l1) (lamp l2) (lamp l3)
+         (next l1 l2) (next l2 l1) (next l2 l3) (next l3 l2)
+         (lit l2))
+  (:goal (and (lit l1) (lit l3) (not (lit l2)))))

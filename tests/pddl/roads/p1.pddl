@@ -1,0 +1,11 @@
+; The direct road a-c is longer than the detour through b.
+(define (problem roads-detour)
+  (:domain roads)
+  (:objects a b c - place parcel - package)
+  (:init (truck-at a) (at parcel a)
+         (road a b) (road b c) (road a c) (road c a)
+         (= (road-length a b) 2) (= (road-length b c) 3) (= (road-length a c) 10)
+         (= (road-length c a) 10)
+         (= (total-cost) 0))
+  (:goal (at parcel c))
+  (:metric minimize (total-cost)))
