@@ -1,0 +1,215 @@
+//! The response cache: every request and reply of a conversion, stored under the
+//! session (`sessions/NAME/llm/KEY.json`).
+//!
+//! The key is the SHA-256 of the backend, the model, the whole rendered conversation and
+//! the sampling parameters, so a changed prompt, example or setting is a different
+//! request. Each entry is a readable JSON file written atomically (temp file, fsync,
+//! rename), so a session can be reviewed and replayed without the network.
+
+use std::fs::{self, File};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+use serde_json::{Value, json};
+use sha2::{Digest, Sha256};
+
+use super::backend::Message;
+use super::{LlmError, Result};
+
+/// What identifies a request: every input the reply depends on.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RequestKey {
+    /// The backend's name (`openai`, `anthropic`, `gemini`).
+    pub backend: String,
+    /// The model name.
+    pub model: String,
+    /// Sampling temperature.
+    pub temperature: f64,
+    /// Reply length bound.
+    pub max_tokens: u32,
+    /// The conversation sent, turn by turn.
+    pub messages: Vec<Message>,
+}
+
+impl RequestKey {
+    /// The hex SHA-256 of the key's canonical JSON form.
+    pub fn hash(&self) -> String {
+        let canonical = json!({
+            "backend": self.backend,
+            "model": self.model,
+            "temperature": self.temperature,
+            "max_tokens": self.max_tokens,
+            "messages": self.messages,
+        });
+        let mut hasher = Sha256::new();
+        hasher.update(canonical.to_string().as_bytes());
+        hex::encode(hasher.finalize())
+    }
+}
+
+/// A stored request and its reply.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Entry {
+    /// The hash the entry is filed under.
+    pub key: String,
+    /// The request.
+    pub request: RequestKey,
+    /// The reply's text.
+    pub reply: String,
+    /// The whole response body as the API sent it.
+    pub raw: Value,
+    /// When the reply was received (RFC 3339, UTC).
+    pub recorded_at: String,
+}
+
+/// A cache directory.
+#[derive(Debug, Clone)]
+pub struct Cache {
+    dir: PathBuf,
+}
+
+impl Cache {
+    /// The cache at `dir` (created on the first write).
+    pub fn new(dir: impl Into<PathBuf>) -> Self {
+        Cache { dir: dir.into() }
+    }
+
+    /// The directory entries are stored in.
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    fn path_of(&self, key: &str) -> PathBuf {
+        self.dir.join(format!("{key}.json"))
+    }
+
+    /// The stored entry for `request`, if any; a damaged entry is an error, not a miss.
+    pub fn get(&self, request: &RequestKey) -> Result<Option<Entry>> {
+        let key = request.hash();
+        let path = self.path_of(&key);
+        let text = match fs::read_to_string(&path) {
+            Ok(text) => text,
+            Err(err) if err.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+            Err(err) => {
+                return Err(LlmError::Cache {
+                    path,
+                    message: format!("cannot read: {err}"),
+                });
+            }
+        };
+        let entry: Entry = serde_json::from_str(&text).map_err(|err| LlmError::Cache {
+            path: path.clone(),
+            message: format!("damaged entry: {err}"),
+        })?;
+        if entry.request != *request {
+            return Err(LlmError::Cache {
+                path,
+                message: "the entry's request does not match its key".to_string(),
+            });
+        }
+        Ok(Some(entry))
+    }
+
+    /// Stores the reply to `request` atomically and returns the entry.
+    pub fn put(&self, request: &RequestKey, reply: &str, raw: &Value) -> Result<Entry> {
+        let entry = Entry {
+            key: request.hash(),
+            request: request.clone(),
+            reply: reply.to_string(),
+            raw: raw.clone(),
+            recorded_at: chrono::Utc::now().to_rfc3339(),
+        };
+        let path = self.path_of(&entry.key);
+        let text = serde_json::to_string_pretty(&entry).map_err(|err| LlmError::Cache {
+            path: path.clone(),
+            message: format!("cannot encode: {err}"),
+        })?;
+        write_atomically(&path, text.as_bytes()).map_err(|err| LlmError::Cache {
+            path,
+            message: format!("cannot write: {err}"),
+        })?;
+        Ok(entry)
+    }
+}
+
+/// Writes `bytes` to `path` through a temporary file in the same directory, fsyncing the
+/// file and the directory, so readers see either the old file or the whole new one.
+pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let dir = path.parent().unwrap_or(Path::new("."));
+    fs::create_dir_all(dir)?;
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let temp = dir.join(format!(".{name}.tmp{}", std::process::id()));
+    {
+        let mut file = File::create(&temp)?;
+        file.write_all(bytes)?;
+        file.sync_all()?;
+    }
+    fs::rename(&temp, path)?;
+    if let Ok(handle) = File::open(dir) {
+        let _ = handle.sync_all();
+    }
+    Ok(())
+}
+
+/// Appends one line to `path` and fsyncs it (for run logs).
+pub fn append_line(path: &Path, line: &str) -> std::io::Result<()> {
+    if let Some(dir) = path.parent() {
+        fs::create_dir_all(dir)?;
+    }
+    let mut file = fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(path)?;
+    file.write_all(line.as_bytes())?;
+    file.write_all(b"\n")?;
+    file.sync_all()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn request(prompt: &str) -> RequestKey {
+        RequestKey {
+            backend: "openai".into(),
+            model: "m".into(),
+            temperature: 0.0,
+            max_tokens: 100,
+            messages: vec![Message::user(prompt)],
+        }
+    }
+
+    #[test]
+    fn key_changes_with_every_input() {
+        let base = request("p");
+        let mut other = base.clone();
+        other.temperature = 0.5;
+        assert_ne!(base.hash(), other.hash());
+        assert_ne!(base.hash(), request("q").hash());
+        let mut other = base.clone();
+        other.model = "n".into();
+        assert_ne!(base.hash(), other.hash());
+        assert_eq!(base.hash(), request("p").hash());
+    }
+
+    #[test]
+    fn stores_and_finds_entries() {
+        let dir = tempfile::tempdir().unwrap();
+        let cache = Cache::new(dir.path().join("llm"));
+        let req = request("p");
+        assert!(cache.get(&req).unwrap().is_none());
+        cache
+            .put(&req, "boil(water, boiled-water)", &json!({"x": 1}))
+            .unwrap();
+        let entry = cache.get(&req).unwrap().unwrap();
+        assert_eq!(entry.reply, "boil(water, boiled-water)");
+        assert!(cache.get(&request("other")).unwrap().is_none());
+        let path = dir.path().join("llm").join(format!("{}.json", req.hash()));
+        fs::write(&path, "{broken").unwrap();
+        assert!(cache.get(&req).is_err());
+    }
+}
