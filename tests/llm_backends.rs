@@ -1,0 +1,298 @@
+//! The three wire formats against scripted servers on 127.0.0.1: request shape, retries,
+//! timeouts and the errors for refused keys, unknown models and broken bodies.
+//!
+//! The tests never change the process environment (other test threads may read it at
+//! the same time); the key variable they name is `CARGO_PKG_NAME`, which cargo sets for
+//! every test process, so the key the servers must see is `souschef`.
+
+mod llm_common;
+
+use std::time::{Duration, Instant};
+
+use llm_common::{Scripted, Server, anthropic_reply, gemini_reply, openai_reply};
+use serde_json::json;
+use souschef::llm::LlmError;
+use souschef::llm::backend::{Backend, Message};
+use souschef::llm::config::{BackendConfig, BackendKind, BackendSection};
+
+const KEY_VAR: &str = "CARGO_PKG_NAME";
+
+fn key() -> String {
+    std::env::var(KEY_VAR).expect("cargo sets CARGO_PKG_NAME for test processes")
+}
+
+fn backend(kind: BackendKind, base_url: &str, timeout: f64, retries: u32) -> Backend {
+    let section = BackendSection {
+        api_key_env: Some(KEY_VAR.into()),
+        timeout_secs: Some(timeout),
+        retries: Some(retries),
+        backoff_ms: Some(20),
+        max_tokens: Some(256),
+        ..BackendSection::default()
+    };
+    let config = BackendConfig::resolve(
+        kind,
+        Some(&section),
+        "test",
+        Some("test-model"),
+        Some(base_url),
+    )
+    .unwrap();
+    Backend::new(config).unwrap()
+}
+
+fn block_on<F: std::future::Future>(future: F) -> F::Output {
+    tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .unwrap()
+        .block_on(future)
+}
+
+fn prompt() -> Vec<Message> {
+    vec![Message::user(
+        "[Recipe]\nMelt butter in a frying pan.\n[Function Sequence]\n",
+    )]
+}
+
+#[test]
+fn openai_success_sends_the_documented_request() {
+    let server = Server::start(vec![Scripted::json(
+        200,
+        openai_reply("heat(butter, melt)"),
+    )]);
+    let client = backend(BackendKind::OpenAi, &server.url("/v1"), 5.0, 0);
+    let reply = block_on(client.complete(&prompt())).unwrap();
+    assert_eq!(reply.text, "heat(butter, melt)");
+    let requests = server.requests();
+    assert_eq!(requests.len(), 1);
+    let request = &requests[0];
+    assert_eq!(request.method, "POST");
+    assert_eq!(request.path, "/v1/chat/completions");
+    assert_eq!(
+        request.header("authorization"),
+        Some(format!("Bearer {}", key()).as_str())
+    );
+    assert_eq!(request.header("content-type"), Some("application/json"));
+    let body = request.json();
+    assert_eq!(body["model"], "test-model");
+    assert_eq!(body["temperature"], 0.0);
+    assert_eq!(body["max_tokens"], 256);
+    assert_eq!(body["messages"][0]["role"], "user");
+    assert!(
+        body["messages"][0]["content"]
+            .as_str()
+            .unwrap()
+            .contains("Melt butter")
+    );
+    assert_eq!(body["messages"].as_array().unwrap().len(), 1);
+}
+
+#[test]
+fn anthropic_success_sends_key_and_version_headers() {
+    let server = Server::start(vec![Scripted::json(200, anthropic_reply("pour(egg, pot)"))]);
+    let client = backend(BackendKind::Anthropic, &server.url(""), 5.0, 0);
+    let mut messages = prompt();
+    messages.push(Message::assistant("pour(egg, pan)"));
+    messages.push(Message::user("`pan` is not an object"));
+    let reply = block_on(client.complete(&messages)).unwrap();
+    assert_eq!(reply.text, "pour(egg, pot)");
+    let request = &server.requests()[0];
+    assert_eq!(request.path, "/v1/messages");
+    assert_eq!(request.header("x-api-key"), Some(key().as_str()));
+    assert_eq!(request.header("anthropic-version"), Some("2023-06-01"));
+    assert_eq!(request.header("authorization"), None);
+    let body = request.json();
+    assert_eq!(body["model"], "test-model");
+    assert_eq!(body["max_tokens"], 256);
+    assert_eq!(body["temperature"], 0.0);
+    let roles: Vec<&str> = body["messages"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m["role"].as_str().unwrap())
+        .collect();
+    assert_eq!(roles, ["user", "assistant", "user"]);
+    assert_eq!(body["messages"][2]["content"], "`pan` is not an object");
+}
+
+#[test]
+fn gemini_success_uses_model_path_and_goog_key() {
+    let server = Server::start(vec![Scripted::json(
+        200,
+        gemini_reply("boil(water, boiled-water)"),
+    )]);
+    let client = backend(BackendKind::Gemini, &server.url(""), 5.0, 0);
+    let mut messages = prompt();
+    messages.push(Message::assistant("x"));
+    messages.push(Message::user("y"));
+    let reply = block_on(client.complete(&messages)).unwrap();
+    assert_eq!(reply.text, "boil(water, boiled-water)");
+    let request = &server.requests()[0];
+    assert_eq!(request.path, "/v1beta/models/test-model:generateContent");
+    assert_eq!(request.header("x-goog-api-key"), Some(key().as_str()));
+    let body = request.json();
+    assert_eq!(body["contents"][0]["role"], "user");
+    assert_eq!(body["contents"][1]["role"], "model");
+    assert!(
+        body["contents"][0]["parts"][0]["text"]
+            .as_str()
+            .unwrap()
+            .contains("Melt butter")
+    );
+    assert_eq!(body["generationConfig"]["temperature"], 0.0);
+    assert_eq!(body["generationConfig"]["maxOutputTokens"], 256);
+}
+
+#[test]
+fn refused_key_is_a_clear_error_without_the_key() {
+    let server = Server::start(vec![Scripted::json(
+        401,
+        json!({"error": {"message": format!("Incorrect API key provided: {}", key()), "type": "invalid_request_error"}}),
+    )]);
+    let client = backend(BackendKind::OpenAi, &server.url("/v1"), 5.0, 3);
+    let err = block_on(client.complete(&prompt())).unwrap_err();
+    assert!(
+        matches!(err, LlmError::Unauthorized { status: 401, .. }),
+        "{err:?}"
+    );
+    let text = err.to_string();
+    assert!(text.contains(KEY_VAR), "{text}");
+    assert!(
+        !text.contains(&format!(": {}", key())),
+        "the key leaked: {text}"
+    );
+    assert!(!format!("{err:?}").contains(&format!(": {}", key())));
+    assert_eq!(server.requests().len(), 1, "a refused key is not retried");
+}
+
+#[test]
+fn forbidden_and_unknown_model_are_told_apart() {
+    let server = Server::start(vec![
+        Scripted::json(
+            403,
+            json!({"error": {"type": "permission_error", "message": "no access"}}),
+        ),
+        Scripted::json(
+            404,
+            json!({"error": {"code": 404, "message": "models/test-model is not found", "status": "NOT_FOUND"}}),
+        ),
+    ]);
+    let client = backend(BackendKind::Gemini, &server.url(""), 5.0, 3);
+    let err = block_on(client.complete(&prompt())).unwrap_err();
+    assert!(
+        matches!(err, LlmError::Unauthorized { status: 403, .. }),
+        "{err:?}"
+    );
+    let err = block_on(client.complete(&prompt())).unwrap_err();
+    assert!(matches!(err, LlmError::NotFound { .. }), "{err:?}");
+    assert!(err.to_string().contains("test-model"), "{err}");
+}
+
+#[test]
+fn rate_limit_waits_for_retry_after_then_succeeds() {
+    let server = Server::start(vec![
+        Scripted::json(429, json!({"error": {"message": "rate limited"}}))
+            .with_header("retry-after", "1"),
+        Scripted::json(200, anthropic_reply("cook(egg, cooked-egg)")),
+    ]);
+    let client = backend(BackendKind::Anthropic, &server.url(""), 5.0, 3);
+    let started = Instant::now();
+    let reply = block_on(client.complete(&prompt())).unwrap();
+    let waited = started.elapsed();
+    assert_eq!(reply.text, "cook(egg, cooked-egg)");
+    assert_eq!(server.requests().len(), 2);
+    assert!(
+        waited >= Duration::from_millis(950),
+        "waited only {waited:?}"
+    );
+    assert_eq!(server.requests()[0].body, server.requests()[1].body);
+}
+
+#[test]
+fn server_errors_are_retried_with_backoff() {
+    let server = Server::start(vec![
+        Scripted::raw(500, "internal error"),
+        Scripted::json(503, json!({"error": {"message": "overloaded"}})),
+        Scripted::json(200, openai_reply("boil(egg, three-minutes)")),
+    ]);
+    let client = backend(BackendKind::OpenAi, &server.url("/v1"), 5.0, 3);
+    let reply = block_on(client.complete(&prompt())).unwrap();
+    assert_eq!(reply.text, "boil(egg, three-minutes)");
+    assert_eq!(server.requests().len(), 3);
+}
+
+#[test]
+fn server_errors_past_the_retries_report_the_last_status() {
+    let server = Server::start(vec![
+        Scripted::raw(500, "down"),
+        Scripted::raw(502, "still down"),
+    ]);
+    let client = backend(BackendKind::OpenAi, &server.url("/v1"), 5.0, 1);
+    let err = block_on(client.complete(&prompt())).unwrap_err();
+    match err {
+        LlmError::Status { status, tries, .. } => {
+            assert_eq!(status, 502);
+            assert_eq!(tries, 2);
+        }
+        other => panic!("expected a status error, got {other:?}"),
+    }
+}
+
+#[test]
+fn a_hung_server_is_a_timeout() {
+    let server = Server::start(vec![
+        Scripted::json(200, openai_reply("late")).after(Duration::from_secs(3)),
+    ]);
+    let client = backend(BackendKind::OpenAi, &server.url("/v1"), 0.3, 2);
+    let started = Instant::now();
+    let err = block_on(client.complete(&prompt())).unwrap_err();
+    assert!(matches!(err, LlmError::Timeout { .. }), "{err:?}");
+    assert!(started.elapsed() < Duration::from_secs(2));
+    assert!(err.to_string().contains("0.3 s"), "{err}");
+}
+
+#[test]
+fn malformed_json_and_missing_fields_are_named() {
+    let server = Server::start(vec![
+        Scripted::raw(200, "{\"choices\": [ {\"message\": "),
+        Scripted::json(
+            200,
+            json!({"choices": [{"index": 0, "message": {"role": "assistant"}}]}),
+        ),
+        Scripted::json(200, json!({"id": "msg", "type": "message"})),
+    ]);
+    let openai = backend(BackendKind::OpenAi, &server.url("/v1"), 5.0, 0);
+    let err = block_on(openai.complete(&prompt())).unwrap_err();
+    assert!(matches!(err, LlmError::MalformedBody { .. }), "{err:?}");
+    let err = block_on(openai.complete(&prompt())).unwrap_err();
+    assert!(
+        err.to_string().contains("`choices[0].message.content`"),
+        "{err}"
+    );
+    let anthropic = backend(BackendKind::Anthropic, &server.url(""), 5.0, 0);
+    let err = block_on(anthropic.complete(&prompt())).unwrap_err();
+    assert!(err.to_string().contains("`content`"), "{err}");
+}
+
+#[test]
+fn missing_key_variable_is_named_before_any_request() {
+    let section = BackendSection {
+        api_key_env: Some("SOUSCHEF_TEST_KEY_THAT_IS_NEVER_SET".into()),
+        ..BackendSection::default()
+    };
+    let config = BackendConfig::resolve(
+        BackendKind::Anthropic,
+        Some(&section),
+        "test",
+        Some("m"),
+        Some("http://127.0.0.1:9"),
+    )
+    .unwrap();
+    let err = block_on(Backend::new(config).unwrap().complete(&prompt())).unwrap_err();
+    assert!(matches!(err, LlmError::MissingKey { .. }), "{err:?}");
+    assert!(
+        err.to_string()
+            .contains("SOUSCHEF_TEST_KEY_THAT_IS_NEVER_SET")
+    );
+}
