@@ -7,6 +7,7 @@ pub mod bundled;
 pub mod compile;
 pub mod function;
 pub mod goals;
+pub mod offline;
 pub mod scene;
 pub mod sequence;
 mod sexpr;
