@@ -264,3 +264,58 @@ fn the_binary_rejects_a_bad_script_with_exit_code_2() {
         "{stderr}"
     );
 }
+
+/// Writes a 3-second, 10 fps recording whose frames brighten over time.
+fn write_recording(path: &std::path::Path) {
+    use souschef::session::image::RawEncoding;
+    use souschef::session::recording::{RecordingOptions, RecordingWriter};
+    let mut writer = RecordingWriter::create(path, RecordingOptions::default()).unwrap();
+    let start: i64 = 1_700_000_000_000_000_000;
+    for i in 0..31u8 {
+        let pixels = vec![i * 8; 8 * 6 * 3];
+        writer
+            .write_raw_image(
+                "/camera/frying_pan/image_raw",
+                start + i64::from(i) * 100_000_000,
+                "frying_pan",
+                RawEncoding::Rgb8,
+                8,
+                6,
+                &pixels,
+            )
+            .unwrap();
+    }
+    writer.finish().unwrap();
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn labelling_a_real_recording_writes_labels_toml_when_marked() {
+    use souschef::app::services::{KitchenServices, SessionSetup};
+    let dir = tempfile::tempdir().unwrap();
+    let session = dir.path().join("butter-sunny-side-up");
+    std::fs::create_dir_all(session.join("recordings")).unwrap();
+    std::fs::write(session.join("recipe.md"), "Melt the butter.\n").unwrap();
+    write_recording(&session.join("recordings/take-1.mcap"));
+    let setup = SessionSetup::open(&session, "person-set").unwrap();
+    let services = Arc::new(KitchenServices::new(setup));
+    let script = Script::parse(
+        "label.script",
+        "open-labelling\nwait screen labelling 5s\nseek 2.0\ntoggle-label\n\
+         wait message labelled 5s\nexpect label state-change 2.0\n",
+    )
+    .unwrap();
+    let mut out = Vec::new();
+    let state = run_script(app(), services, &script, &mut out)
+        .await
+        .unwrap();
+    let view = state.labelling.unwrap();
+    assert_eq!(view.recording, "recordings/take-1.mcap");
+    assert!((view.duration - 3.0).abs() < 1e-6, "{}", view.duration);
+    assert!((view.fps - 10.0).abs() < 1e-6, "{}", view.fps);
+    let frame = view.frame.expect("the frame at the cursor is decoded");
+    assert_eq!(frame.width, 8);
+    let saved = std::fs::read_to_string(session.join("labels.toml")).unwrap();
+    assert!(saved.contains("state = \"state-change\""), "{saved}");
+    assert!(saved.contains("at_s = 2.0"), "{saved}");
+    assert!(saved.contains("source = \"operator\""), "{saved}");
+}

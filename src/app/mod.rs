@@ -9,6 +9,7 @@
 pub mod clock;
 pub mod command;
 pub mod effect;
+pub mod labelling;
 pub mod runtime;
 pub mod services;
 pub mod state;

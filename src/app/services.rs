@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use super::effect::{Converted, Event, PlanRequest, Planned};
+use super::labelling::LabellingDesk;
 use super::runtime::{Reporter, Services};
 use super::state::{LabellingView, Picture, PlanStep, RecipeView, SessionView};
 use super::update::{CallChecker, ShapeChecker};
@@ -139,12 +140,14 @@ fn missing(what: &str) -> String {
 /// The services of a session, backed by the core modules of this build.
 pub struct KitchenServices {
     pub setup: SessionSetup,
+    desk: LabellingDesk,
 }
 
 impl KitchenServices {
     /// Services for an opened session.
     pub fn new(setup: SessionSetup) -> Self {
-        KitchenServices { setup }
+        let desk = LabellingDesk::new(&setup.dir);
+        KitchenServices { setup, desk }
     }
 }
 
@@ -196,16 +199,16 @@ impl Services for KitchenServices {
             .map_err(|e| format!("cannot save {}: {e}", path.display()))
     }
 
-    fn open_recording(&self, _name: Option<&str>) -> Result<LabellingView, String> {
-        Err(missing("recordings"))
+    fn open_recording(&self, name: Option<&str>) -> Result<LabellingView, String> {
+        self.desk.open(name)
     }
 
-    fn load_frame(&self, _at: f64) -> Result<Picture, String> {
-        Err(missing("recordings"))
+    fn load_frame(&self, at: f64) -> Result<Picture, String> {
+        self.desk.frame(at)
     }
 
-    fn write_label(&self, _state: &str, _at: f64, _present: bool) -> Result<String, String> {
-        Err(missing("recording labels"))
+    fn write_label(&self, state: &str, at: f64, present: bool) -> Result<String, String> {
+        self.desk.write_label(state, at, present)
     }
 
     fn journal(&self, _event: &Event) -> Result<(), String> {

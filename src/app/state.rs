@@ -384,6 +384,12 @@ impl WorldView {
     }
 }
 
+/// A fresh generation number for a [`Picture`], unique in this process.
+pub fn next_picture_generation() -> u64 {
+    static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
+    NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
+}
+
 /// A small RGB picture (a gazing-area crop or a recorded frame).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Picture {

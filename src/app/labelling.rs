@@ -1,0 +1,227 @@
+//! The labelling desk: one recording of the session open at a time, its frames decoded
+//! on demand, and its state-change labels kept in the session's `labels.toml`, written
+//! (atomically) the moment the operator marks or unmarks a change.
+
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+use chrono::Utc;
+use image::imageops::FilterType;
+
+use super::state::{LabellingView, Picture, TimelineLabel, next_picture_generation};
+use crate::session::labels::{Label, LabelSet, LabelSource};
+use crate::session::recording::RecordingReader;
+
+/// The widest frame handed to the screen; larger camera frames are scaled down off the
+/// UI thread.
+const MAX_FRAME_WIDTH: u32 = 640;
+
+struct OpenRecording {
+    reader: RecordingReader,
+    /// The recording's name in labels: its path relative to the session directory.
+    name: String,
+    topic: String,
+    start_ns: u64,
+}
+
+/// One session's recordings and labels.
+pub struct LabellingDesk {
+    session_dir: PathBuf,
+    open: Mutex<Option<OpenRecording>>,
+}
+
+fn recordings_in(dir: &Path) -> Vec<PathBuf> {
+    let mut found: Vec<(std::time::SystemTime, PathBuf)> = std::fs::read_dir(dir)
+        .into_iter()
+        .flatten()
+        .flatten()
+        .map(|entry| entry.path())
+        .filter(|p| p.extension().is_some_and(|e| e == "mcap"))
+        .map(|p| {
+            let modified = p
+                .metadata()
+                .and_then(|m| m.modified())
+                .unwrap_or(std::time::UNIX_EPOCH);
+            (modified, p)
+        })
+        .collect();
+    found.sort();
+    found.into_iter().map(|(_, p)| p).collect()
+}
+
+impl LabellingDesk {
+    /// The desk of the session in `session_dir` (recordings in `recordings/`).
+    pub fn new(session_dir: &Path) -> Self {
+        LabellingDesk {
+            session_dir: session_dir.to_path_buf(),
+            open: Mutex::new(None),
+        }
+    }
+
+    fn labels_path(&self) -> PathBuf {
+        self.session_dir.join("labels.toml")
+    }
+
+    fn resolve(&self, name: Option<&str>) -> Result<PathBuf, String> {
+        let recordings = self.session_dir.join("recordings");
+        match name {
+            Some(name) => {
+                let candidates = [
+                    PathBuf::from(name),
+                    self.session_dir.join(name),
+                    recordings.join(name),
+                    recordings.join(format!("{name}.mcap")),
+                ];
+                candidates
+                    .into_iter()
+                    .find(|p| p.is_file())
+                    .ok_or_else(|| format!("no recording `{name}` in {}", recordings.display()))
+            }
+            None => recordings_in(&recordings)
+                .pop()
+                .ok_or_else(|| format!("no recordings in {} yet", recordings.display())),
+        }
+    }
+
+    fn label_name(&self, path: &Path) -> String {
+        path.strip_prefix(&self.session_dir)
+            .unwrap_or(path)
+            .to_string_lossy()
+            .into_owned()
+    }
+
+    fn load_labels(&self) -> Result<LabelSet, String> {
+        let path = self.labels_path();
+        if path.exists() {
+            LabelSet::load(&path).map_err(|e| e.to_string())
+        } else {
+            Ok(LabelSet::default())
+        }
+    }
+
+    /// Opens a recording (`None`: the newest in `recordings/`) for labelling.
+    pub fn open(&self, name: Option<&str>) -> Result<LabellingView, String> {
+        let path = self.resolve(name)?;
+        let reader = RecordingReader::open(&path).map_err(|e| e.to_string())?;
+        let topic = reader
+            .topics()
+            .into_iter()
+            .find(|t| t.is_image)
+            .ok_or_else(|| format!("{} has no camera topic", path.display()))?;
+        let start_ns = topic.start_ns.unwrap_or(0);
+        let end_ns = topic.end_ns.unwrap_or(start_ns);
+        let duration = (end_ns.saturating_sub(start_ns)) as f64 / 1e9;
+        let fps = if duration > 0.0 {
+            (topic.message_count.saturating_sub(1)) as f64 / duration
+        } else {
+            10.0
+        };
+        let label_name = self.label_name(&path);
+        let saved = self.load_labels()?;
+        let embedded = reader.labels().unwrap_or_default();
+        let mut states: Vec<String> = Vec::new();
+        for label in saved
+            .for_recording(&label_name)
+            .into_iter()
+            .chain(embedded.iter())
+        {
+            if !states.contains(&label.state) {
+                states.push(label.state.clone());
+            }
+        }
+        if states.is_empty() {
+            states.push("state-change".to_string());
+        }
+        let labels = saved
+            .for_recording(&label_name)
+            .into_iter()
+            .map(|l| TimelineLabel {
+                state: l.state.clone(),
+                at: l.at_s,
+            })
+            .collect();
+        let view = LabellingView {
+            recording: label_name.clone(),
+            duration,
+            fps,
+            cursor: 0.0,
+            playing: false,
+            speed: 1.0,
+            states,
+            current_state: 0,
+            labels,
+            confidence: Vec::new(),
+            frame: None,
+        };
+        let mut open = self
+            .open
+            .lock()
+            .map_err(|_| "the desk is poisoned".to_string())?;
+        *open = Some(OpenRecording {
+            reader,
+            name: label_name,
+            topic: topic.name,
+            start_ns,
+        });
+        Ok(view)
+    }
+
+    /// The frame shown at `at` seconds into the open recording.
+    pub fn frame(&self, at: f64) -> Result<Picture, String> {
+        let open = self
+            .open
+            .lock()
+            .map_err(|_| "the desk is poisoned".to_string())?;
+        let recording = open.as_ref().ok_or("no recording is open")?;
+        let at_ns = recording.start_ns + (at.max(0.0) * 1e9) as u64;
+        let message = recording
+            .reader
+            .frame_at(&recording.topic, at_ns)
+            .map_err(|e| e.to_string())?
+            .ok_or("the recording has no frames")?;
+        let mut rgb = message.decode().map_err(|e| e.to_string())?;
+        if rgb.width() > MAX_FRAME_WIDTH {
+            let height = rgb.height() * MAX_FRAME_WIDTH / rgb.width();
+            rgb =
+                image::imageops::resize(&rgb, MAX_FRAME_WIDTH, height.max(1), FilterType::Triangle);
+        }
+        Ok(Picture {
+            width: rgb.width(),
+            height: rgb.height(),
+            rgb: rgb.into_raw(),
+            generation: next_picture_generation(),
+        })
+    }
+
+    /// Writes (or removes) the label of `state` at `at` seconds of the open recording in
+    /// `labels.toml`, durably, before returning.
+    pub fn write_label(&self, state: &str, at: f64, present: bool) -> Result<String, String> {
+        let open = self
+            .open
+            .lock()
+            .map_err(|_| "the desk is poisoned".to_string())?;
+        let recording = open.as_ref().ok_or("no recording is open")?;
+        let mut labels = self.load_labels()?;
+        let path = self.labels_path();
+        let text = if present {
+            let label = Label {
+                recording: recording.name.clone(),
+                topic: recording.topic.clone(),
+                state: state.to_string(),
+                at_s: at,
+                stamp_ns: recording.start_ns + (at.max(0.0) * 1e9) as u64,
+                source: LabelSource::Operator,
+                created_at: Utc::now(),
+            };
+            labels
+                .add(label)
+                .map_err(|(field, reason)| format!("label.{field}: {reason}"))?;
+            format!("labelled {state} at {at:.2} s in {}", path.display())
+        } else {
+            labels.remove(&recording.name, state, Some(&recording.topic));
+            format!("removed the {state} label from {}", path.display())
+        };
+        labels.save(&path).map_err(|e| e.to_string())?;
+        Ok(text)
+    }
+}
