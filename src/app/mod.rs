@@ -12,6 +12,7 @@ pub mod effect;
 pub mod labelling;
 pub mod runtime;
 pub mod services;
+pub mod sim_port;
 pub mod state;
 pub mod update;
 pub mod world;

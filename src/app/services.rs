@@ -2,14 +2,17 @@
 //! the core modules behind the [`Services`] trait. Parts whose module is missing from a
 //! build answer with an error that says so, and the console shows it.
 
+use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
-use super::effect::{Converted, Event, PlanRequest, Planned};
+use super::effect::{Converted, Event, PlanRequest, Planned, Report};
 use super::labelling::LabellingDesk;
 use super::runtime::{Reporter, Services};
+use super::sim_port::SimPort;
 use super::state::{LabellingView, Picture, PlanStep, RecipeView, SessionView};
 use super::update::{CallChecker, ShapeChecker};
+use crate::pddl::task::Task;
 use crate::recipe::{self, Scene};
 
 /// What could not be done, for the operator.
@@ -133,27 +136,109 @@ impl CallChecker for SceneChecker {
     }
 }
 
+/// The recipe section (numbered non-blank line) of each line of a recipe text.
+fn section_of_lines(recipe: &str) -> Vec<Option<usize>> {
+    RecipeView::from_text("", recipe)
+        .lines
+        .iter()
+        .map(|l| l.section)
+        .collect()
+}
+
 fn missing(what: &str) -> String {
     format!("{what} is not available in this build yet")
+}
+
+/// The simulated kitchen's link and the task it should run on.
+#[derive(Default)]
+struct SimLink {
+    port: Option<SimPort>,
+    /// The grounded kitchen of the latest plan and the atoms that plan started from.
+    task: Option<(Arc<Task>, BTreeSet<String>)>,
+    version: u64,
+    started: u64,
 }
 
 /// The services of a session, backed by the core modules of this build.
 pub struct KitchenServices {
     pub setup: SessionSetup,
     desk: LabellingDesk,
+    sim: Mutex<SimLink>,
 }
 
 impl KitchenServices {
     /// Services for an opened session.
     pub fn new(setup: SessionSetup) -> Self {
         let desk = LabellingDesk::new(&setup.dir);
-        KitchenServices { setup, desk }
+        KitchenServices {
+            setup,
+            desk,
+            sim: Mutex::new(SimLink::default()),
+        }
+    }
+
+    /// The running simulated kitchen, started (or restarted on a new task) as needed.
+    fn with_sim<R>(
+        &self,
+        reports: &Reporter,
+        use_port: impl FnOnce(&SimPort) -> R,
+    ) -> Result<R, String> {
+        let mut sim = self
+            .sim
+            .lock()
+            .map_err(|_| "the robot link is poisoned".to_string())?;
+        if sim.port.is_none() {
+            sim.port = Some(SimPort::spawn(reports.clone()));
+        }
+        if sim.started != sim.version {
+            let Some((task, atoms)) = sim.task.clone() else {
+                return Err("the simulated kitchen starts with the first plan: plan first".into());
+            };
+            if let Some(port) = &sim.port {
+                port.start(task, atoms);
+            }
+            sim.started = sim.version;
+        }
+        match &sim.port {
+            Some(port) => Ok(use_port(port)),
+            None => Err("the simulated kitchen is not running".into()),
+        }
     }
 }
 
 impl Services for KitchenServices {
-    fn convert(&self, _recipe: &str) -> Result<Converted, String> {
-        Err(missing("the offline converter"))
+    fn convert(&self, recipe: &str) -> Result<Converted, String> {
+        let conversion = recipe::offline::convert(recipe, self.setup.scene.as_ref());
+        if conversion.calls.is_empty() {
+            let why: Vec<String> = conversion
+                .unmapped
+                .iter()
+                .map(ToString::to_string)
+                .collect();
+            return Err(format!("no cooking function found: {}", why.join("; ")));
+        }
+        let sections = section_of_lines(recipe);
+        Ok(Converted {
+            backend: "offline".to_string(),
+            model: recipe::offline::NAME.to_string(),
+            calls: conversion
+                .calls
+                .iter()
+                .map(|call| {
+                    let section = sections
+                        .get(call.span.line.wrapping_sub(1))
+                        .copied()
+                        .flatten();
+                    (call.to_string(), section)
+                })
+                .collect(),
+            attempts: vec![Vec::new()],
+            warnings: conversion
+                .unmapped
+                .iter()
+                .map(ToString::to_string)
+                .collect(),
+        })
     }
 
     fn plan(&self, _request: &PlanRequest) -> Result<Planned, String> {
@@ -164,23 +249,36 @@ impl Services for KitchenServices {
         Err(missing("the kitchen planner"))
     }
 
-    fn execute(&self, step: usize, action: usize, _text: &str, reports: Reporter) {
-        reports.report(super::effect::Report::ActionFailed {
-            step,
-            action,
-            reason: missing("the robot"),
+    fn execute(&self, step: usize, action: usize, text: &str, reports: Reporter) {
+        let sent = self.with_sim(&reports, |port| {
+            port.execute(step, action, text, reports.clone())
         });
+        if let Err(reason) = sent {
+            reports.report(Report::ActionFailed {
+                step,
+                action,
+                reason,
+            });
+        }
     }
 
     fn stop(&self, reports: Reporter) {
-        reports.report(super::effect::Report::Stopped);
+        let running = self.sim.lock().is_ok_and(|sim| sim.port.is_some());
+        if running {
+            if let Err(text) = self.with_sim(&reports, |port| port.stop(reports.clone())) {
+                reports.report(Report::Log { error: true, text });
+                reports.report(Report::Stopped);
+            }
+        } else {
+            // Nothing was ever started, so nothing moves.
+            reports.report(Report::Stopped);
+        }
     }
 
     fn confirm_change(&self, _step: usize, _action: usize, reports: Reporter) {
-        reports.report(super::effect::Report::Log {
-            error: true,
-            text: missing("the executor"),
-        });
+        if let Err(text) = self.with_sim(&reports, |port| port.finish(reports.clone())) {
+            reports.report(Report::Log { error: true, text });
+        }
     }
 
     fn mark_change(&self, _at: f64) -> Result<String, String> {
@@ -303,6 +401,23 @@ mod tests {
         assert_eq!(setup.name, "butter-sunny-side-up");
         assert!(setup.scene.is_some());
         assert!(setup.recipe.contains("butter"));
+    }
+
+    #[test]
+    fn the_offline_converter_turns_the_bundled_recipe_into_valid_calls() {
+        let setup = SessionSetup::open(&bundled_session(), "person-set").unwrap();
+        let recipe = setup.recipe.clone();
+        let services = KitchenServices::new(setup.clone());
+        let converted = services.convert(&recipe).unwrap();
+        assert_eq!(converted.backend, "offline");
+        assert!(converted.calls.len() >= 3, "{:?}", converted.calls);
+        assert!(converted.calls.iter().all(|(_, section)| section.is_some()));
+        let calls: Vec<String> = converted.calls.iter().map(|(c, _)| c.clone()).collect();
+        assert!(
+            setup.checker().check(&calls).iter().all(Result::is_ok),
+            "{calls:?}"
+        );
+        assert!(calls[0].starts_with("pour(butter"), "{calls:?}");
     }
 
     #[test]
