@@ -69,10 +69,11 @@ impl SimPort {
     /// Starts the driver thread (the kitchen itself is built by [`SimPort::start`]).
     pub fn spawn(reports: Reporter) -> Self {
         let (orders, inbox) = channel();
-        std::thread::Builder::new()
+        // When the thread cannot start, the orders channel is closed and every order
+        // reports that the kitchen is not running.
+        let _driver = std::thread::Builder::new()
             .name("sim-kitchen".into())
-            .spawn(move || Driver::new(reports).run(inbox))
-            .map_or((), |_| ());
+            .spawn(move || Driver::new(reports).run(inbox));
         SimPort { orders }
     }
 
