@@ -58,14 +58,13 @@ fn step_problems_and_whole_recipe_tasks_check() {
             let problem = parse_problem(&whole.problem, "whole.pddl").unwrap();
             check(&compiled, Some(&problem))
                 .unwrap_or_else(|d| panic!("{recipe}/{scene_name}: {d}"));
-            // every function has a realising copy and a skip next to the fill-in actions
+            // every function has a realising copy next to the fill-in actions
             for k in 0..seq.calls.len() {
                 let names: Vec<&str> = compiled.actions.iter().map(|a| a.name.as_str()).collect();
                 assert!(
                     names.iter().any(|n| n.starts_with(&format!("step-{k}-"))),
                     "{recipe}"
                 );
-                assert!(names.contains(&format!("skip-{k}").as_str()), "{recipe}");
             }
         }
     }

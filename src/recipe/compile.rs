@@ -661,15 +661,19 @@ pub fn compile_whole_recipe(
                 },
             ));
         }
-        let mut pre: Vec<String> = steps[k]
-            .function_goal
-            .iter()
-            .map(|l| l.to_string())
-            .collect();
-        pre.push(format!("(step-{k})"));
-        let name = format!("skip-{k}");
-        write_action(&mut out, &name, &[], &pre, &bookkeeping);
-        compiled.push((name, CompiledAction::Skip { step: k }));
+        // A function may be skipped only when its goal holds from the start or an
+        // earlier function asked for the same; otherwise a fill-in could reach it ahead
+        // of its turn (pouring the egg before the water is stirred).
+        let goal = &steps[k].function_goal;
+        let holds_initially = goal.iter().all(|l| state.contains(&l.atom) == l.positive);
+        let asked_before = steps[..k].iter().any(|s| s.function_goal == *goal);
+        if holds_initially || asked_before {
+            let mut pre: Vec<String> = goal.iter().map(|l| l.to_string()).collect();
+            pre.push(format!("(step-{k})"));
+            let name = format!("skip-{k}");
+            write_action(&mut out, &name, &[], &pre, &bookkeeping);
+            compiled.push((name, CompiledAction::Skip { step: k }));
+        }
     }
     out.push_str(")\n");
 

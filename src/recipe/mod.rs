@@ -5,9 +5,11 @@
 
 pub mod bundled;
 pub mod compile;
+pub mod explain;
 pub mod function;
 pub mod goals;
 pub mod offline;
+pub mod plan;
 pub mod scene;
 pub mod sequence;
 mod sexpr;

@@ -1,0 +1,824 @@
+//! Planning a recipe in the kitchen domain, step by step (the paper's method: each
+//! function planned from the state the previous one left) or as a whole (one task in
+//! which the functions' goals are reached in recipe order and what a function set up
+//! stays protected). Both give the same result shape: per step the function, its goal,
+//! its actions (each realising the function or filled in) and the state after it.
+
+use std::collections::BTreeSet;
+use std::fmt;
+use std::time::Duration;
+
+use crate::pddl::ground::{GroundAtom, GroundedTask, ground};
+use crate::pddl::search::{Algorithm, Outcome, SearchConfig, solve};
+use crate::pddl::task::{OpId, State, Task};
+use crate::pddl::{Domain, PlanStep, Problem, parse_domain, parse_problem, validate};
+
+use super::compile::{self, Translated, may_realise, problem_text, step_problem_name};
+use super::explain::{Explanation, explain_step};
+use super::goals::{Literal, StepGoal, StepKind};
+use super::scene::{Atom, BURNER_VESSELS, Scene};
+
+/// How a recipe is planned.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Mode {
+    /// One planning task per step, from the state the previous step left.
+    Stepwise,
+    /// One task for the whole recipe, goals in recipe order, set-ups protected.
+    Whole,
+}
+
+impl Mode {
+    /// The name used on the command line and in JSON.
+    pub fn name(self) -> &'static str {
+        match self {
+            Mode::Stepwise => "stepwise",
+            Mode::Whole => "whole",
+        }
+    }
+}
+
+impl fmt::Display for Mode {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Search settings of recipe planning.
+#[derive(Debug, Clone)]
+pub struct PlanConfig {
+    /// The search of each step in step-by-step planning (optimal by default).
+    pub stepwise_algorithm: Algorithm,
+    /// The searches tried on the whole-recipe task; the shortest plan found wins.
+    pub whole_algorithms: Vec<Algorithm>,
+    /// A wall-clock budget per search; none by default.
+    pub time_limit: Option<Duration>,
+}
+
+impl Default for PlanConfig {
+    fn default() -> Self {
+        PlanConfig {
+            stepwise_algorithm: Algorithm::AstarLmcut,
+            whole_algorithms: vec![Algorithm::GbfsFf, Algorithm::LazyFf],
+            time_limit: None,
+        }
+    }
+}
+
+/// One action of a recipe plan.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct PlannedAction {
+    /// The kitchen action's name.
+    pub name: String,
+    /// Its arguments.
+    pub args: Vec<String>,
+    /// True when the planner added it to make the function possible; false for the
+    /// action that realises the step's function.
+    pub filled_in: bool,
+}
+
+impl fmt::Display for PlannedAction {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "({}", self.name)?;
+        for a in &self.args {
+            write!(f, " {a}")?;
+        }
+        write!(f, ")")
+    }
+}
+
+/// One planned step.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct PlannedStep {
+    /// The function (or the end condition).
+    pub kind: StepKind,
+    /// The step's goal literals.
+    pub goal: Vec<Literal>,
+    /// The step's actions in order.
+    pub actions: Vec<PlannedAction>,
+    /// The true atoms after the step.
+    pub state_after: BTreeSet<Atom>,
+}
+
+/// A planned recipe.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RecipePlan {
+    /// How it was planned.
+    pub mode: Mode,
+    /// The index of the first planned step (0 unless re-planned from a later step).
+    pub first_step: usize,
+    /// The true atoms before the first planned step.
+    pub initial: BTreeSet<Atom>,
+    /// The planned steps, from `first_step` to the end step.
+    pub steps: Vec<PlannedStep>,
+}
+
+impl RecipePlan {
+    /// The number of actions over all steps.
+    pub fn total_actions(&self) -> usize {
+        self.steps.iter().map(|s| s.actions.len()).sum()
+    }
+
+    /// The state before step `k` (an index into the recipe's steps), if this plan
+    /// covers it: the state to re-plan from.
+    pub fn state_before(&self, k: usize) -> Option<&BTreeSet<Atom>> {
+        if k == self.first_step {
+            return Some(&self.initial);
+        }
+        let i = k.checked_sub(self.first_step + 1)?;
+        self.steps.get(i).map(|s| &s.state_after)
+    }
+
+    /// All actions in order.
+    pub fn actions(&self) -> impl Iterator<Item = &PlannedAction> {
+        self.steps.iter().flat_map(|s| &s.actions)
+    }
+}
+
+/// Why a recipe could not be planned.
+#[derive(Debug, thiserror::Error)]
+pub enum PlanError {
+    /// The domain or a generated problem was rejected by the PDDL front end.
+    #[error("{what}: {message}")]
+    Pddl { what: String, message: String },
+    /// A step has no plan from the state it starts in.
+    #[error("step {} `{}` cannot be planned: {}", .step + 1, .function, .explanation)]
+    NoPlan {
+        step: usize,
+        function: String,
+        explanation: Explanation,
+    },
+    /// A search stopped at a limit before deciding.
+    #[error("step {} `{}`: {}", .step + 1, .function, .limit)]
+    Limit {
+        step: usize,
+        function: String,
+        limit: String,
+    },
+    /// A state the caller gave holds an atom the scene cannot have.
+    #[error("state: {0}")]
+    BadState(String),
+    /// A plan did not check out against the domain (a bug, reported rather than hidden).
+    #[error("step {} `{}`: the plan does not validate: {}", .step + 1, .function, .reason)]
+    Invalid {
+        step: usize,
+        function: String,
+        reason: String,
+    },
+}
+
+/// The kitchen domain, parsed once, with which recipes are planned.
+#[derive(Debug, Clone)]
+pub struct Kitchen {
+    text: String,
+    file: String,
+    domain: Domain,
+}
+
+fn to_ground(atom: &Atom) -> GroundAtom {
+    let args: Vec<&str> = atom.args.iter().map(String::as_str).collect();
+    GroundAtom::new(&atom.predicate, &args)
+}
+
+fn from_ground(atom: &GroundAtom) -> Atom {
+    Atom {
+        predicate: atom.predicate.clone(),
+        args: atom.args.clone(),
+    }
+}
+
+/// A step problem grounded and ready for search.
+struct Grounded {
+    problem: Problem,
+    task: GroundedTask,
+    initial: State,
+}
+
+impl Kitchen {
+    /// Parses a kitchen domain text (`file` names it in diagnostics).
+    pub fn new(text: &str, file: &str) -> Result<Kitchen, PlanError> {
+        let domain = parse_domain(text, file).map_err(|d| PlanError::Pddl {
+            what: file.to_string(),
+            message: d.to_string(),
+        })?;
+        Ok(Kitchen {
+            text: text.to_string(),
+            file: file.to_string(),
+            domain,
+        })
+    }
+
+    /// The domain souschef ships with.
+    pub fn bundled() -> Result<Kitchen, PlanError> {
+        Kitchen::new(super::bundled::DOMAIN, "pddl/kitchen/domain.pddl")
+    }
+
+    /// The domain text.
+    pub fn text(&self) -> &str {
+        &self.text
+    }
+
+    fn ground_text(
+        &self,
+        domain: &Domain,
+        problem: &str,
+        name: &str,
+        state: &BTreeSet<Atom>,
+    ) -> Result<Grounded, PlanError> {
+        let pddl_error = |message: String| PlanError::Pddl {
+            what: name.to_string(),
+            message,
+        };
+        let parsed = parse_problem(problem, name).map_err(|d| pddl_error(d.to_string()))?;
+        let mut task = ground(domain, &parsed).map_err(|e| pddl_error(e.to_string()))?;
+        keep_burners_only(&mut task.task);
+        let atoms: Vec<GroundAtom> = state.iter().map(to_ground).collect();
+        let initial = task
+            .state_from_atoms(atoms.iter())
+            .map_err(|e| PlanError::BadState(e.to_string()))?;
+        Ok(Grounded {
+            problem: parsed,
+            task,
+            initial,
+        })
+    }
+
+    /// The PDDL problem text of one step from `state` (what `--problem-out` writes).
+    pub fn step_problem(
+        &self,
+        scene: &Scene,
+        step_index: usize,
+        step: &StepGoal,
+        state: &BTreeSet<Atom>,
+    ) -> String {
+        let goal: Vec<Literal> = step.literals().cloned().collect();
+        problem_text(&step_problem_name(step_index), scene, state, &goal)
+    }
+
+    /// Plans steps `from..` one at a time, starting from `state`; each step's plan is
+    /// optimal with the default configuration.
+    pub fn plan_stepwise(
+        &self,
+        scene: &Scene,
+        steps: &[StepGoal],
+        from: usize,
+        state: &BTreeSet<Atom>,
+        config: &PlanConfig,
+    ) -> Result<RecipePlan, PlanError> {
+        let mut current = state.clone();
+        let mut planned = Vec::new();
+        for (index, step) in steps.iter().enumerate().skip(from) {
+            let problem = self.step_problem(scene, index, step, &current);
+            let name = format!("{}.pddl", step_problem_name(index));
+            let grounded = self.ground_text(&self.domain, &problem, &name, &current)?;
+            let function = step.kind.to_string();
+            let ops = search(&grounded, config.stepwise_algorithm, config.time_limit)
+                .map_err(|outcome| self.failure(outcome, index, step, &grounded, &current))?;
+            let task = &grounded.task.task;
+            let (final_state, actions) = label_actions(task, &grounded.initial, &ops, step)
+                .map_err(|reason| PlanError::Invalid {
+                    step: index,
+                    function: function.clone(),
+                    reason,
+                })?;
+            if !task.is_goal(&final_state) {
+                return Err(PlanError::Invalid {
+                    step: index,
+                    function,
+                    reason: "the plan does not reach the step's goal".into(),
+                });
+            }
+            validate_actions(&self.domain, &grounded.problem, &actions).map_err(|reason| {
+                PlanError::Invalid {
+                    step: index,
+                    function: function.clone(),
+                    reason,
+                }
+            })?;
+            let next = atoms_after(&grounded.task, &final_state, &current);
+            planned.push(PlannedStep {
+                kind: step.kind.clone(),
+                goal: step.literals().cloned().collect(),
+                actions,
+                state_after: next.clone(),
+            });
+            current = next;
+        }
+        Ok(RecipePlan {
+            mode: Mode::Stepwise,
+            first_step: from,
+            initial: state.clone(),
+            steps: planned,
+        })
+    }
+
+    /// Plans steps `from..` as one task: the functions' goals are reached in recipe
+    /// order, the planner may place filled-in actions anywhere before they are needed,
+    /// and what a function set up stays protected until a later function changes it.
+    pub fn plan_whole(
+        &self,
+        scene: &Scene,
+        steps: &[StepGoal],
+        from: usize,
+        state: &BTreeSet<Atom>,
+        config: &PlanConfig,
+    ) -> Result<RecipePlan, PlanError> {
+        let rest = &steps[from.min(steps.len())..];
+        let compiled = compile::compile_whole_recipe(&self.text, &self.file, scene, state, rest)
+            .map_err(|e| PlanError::Pddl {
+                what: "whole-recipe domain".into(),
+                message: e.to_string(),
+            })?;
+        let domain = parse_domain(&compiled.domain, "whole-recipe-domain.pddl").map_err(|d| {
+            PlanError::Pddl {
+                what: "whole-recipe domain".into(),
+                message: d.to_string(),
+            }
+        })?;
+        let mut with_counter = state.clone();
+        with_counter.insert(Atom::new("step-0", &[]));
+        let grounded = self.ground_text(
+            &domain,
+            &compiled.problem,
+            "whole-recipe.pddl",
+            &with_counter,
+        )?;
+        let mut best: Option<Vec<OpId>> = None;
+        let mut last_failure = None;
+        for &algorithm in &config.whole_algorithms {
+            match search(&grounded, algorithm, config.time_limit) {
+                Ok(ops) => {
+                    let ops = eliminate_redundant(&grounded.task.task, &grounded.initial, ops);
+                    let ops = improve_by_windows(&grounded, ops, config.time_limit);
+                    if best.as_ref().is_none_or(|b| ops.len() < b.len()) {
+                        best = Some(ops);
+                    }
+                }
+                Err(outcome) => last_failure = Some(outcome),
+            }
+        }
+        let Some(ops) = best else {
+            // Find the first step that cannot be reached, step by step, to explain it.
+            let outcome = last_failure.unwrap_or(Outcome::Unsolvable);
+            self.plan_stepwise(scene, steps, from, state, config)?;
+            let end = steps.len().saturating_sub(1);
+            return Err(match outcome {
+                Outcome::LimitReached(limit) => PlanError::Limit {
+                    step: end,
+                    function: "whole recipe".into(),
+                    limit: limit.to_string(),
+                },
+                _ => PlanError::NoPlan {
+                    step: end,
+                    function: "whole recipe".into(),
+                    explanation: Explanation::conflict(
+                        "each step can be planned on its own, but not with the set-ups of \
+                         earlier functions kept",
+                    ),
+                },
+            });
+        };
+        let task = &grounded.task.task;
+        let mut translated = Vec::new();
+        for &op in &ops {
+            let o = &task.operators[op as usize];
+            if o.auxiliary {
+                continue;
+            }
+            translated.push(compiled.translate(&o.name, &o.args));
+        }
+        self.replay_whole(scene, rest, from, state, &translated)
+    }
+
+    /// Splits a translated whole-recipe plan into steps, replaying it in the plain
+    /// kitchen domain to check every action and record the states between steps.
+    fn replay_whole(
+        &self,
+        scene: &Scene,
+        steps: &[StepGoal],
+        from: usize,
+        state: &BTreeSet<Atom>,
+        plan: &[Translated],
+    ) -> Result<RecipePlan, PlanError> {
+        let end_goal: Vec<Literal> = steps
+            .last()
+            .map(|s| s.literals().cloned().collect())
+            .unwrap_or_default();
+        let problem = problem_text("whole-recipe-check", scene, state, &end_goal);
+        let grounded =
+            self.ground_text(&self.domain, &problem, "whole-recipe-check.pddl", state)?;
+        let task = &grounded.task.task;
+        let mut current = grounded.initial.clone();
+        let mut atoms = state.clone();
+        let mut planned: Vec<PlannedStep> = Vec::new();
+        let mut actions = Vec::new();
+        let mut step_index = 0;
+        let invalid = |step: usize, reason: String| PlanError::Invalid {
+            step: from + step,
+            function: steps
+                .get(step)
+                .map_or_else(|| "end".to_string(), |s| s.kind.to_string()),
+            reason,
+        };
+        for item in plan {
+            let (name, args, realises) = match item {
+                Translated::FillIn { name, args } => (name, args, None),
+                Translated::Realise { step, name, args } => (name, args, Some(*step)),
+                Translated::Skip { step } => {
+                    self.close_step(
+                        &mut planned,
+                        &steps[*step],
+                        &mut actions,
+                        &grounded,
+                        &current,
+                        &mut atoms,
+                    );
+                    step_index = step + 1;
+                    continue;
+                }
+            };
+            let op = find_operator(task, name, args).ok_or_else(|| {
+                invalid(
+                    step_index,
+                    format!("({name} {}) is not an action of the task", args.join(" ")),
+                )
+            })?;
+            let o = &task.operators[op];
+            if !o.is_applicable(&current) {
+                return Err(invalid(
+                    step_index,
+                    format!("({name} {}) is not applicable", args.join(" ")),
+                ));
+            }
+            current = o.apply(&current);
+            actions.push(PlannedAction {
+                name: name.clone(),
+                args: args.clone(),
+                filled_in: realises.is_none(),
+            });
+            if let Some(step) = realises {
+                let goal_holds = steps[step]
+                    .function_goal
+                    .iter()
+                    .all(|l| literal_holds(&grounded.task, &current, l));
+                if !goal_holds {
+                    return Err(invalid(
+                        step,
+                        "the function's goal does not hold after it".into(),
+                    ));
+                }
+                self.close_step(
+                    &mut planned,
+                    &steps[step],
+                    &mut actions,
+                    &grounded,
+                    &current,
+                    &mut atoms,
+                );
+                step_index = step + 1;
+            }
+        }
+        if !task.is_goal(&current) {
+            return Err(invalid(
+                steps.len().saturating_sub(1),
+                "the end condition does not hold".into(),
+            ));
+        }
+        let all: Vec<PlannedAction> = planned
+            .iter()
+            .flat_map(|s| s.actions.iter().cloned())
+            .chain(actions.iter().cloned())
+            .collect();
+        validate_actions(&self.domain, &grounded.problem, &all)
+            .map_err(|reason| invalid(steps.len().saturating_sub(1), reason))?;
+        if let Some(end) = steps.last() {
+            self.close_step(
+                &mut planned,
+                end,
+                &mut actions,
+                &grounded,
+                &current,
+                &mut atoms,
+            );
+        }
+        Ok(RecipePlan {
+            mode: Mode::Whole,
+            first_step: from,
+            initial: state.clone(),
+            steps: planned,
+        })
+    }
+
+    fn close_step(
+        &self,
+        planned: &mut Vec<PlannedStep>,
+        step: &StepGoal,
+        actions: &mut Vec<PlannedAction>,
+        grounded: &Grounded,
+        current: &State,
+        atoms: &mut BTreeSet<Atom>,
+    ) {
+        *atoms = atoms_after(&grounded.task, current, atoms);
+        planned.push(PlannedStep {
+            kind: step.kind.clone(),
+            goal: step.literals().cloned().collect(),
+            actions: std::mem::take(actions),
+            state_after: atoms.clone(),
+        });
+    }
+
+    fn failure(
+        &self,
+        outcome: Outcome,
+        index: usize,
+        step: &StepGoal,
+        grounded: &Grounded,
+        state: &BTreeSet<Atom>,
+    ) -> PlanError {
+        let function = step.kind.to_string();
+        match outcome {
+            Outcome::LimitReached(limit) => PlanError::Limit {
+                step: index,
+                function,
+                limit: limit.to_string(),
+            },
+            _ => PlanError::NoPlan {
+                step: index,
+                function,
+                explanation: explain_step(
+                    &self.domain,
+                    &grounded.problem,
+                    &self.text,
+                    &grounded.task,
+                    step,
+                    state,
+                ),
+            },
+        }
+    }
+}
+
+/// Removes the operators that would light a burner under a vessel without one: the
+/// kitchen has burners under the pot and the frying pan only.
+fn keep_burners_only(task: &mut Task) {
+    task.operators.retain(|o| {
+        let lights = o.name == "turn-on-stove" || o.name.ends_with("-turn-on-stove");
+        !lights
+            || o.args
+                .first()
+                .is_none_or(|v| BURNER_VESSELS.contains(&v.as_str()))
+            || o.name.starts_with("step-")
+    });
+}
+
+fn search(
+    grounded: &Grounded,
+    algorithm: Algorithm,
+    time_limit: Option<Duration>,
+) -> Result<Vec<OpId>, Outcome> {
+    let mut task = grounded.task.task.clone();
+    task.initial = grounded.initial.clone();
+    let mut config = SearchConfig::new(algorithm);
+    config.time_limit = time_limit;
+    match solve(&task, &config).outcome {
+        Outcome::Plan { ops, .. } => Ok(ops),
+        other => Err(other),
+    }
+}
+
+/// Checks actions against the lifted domain and a problem with the PDDL validator.
+fn validate_actions(
+    domain: &Domain,
+    problem: &Problem,
+    actions: &[PlannedAction],
+) -> Result<(), String> {
+    let steps: Vec<PlanStep> = actions
+        .iter()
+        .map(|a| {
+            let args: Vec<&str> = a.args.iter().map(String::as_str).collect();
+            PlanStep::new(&a.name, &args)
+        })
+        .collect();
+    validate(domain, problem, &steps)
+        .map(|_| ())
+        .map_err(|f| f.to_string())
+}
+
+fn find_operator(task: &Task, name: &str, args: &[String]) -> Option<usize> {
+    task.operators
+        .iter()
+        .position(|o| o.name == name && o.args == args)
+}
+
+fn literal_holds(task: &GroundedTask, state: &State, literal: &Literal) -> bool {
+    let atom = to_ground(&literal.atom);
+    let is_true = match task.fact_of(&atom) {
+        Some(f) => state.contains(f),
+        None => task.is_static_true(&atom),
+    };
+    is_true == literal.positive
+}
+
+/// The true atoms of `state`, with the static atoms of `before` (which the grounded
+/// task leaves out) kept.
+fn atoms_after(task: &GroundedTask, state: &State, before: &BTreeSet<Atom>) -> BTreeSet<Atom> {
+    let mut atoms: BTreeSet<Atom> = task.atoms_of_state(state).iter().map(from_ground).collect();
+    for atom in before {
+        if task.is_static_true(&to_ground(atom)) {
+            atoms.insert(atom.clone());
+        }
+    }
+    atoms
+}
+
+/// Applies a step's plan, marking the action that realises the function (the last one
+/// of a realising kind that makes a function goal literal true) and the filled-in rest.
+fn label_actions(
+    task: &Task,
+    initial: &State,
+    ops: &[OpId],
+    step: &StepGoal,
+) -> Result<(State, Vec<PlannedAction>), String> {
+    let function = match &step.kind {
+        StepKind::Function(call) => Some(call.function),
+        StepKind::End => None,
+    };
+    let goal_facts: Vec<(u32, bool)> = step
+        .function_goal
+        .iter()
+        .filter_map(|l| {
+            let f = task.facts.iter().position(|f| {
+                f.kind == crate::pddl::task::FactKind::Atom
+                    && f.predicate == l.atom.predicate
+                    && f.args == l.atom.args
+            })?;
+            Some((f as u32, l.positive))
+        })
+        .collect();
+    let mut state = initial.clone();
+    let mut actions = Vec::new();
+    let mut realiser = None;
+    for &op in ops {
+        let o = &task.operators[op as usize];
+        if !o.is_applicable(&state) {
+            return Err(format!("{} is not applicable", o.ipc_line()));
+        }
+        let next = o.apply(&state);
+        if o.auxiliary {
+            state = next;
+            continue;
+        }
+        let achieves = goal_facts
+            .iter()
+            .any(|&(f, positive)| state.contains(f) != positive && next.contains(f) == positive);
+        if function.is_some_and(|func| may_realise(func, &o.name)) && achieves {
+            realiser = Some(actions.len());
+        }
+        actions.push(PlannedAction {
+            name: o.name.clone(),
+            args: o.args.clone(),
+            filled_in: true,
+        });
+        state = next;
+    }
+    if let Some(i) = realiser {
+        actions[i].filled_in = false;
+    }
+    Ok((state, actions))
+}
+
+/// Greedy action elimination: drops each action (and what then becomes inapplicable)
+/// when the rest still reaches the goal, until no action can be dropped.
+pub fn eliminate_redundant(task: &Task, initial: &State, mut plan: Vec<OpId>) -> Vec<OpId> {
+    let reaches = |candidate: &[OpId]| -> Option<Vec<OpId>> {
+        let mut state = initial.clone();
+        let mut kept = Vec::new();
+        for &op in candidate {
+            let o = &task.operators[op as usize];
+            if o.is_applicable(&state) {
+                state = o.apply(&state);
+                kept.push(op);
+            }
+        }
+        task.is_goal(&state).then_some(kept)
+    };
+    let mut i = 0;
+    while i < plan.len() {
+        let mut candidate = plan.clone();
+        candidate.remove(i);
+        match reaches(&candidate) {
+            Some(shorter) if shorter.len() < plan.len() => {
+                plan = shorter;
+                i = 0;
+            }
+            _ => i += 1,
+        }
+    }
+    plan
+}
+
+/// The facts a plan suffix needs from the state it starts in: preconditions (and goal
+/// facts) that no earlier action of the suffix provides.
+fn needed_facts(task: &Task, start: &State, suffix: &[OpId]) -> Vec<u32> {
+    let mut provided: BTreeSet<u32> = BTreeSet::new();
+    let mut needed: BTreeSet<u32> = BTreeSet::new();
+    let mut state = start.clone();
+    for &op in suffix {
+        let o = &task.operators[op as usize];
+        for &f in &o.precondition {
+            if !provided.contains(&f) {
+                needed.insert(f);
+            }
+        }
+        let next = o.apply(&state);
+        for f in next.iter() {
+            if !state.contains(f) {
+                provided.insert(f);
+            }
+        }
+        for f in state.iter() {
+            if !next.contains(f) {
+                provided.remove(&f);
+            }
+        }
+        state = next;
+    }
+    for &f in &task.goal {
+        if !provided.contains(&f) {
+            needed.insert(f);
+        }
+    }
+    needed.into_iter().collect()
+}
+
+/// Replays a plan, returning the state before each action and the final state.
+fn states_along(task: &Task, initial: &State, plan: &[OpId]) -> Option<Vec<State>> {
+    let mut states = vec![initial.clone()];
+    for &op in plan {
+        let o = &task.operators[op as usize];
+        let last = states.last()?;
+        if !o.is_applicable(last) {
+            return None;
+        }
+        states.push(o.apply(last));
+    }
+    Some(states)
+}
+
+/// Plan improvement by optimal re-planning of windows: for each stretch of the plan
+/// that spans two consecutive functions, A* finds the shortest replacement that reaches
+/// what the rest of the plan needs; repeated until no window gets shorter.
+fn improve_by_windows(
+    grounded: &Grounded,
+    mut plan: Vec<OpId>,
+    time_limit: Option<Duration>,
+) -> Vec<OpId> {
+    let task = &grounded.task.task;
+    let realising = |op: OpId| {
+        let name = &task.operators[op as usize].name;
+        name.starts_with("step-") || name.starts_with("skip-")
+    };
+    let mut improved = true;
+    while improved {
+        improved = false;
+        let Some(states) = states_along(task, &grounded.initial, &plan) else {
+            return plan;
+        };
+        // Window boundaries: the start, after each realising action, the end.
+        let mut bounds = vec![0];
+        bounds.extend(
+            plan.iter()
+                .enumerate()
+                .filter(|&(_, &op)| realising(op))
+                .map(|(i, _)| i + 1),
+        );
+        bounds.push(plan.len());
+        bounds.dedup();
+        for w in 0..bounds.len().saturating_sub(1) {
+            let from = bounds[w];
+            let to = bounds[(w + 2).min(bounds.len() - 1)];
+            if to <= from + 1 {
+                continue;
+            }
+            let mut window = task.clone();
+            window.initial = states[from].clone();
+            window.goal = needed_facts(task, &states[to], &plan[to..]);
+            let mut config = SearchConfig::new(Algorithm::AstarLmcut);
+            config.time_limit = time_limit;
+            if let Outcome::Plan { ops, .. } = solve(&window, &config).outcome
+                && ops.len() < to - from
+            {
+                let mut candidate = plan[..from].to_vec();
+                candidate.extend(ops);
+                candidate.extend_from_slice(&plan[to..]);
+                if states_along(task, &grounded.initial, &candidate)
+                    .is_some_and(|s| s.last().is_some_and(|last| task.is_goal(last)))
+                {
+                    plan = candidate;
+                    improved = true;
+                    break;
+                }
+            }
+        }
+    }
+    plan
+}
