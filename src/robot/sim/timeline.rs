@@ -3,6 +3,8 @@
 //! pot, an egg in a buttered pan), its burner lit, filmed at a fixed rate, with the
 //! true time of the change from the physics.
 
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use image::RgbImage;
@@ -12,7 +14,15 @@ use rand_chacha::ChaCha8Rng;
 use super::physics::{AMBIENT_C, Change, Level, Physics, VesselKind};
 use super::render::Renderer;
 use super::{DEFAULT_EPOCH, view_topic};
-use crate::robot::ViewInfo;
+use crate::robot::{PixelRect, ViewInfo};
+use crate::session::image::CompressedFormat;
+use crate::session::labels::{Label, LabelSource};
+use crate::session::recording::{RecordingError, RecordingOptions, RecordingWriter};
+
+/// Name of the metadata record that describes a simulated timeline.
+pub const SIM_METADATA: &str = "souschef.sim";
+/// JPEG quality of recorded frames.
+const JPEG_QUALITY: u8 = 90;
 
 /// Longest timeline (s); a change must happen before it.
 pub const MAX_DURATION_S: f64 = 1800.0;
@@ -50,6 +60,23 @@ pub enum TimelineError {
         change: &'static str,
         heat: &'static str,
     },
+    #[error("cannot encode frame {index} as JPEG: {reason}")]
+    Encode { index: usize, reason: String },
+    #[error(transparent)]
+    Recording(#[from] RecordingError),
+    #[error("{path}: the file name is not valid UTF-8")]
+    BadPath { path: PathBuf },
+}
+
+/// The PDDL state a change reaches, as its labels name it.
+pub fn label_state(change: Change) -> &'static str {
+    match change {
+        Change::ButterMelting => "melted-butter",
+        Change::WaterBoiling => "boiled-water",
+        Change::EggCooking => "cooked-egg",
+        Change::BroccoliBoiling => "boiled-broccoli",
+        Change::BroccoliSauteing => "sauteed-broccoli",
+    }
 }
 
 /// A planned timeline: its length, its view and the true time of the change.
@@ -139,6 +166,77 @@ impl Timeline {
     /// Number of frames.
     pub fn frame_count(&self) -> usize {
         (self.duration * self.spec.fps).floor() as usize
+    }
+
+    /// The ground-truth label of this timeline for a recording at `recording`.
+    pub fn label(&self, recording: &str) -> Label {
+        let at = Duration::from_secs_f64(self.change_at);
+        Label {
+            recording: recording.to_string(),
+            topic: self.view.topic.clone(),
+            state: label_state(self.spec.change).to_string(),
+            at_s: self.change_at,
+            stamp_ns: (self.epoch + at).as_nanos() as u64,
+            source: LabelSource::Simulator,
+            created_at: chrono::Utc::now(),
+        }
+    }
+
+    /// Writes the timeline as a recording of JPEG frames with its ground-truth label
+    /// (and a metadata record describing the run: state, seed, heat, gazing areas); the
+    /// file appears at `path` only when complete. Returns the label.
+    pub fn record(&self, path: &Path) -> Result<Label, TimelineError> {
+        let name =
+            path.file_name()
+                .and_then(|n| n.to_str())
+                .ok_or_else(|| TimelineError::BadPath {
+                    path: path.to_path_buf(),
+                })?;
+        let label = self.label(name);
+        let mut writer = RecordingWriter::create(path, RecordingOptions::default())?;
+        let frame_id = format!("{}_camera", self.view.name);
+        let mut jpeg = Vec::new();
+        for (index, (t, image)) in self.frames().enumerate() {
+            jpeg.clear();
+            image::codecs::jpeg::JpegEncoder::new_with_quality(&mut jpeg, JPEG_QUALITY)
+                .encode_image(&image)
+                .map_err(|err| TimelineError::Encode {
+                    index,
+                    reason: err.to_string(),
+                })?;
+            let stamp = (self.epoch + t).as_nanos() as i64;
+            writer.write_image(
+                &self.view.topic,
+                stamp,
+                &frame_id,
+                CompressedFormat::Jpeg,
+                &jpeg,
+            )?;
+        }
+        writer.set_labels(std::slice::from_ref(&label))?;
+        writer.set_metadata(SIM_METADATA, self.metadata());
+        writer.finish()?;
+        Ok(label)
+    }
+
+    fn metadata(&self) -> BTreeMap<String, String> {
+        let rect = |r: Option<PixelRect>| {
+            r.map_or_else(String::new, |r| {
+                format!("{},{},{},{}", r.x0, r.y0, r.x1, r.y1)
+            })
+        };
+        BTreeMap::from([
+            ("state".to_string(), self.spec.change.name().to_string()),
+            ("seed".to_string(), self.spec.seed.to_string()),
+            ("heat".to_string(), self.spec.heat.name().to_string()),
+            ("fps".to_string(), self.spec.fps.to_string()),
+            ("duration_s".to_string(), format!("{:.3}", self.duration)),
+            ("change_at_s".to_string(), format!("{:.3}", self.change_at)),
+            ("view".to_string(), self.view.name.clone()),
+            ("vessel".to_string(), self.view.vessel.clone()),
+            ("gaze_content".to_string(), rect(self.view.content)),
+            ("gaze_entire".to_string(), rect(self.view.entire)),
+        ])
     }
 
     /// The frames in order, each with its time from the start.
@@ -258,6 +356,33 @@ mod tests {
         let mut s = spec(Change::WaterBoiling, 1);
         s.fps = 0.0;
         assert!(matches!(Timeline::plan(s), Err(TimelineError::BadFps(_))));
+    }
+
+    #[test]
+    fn a_recorded_timeline_reads_back_with_its_label() {
+        use crate::session::recording::RecordingReader;
+        let dir = tempfile::tempdir().unwrap();
+        let mut s = spec(Change::ButterMelting, 4);
+        s.heat = Level::High;
+        s.fps = 1.0;
+        let timeline = Timeline::plan(s).unwrap();
+        let path = dir.path().join("butter.mcap");
+        let label = timeline.record(&path).unwrap();
+        let reader = RecordingReader::open(&path).unwrap();
+        assert_eq!(reader.message_count(), timeline.frame_count() as u64);
+        let labels = reader.labels().unwrap();
+        assert_eq!(labels.len(), 1);
+        assert_eq!(labels[0].state, "melted-butter");
+        assert_eq!(labels[0].topic, "/kitchen/pan/image/compressed");
+        assert!((labels[0].at_s - timeline.change_at).abs() < 1e-9);
+        assert_eq!(labels[0].stamp_ns, label.stamp_ns);
+        assert_eq!(reader.start_ns(), Some(DEFAULT_EPOCH.as_nanos() as u64));
+        let sim = reader
+            .metadata()
+            .iter()
+            .find(|m| m.name == SIM_METADATA)
+            .unwrap();
+        assert_eq!(sim.metadata.get("heat").map(String::as_str), Some("high"));
     }
 
     #[test]
