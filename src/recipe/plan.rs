@@ -223,6 +223,7 @@ impl Kitchen {
         problem: &str,
         name: &str,
         state: &BTreeSet<Atom>,
+        for_search: bool,
     ) -> Result<Grounded, PlanError> {
         let pddl_error = |message: String| PlanError::Pddl {
             what: name.to_string(),
@@ -231,6 +232,10 @@ impl Kitchen {
         let parsed = parse_problem(problem, name).map_err(|d| pddl_error(d.to_string()))?;
         let mut task = ground(domain, &parsed).map_err(|e| pddl_error(e.to_string()))?;
         keep_burners_only(&mut task.task);
+        if for_search {
+            prefer_first_arm(&mut task.task);
+            keep_relevant(&mut task.task);
+        }
         let atoms: Vec<GroundAtom> = state.iter().map(to_ground).collect();
         let initial = task
             .state_from_atoms(atoms.iter())
@@ -269,7 +274,7 @@ impl Kitchen {
         for (index, step) in steps.iter().enumerate().skip(from) {
             let problem = self.step_problem(scene, index, step, &current);
             let name = format!("{}.pddl", step_problem_name(index));
-            let grounded = self.ground_text(&self.domain, &problem, &name, &current)?;
+            let grounded = self.ground_text(&self.domain, &problem, &name, &current, true)?;
             let function = step.kind.to_string();
             let ops = search(&grounded, config.stepwise_algorithm, config.time_limit)
                 .map_err(|outcome| self.failure(outcome, index, step, &grounded, &current))?;
@@ -341,6 +346,7 @@ impl Kitchen {
             &compiled.problem,
             "whole-recipe.pddl",
             &with_counter,
+            true,
         )?;
         let mut best: Option<Vec<OpId>> = None;
         let mut last_failure = None;
@@ -404,8 +410,13 @@ impl Kitchen {
             .map(|s| s.literals().cloned().collect())
             .unwrap_or_default();
         let problem = problem_text("whole-recipe-check", scene, state, &end_goal);
-        let grounded =
-            self.ground_text(&self.domain, &problem, "whole-recipe-check.pddl", state)?;
+        let grounded = self.ground_text(
+            &self.domain,
+            &problem,
+            "whole-recipe-check.pddl",
+            state,
+            false,
+        )?;
         let task = &grounded.task.task;
         let mut current = grounded.initial.clone();
         let mut atoms = state.clone();
@@ -567,6 +578,77 @@ fn keep_burners_only(task: &mut Task) {
                 .first()
                 .is_none_or(|v| BURNER_VESSELS.contains(&v.as_str()))
             || o.name.starts_with("step-")
+    });
+}
+
+/// Breaks the symmetry of the two arms: an action that needs arm2 free and does not
+/// involve arm1 is only used while arm1 is busy. With both arms free the state is the
+/// same with the arms swapped, so using arm1 loses no plan and no optimal length.
+fn prefer_first_arm(task: &mut Task) {
+    use crate::pddl::task::FactKind;
+    let atom = |name: &str| {
+        task.facts.iter().position(|f| {
+            f.kind == FactKind::Atom && f.predicate == "arm-free" && f.args == [name.to_string()]
+        })
+    };
+    let (Some(free1), Some(free2)) = (atom("arm1"), atom("arm2")) else {
+        return;
+    };
+    let Some(busy1) = task
+        .facts
+        .iter()
+        .position(|f| f.kind == FactKind::Complement(free1 as u32))
+    else {
+        return;
+    };
+    for o in &mut task.operators {
+        let uses_arm1 = o.args.iter().any(|a| a == "arm1");
+        if !uses_arm1 && o.precondition.contains(&(free2 as u32)) {
+            o.precondition.push(busy1 as u32);
+            o.precondition.sort_unstable();
+            o.precondition.dedup();
+        }
+    }
+}
+
+/// Keeps only the operators that can contribute to the goal: those adding a fact the
+/// goal or another kept operator needs (backward relevance; no plan is lost, since an
+/// operator adding nothing needed can be dropped from any plan).
+fn keep_relevant(task: &mut Task) {
+    let mut relevant = vec![false; task.facts.len()];
+    for &g in &task.goal {
+        relevant[g as usize] = true;
+    }
+    let mut kept = vec![false; task.operators.len()];
+    let mut changed = true;
+    while changed {
+        changed = false;
+        for (i, o) in task.operators.iter().enumerate() {
+            if kept[i] {
+                continue;
+            }
+            let adds = o.add.iter().any(|&f| relevant[f as usize])
+                || o.conditional
+                    .iter()
+                    .any(|c| c.add.iter().any(|&f| relevant[f as usize]));
+            if adds {
+                kept[i] = true;
+                changed = true;
+                for &f in o
+                    .precondition
+                    .iter()
+                    .chain(o.conditional.iter().flat_map(|c| c.condition.iter()))
+                {
+                    relevant[f as usize] = true;
+                }
+            }
+        }
+    }
+    let mut index = 0;
+    task.operators.retain(|_| {
+        let keep = kept[index];
+        index += 1;
+        keep
     });
 }
 
