@@ -3,6 +3,7 @@
 
 use std::collections::BTreeSet;
 use std::path::PathBuf;
+use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 
@@ -26,6 +27,8 @@ fn planning(c: &mut Criterion) {
     let config = PlanConfig::default();
     let mut group = c.benchmark_group("recipe_planning");
     group.sample_size(10);
+    group.warm_up_time(Duration::from_millis(500));
+    group.measurement_time(Duration::from_secs(2));
     for recipe in bundled::RECIPES {
         let text = std::fs::read_to_string(functions_file(recipe)).expect("recipe file");
         for scene_name in bundled::SCENE_NAMES {

@@ -613,8 +613,9 @@ fn prefer_first_arm(task: &mut Task) {
 
 /// Keeps only the operators that can contribute to the goal: those adding a fact the
 /// goal or another kept operator needs (backward relevance; no plan is lost, since an
-/// operator adding nothing needed can be dropped from any plan).
-fn keep_relevant(task: &mut Task) {
+/// operator adding nothing needed can be dropped from any plan). Returns the original
+/// index of each kept operator.
+fn keep_relevant(task: &mut Task) -> Vec<usize> {
     let mut relevant = vec![false; task.facts.len()];
     for &g in &task.goal {
         relevant[g as usize] = true;
@@ -650,6 +651,7 @@ fn keep_relevant(task: &mut Task) {
         index += 1;
         keep
     });
+    (0..kept.len()).filter(|&i| kept[i]).collect()
 }
 
 fn search(
@@ -859,47 +861,56 @@ fn improve_by_windows(
         let name = &task.operators[op as usize].name;
         name.starts_with("step-") || name.starts_with("skip-")
     };
-    let mut improved = true;
-    while improved {
-        improved = false;
-        let Some(states) = states_along(task, &grounded.initial, &plan) else {
-            return plan;
-        };
-        // Window boundaries: the start, after each realising action, the end.
-        let mut bounds = vec![0];
-        bounds.extend(
-            plan.iter()
-                .enumerate()
-                .filter(|&(_, &op)| realising(op))
-                .map(|(i, _)| i + 1),
-        );
-        bounds.push(plan.len());
-        bounds.dedup();
-        for w in 0..bounds.len().saturating_sub(1) {
+    // Two passes over the windows; after an improvement the pass goes on with the
+    // next window of the changed plan.
+    for _ in 0..2 {
+        let mut improved = false;
+        let mut w = 0;
+        loop {
+            let Some(states) = states_along(task, &grounded.initial, &plan) else {
+                return plan;
+            };
+            // Window boundaries: the start, after each realising action, the end.
+            let mut bounds = vec![0];
+            bounds.extend(
+                plan.iter()
+                    .enumerate()
+                    .filter(|&(_, &op)| realising(op))
+                    .map(|(i, _)| i + 1),
+            );
+            bounds.push(plan.len());
+            bounds.dedup();
+            if w + 1 >= bounds.len() {
+                break;
+            }
             let from = bounds[w];
             let to = bounds[(w + 2).min(bounds.len() - 1)];
+            w += 1;
             if to <= from + 1 {
                 continue;
             }
             let mut window = task.clone();
             window.initial = states[from].clone();
             window.goal = needed_facts(task, &states[to], &plan[to..]);
+            let original = keep_relevant(&mut window);
             let mut config = SearchConfig::new(Algorithm::AstarLmcut);
             config.time_limit = time_limit;
             if let Outcome::Plan { ops, .. } = solve(&window, &config).outcome
                 && ops.len() < to - from
             {
                 let mut candidate = plan[..from].to_vec();
-                candidate.extend(ops);
+                candidate.extend(ops.iter().map(|&op| original[op as usize] as OpId));
                 candidate.extend_from_slice(&plan[to..]);
                 if states_along(task, &grounded.initial, &candidate)
                     .is_some_and(|s| s.last().is_some_and(|last| task.is_goal(last)))
                 {
                     plan = candidate;
                     improved = true;
-                    break;
                 }
             }
+        }
+        if !improved {
+            break;
         }
     }
     plan
