@@ -1,49 +1,742 @@
-//! `souschef train`, `souschef eval recognize`, `souschef bench encoder`, `souschef model`.
+//! `souschef train`, `souschef eval recognize`, `souschef bench encoder` and
+//! `souschef model fetch`: the food-state recogniser on the command line.
 
+use std::io::IsTerminal;
+use std::path::PathBuf;
 use std::process::ExitCode;
 
-#[derive(clap::Args)]
+use anyhow::Context;
+use souschef::vision::cache::EmbeddingCache;
+use souschef::vision::dataset::{LabelledTimeline, TrainingSet};
+use souschef::vision::detector::{DecisionRule, DetectorConfig};
+use souschef::vision::encoder::{ClipOptions, Encoder, EncoderSpec};
+use souschef::vision::eval::{self, EvalRow};
+use souschef::vision::probe::{Probe, ProbeMeta, ProbeOptions};
+use souschef::vision::source::{RecordingArg, Source};
+use souschef::vision::{CropKind, GazingArea, VisionError, bench, embed, fetch};
+
+/// Options shared by training and evaluation: how frames become embeddings.
+#[derive(clap::Args, Debug, Clone)]
+pub struct EmbedArgs {
+    /// Gazing area: `content` (the food only) or `entire` (the whole vessel).
+    #[arg(long, value_parser = ["content", "entire"])]
+    crop: Option<String>,
+    /// Gazing area in pixels, X0,Y0,X1,Y1 (end exclusive), for recordings that declare none.
+    #[arg(long, value_name = "X0,Y0,X1,Y1")]
+    gaze: Option<String>,
+    /// Camera topic (needed when a recording has several image topics).
+    #[arg(long)]
+    topic: Option<String>,
+    /// ONNX Runtime intra-op threads for `clip:` encoders.
+    #[arg(long, default_value_t = 1)]
+    threads: usize,
+    /// Frames per encoder run.
+    #[arg(long, default_value_t = 8)]
+    batch: usize,
+    /// Embed again instead of using the embedding cache.
+    #[arg(long)]
+    no_cache: bool,
+}
+
+/// `souschef train`.
+#[derive(clap::Args, Debug)]
 pub struct TrainArgs {
-    #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
-    rest: Vec<String>,
+    /// The state whose change the probe detects, as labelled (e.g. `melted-butter`).
+    #[arg(long)]
+    state: String,
+    /// Labelled recordings: FILE.mcap, a rosbag2 directory, a directory of frames, each
+    /// optionally FILE@SECONDS to give the change time.
+    #[arg(long, num_args = 1.., required = true)]
+    recordings: Vec<String>,
+    /// `builtin` or `clip:PATH` (an ONNX file or a fetched model's name).
+    #[arg(long, default_value = "builtin")]
+    encoder: String,
+    #[command(flatten)]
+    embed: EmbedArgs,
+    /// Seconds around each annotation left out of training.
+    #[arg(long, default_value_t = 0.0)]
+    margin: f64,
+    /// A fixed regularisation C instead of choosing it by validation.
+    #[arg(long)]
+    c: Option<f64>,
+    /// Do not weight the classes inversely to their frequency.
+    #[arg(long)]
+    no_balance: bool,
+    /// Where to write the probe (JSON).
+    #[arg(long)]
+    out: PathBuf,
 }
 
-#[derive(clap::Args)]
+/// `souschef eval recognize`.
+#[derive(clap::Args, Debug)]
 pub struct EvalRecognizeArgs {
-    #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
-    rest: Vec<String>,
+    /// The probe to evaluate.
+    #[arg(long)]
+    probe: PathBuf,
+    /// Annotated recordings (same forms as for `train`).
+    #[arg(required = true)]
+    recordings: Vec<String>,
+    #[command(flatten)]
+    embed: EmbedArgs,
+    /// Draw confidence over time with the threshold, annotation and estimate.
+    #[arg(long, value_name = "FILE.png")]
+    plot: Option<PathBuf>,
+    /// Print the rows as JSON instead of a table.
+    #[arg(long)]
+    json: bool,
+    /// Also run the paper's comparisons: 1 training timeline vs all, content vs entire.
+    #[arg(long)]
+    compare: bool,
+    /// Probability at or above which a frame counts as post-change.
+    #[arg(long, default_value_t = 0.5)]
+    threshold: f64,
+    /// Decide when K of the last N frames reach the threshold (default: the first frame).
+    #[arg(long, value_name = "K/N")]
+    k_of_n: Option<String>,
+    /// Seconds from the first frame before any decision.
+    #[arg(long, default_value_t = 0.0)]
+    min_elapsed: f64,
 }
 
-#[derive(clap::Subcommand)]
+/// `souschef bench ...`.
+#[derive(clap::Subcommand, Debug)]
 pub enum BenchCommand {
-    /// Frames per second of an image encoder, end to end.
-    Encoder {
-        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
-        rest: Vec<String>,
-    },
+    /// Frames per second of an image encoder, end to end from JPEG bytes to p(post-change).
+    Encoder(BenchEncoderArgs),
 }
 
-#[derive(clap::Subcommand)]
+/// `souschef bench encoder`.
+#[derive(clap::Args, Debug)]
+pub struct BenchEncoderArgs {
+    /// `builtin` or `clip:PATH`.
+    #[arg(long, default_value = "builtin")]
+    encoder: String,
+    /// Frames to process.
+    #[arg(long, default_value_t = 300)]
+    frames: usize,
+    /// ONNX Runtime intra-op threads.
+    #[arg(long, default_value_t = 1)]
+    threads: usize,
+    /// Frames per encoder run.
+    #[arg(long, default_value_t = 8)]
+    batch: usize,
+    /// Frame size WxH of the synthetic JPEG frames.
+    #[arg(long, default_value = "640x480")]
+    size: String,
+    /// Gazing area X0,Y0,X1,Y1 (default: the middle 270x180 pixels).
+    #[arg(long)]
+    gaze: Option<String>,
+}
+
+/// `souschef model ...`.
+#[derive(clap::Subcommand, Debug)]
 pub enum ModelCommand {
-    /// Download and register an ONNX encoder.
-    Fetch {
-        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
-        rest: Vec<String>,
-    },
+    /// Download an ONNX encoder, verify it and register it for `--encoder clip:NAME`.
+    Fetch(FetchArgs),
 }
 
-pub fn run_train(_args: TrainArgs) -> anyhow::Result<ExitCode> {
-    super::not_built("train")
+/// `souschef model fetch`.
+#[derive(clap::Args, Debug)]
+pub struct FetchArgs {
+    /// Where to download from (http or https).
+    url: String,
+    /// Expected SHA-256 of the file, hex.
+    #[arg(long)]
+    sha256: String,
+    /// Name to register (default: the URL's file name without `.onnx`).
+    #[arg(long)]
+    name: Option<String>,
+    /// Times a broken connection is resumed before giving up.
+    #[arg(long, default_value_t = 5)]
+    retries: u32,
 }
 
-pub fn run_eval(_args: EvalRecognizeArgs) -> anyhow::Result<ExitCode> {
-    super::not_built("eval recognize")
+fn bad_input(err: impl std::fmt::Display) -> ExitCode {
+    eprintln!("error: {err}");
+    ExitCode::from(super::EXIT_BAD_INPUT)
 }
 
-pub fn run_bench(_command: BenchCommand) -> anyhow::Result<ExitCode> {
-    super::not_built("bench encoder")
+fn failed(err: impl std::fmt::Display) -> ExitCode {
+    eprintln!("error: {err}");
+    ExitCode::from(1)
 }
 
-pub fn run_model(_command: ModelCommand) -> anyhow::Result<ExitCode> {
-    super::not_built("model fetch")
+/// Opens encoders, the cache and progress bars for a command.
+struct Embedder {
+    encoder: Box<dyn Encoder>,
+    cache: Option<EmbeddingCache>,
+    args: EmbedArgs,
+}
+
+/// One recording embedded with one gazing area.
+struct Embedded {
+    name: String,
+    annotation: f64,
+    times: Vec<f64>,
+    embeddings: Vec<Vec<f32>>,
+}
+
+impl Embedder {
+    fn open(spec: &EncoderSpec, args: &EmbedArgs) -> Result<Self, VisionError> {
+        let options = ClipOptions {
+            intra_threads: args.threads,
+            max_batch: args.batch,
+            ..ClipOptions::default()
+        };
+        let encoder = spec.open(&options)?;
+        let cache = if args.no_cache {
+            None
+        } else {
+            EmbeddingCache::default_location()
+        };
+        Ok(Embedder {
+            encoder,
+            cache,
+            args: args.clone(),
+        })
+    }
+
+    fn explicit_gaze(&self, kind: CropKind) -> Result<Option<GazingArea>, VisionError> {
+        self.args
+            .gaze
+            .as_deref()
+            .map(|g| GazingArea::parse_rect(kind, g))
+            .transpose()
+    }
+
+    /// Embeds a recording with the gazing area of `kind` and finds its annotation.
+    fn embed(
+        &mut self,
+        arg: &RecordingArg,
+        state: &str,
+        kind: CropKind,
+        gaze: Option<&GazingArea>,
+        topic: Option<&str>,
+    ) -> Result<Embedded, VisionError> {
+        let source = Source::open(&arg.path)?;
+        let topic = source.topic(topic.or(self.args.topic.as_deref()))?;
+        let annotation = match arg.annotation {
+            Some(a) => a,
+            None => source.stored_annotation(state, &topic)?.ok_or_else(|| {
+                let states = source.labelled_states();
+                VisionError::Eval(format!(
+                    "{}: no label for `{state}` (labelled: {}); give the change time as {}@SECONDS",
+                    arg.name(),
+                    if states.is_empty() {
+                        "none".to_string()
+                    } else {
+                        states.join(", ")
+                    },
+                    arg.name()
+                ))
+            })?,
+        };
+        let area = match gaze {
+            Some(g) => g.clone(),
+            None => source.declared_gaze(kind).ok_or_else(|| {
+                VisionError::Eval(format!(
+                    "{}: the recording declares no `{kind}` gazing area; give --gaze X0,Y0,X1,Y1",
+                    arg.name()
+                ))
+            })?,
+        };
+        let total = source.frame_count(&topic)?;
+        let bar = progress_bar(total as u64, &format!("embedding {}", arg.name()));
+        let result = embed::embed_source(
+            &source,
+            &topic,
+            Some(&area),
+            self.encoder.as_mut(),
+            self.cache.as_ref(),
+            &mut |done| {
+                if let Some(b) = &bar {
+                    b.set_position(done as u64);
+                }
+            },
+        )?;
+        if let Some(b) = bar {
+            b.finish_and_clear();
+        }
+        if result.times.is_empty() {
+            return Err(VisionError::Eval(format!(
+                "{}: no frames on `{topic}`",
+                arg.name()
+            )));
+        }
+        Ok(Embedded {
+            name: arg.name(),
+            annotation,
+            times: result.times,
+            embeddings: result.embeddings,
+        })
+    }
+}
+
+fn progress_bar(total: u64, message: &str) -> Option<indicatif::ProgressBar> {
+    if !std::io::stderr().is_terminal() {
+        return None;
+    }
+    let bar = indicatif::ProgressBar::new(total);
+    if let Ok(style) =
+        indicatif::ProgressStyle::with_template("{msg} {bar:30} {pos}/{len} frames {per_sec}")
+    {
+        bar.set_style(style);
+    }
+    bar.set_message(message.to_string());
+    Some(bar)
+}
+
+fn parse_recordings(items: &[String]) -> Result<Vec<RecordingArg>, VisionError> {
+    items.iter().map(|r| RecordingArg::parse(r)).collect()
+}
+
+fn crop_kind(args: &EmbedArgs, default: CropKind) -> CropKind {
+    match args.crop.as_deref() {
+        Some("entire") => CropKind::Entire,
+        Some(_) => CropKind::Content,
+        None => default,
+    }
+}
+
+/// Trains a probe from embedded timelines.
+fn train_probe(
+    timelines: &[Embedded],
+    meta: ProbeMeta,
+    options: &ProbeOptions,
+) -> Result<Probe, VisionError> {
+    let dim = timelines
+        .first()
+        .map_or(0, |t| t.embeddings.first().map_or(0, Vec::len));
+    let mut set = TrainingSet::new(dim);
+    for t in timelines {
+        set.add(
+            &LabelledTimeline {
+                name: t.name.clone(),
+                times: t.times.clone(),
+                embeddings: t.embeddings.clone(),
+                annotation: t.annotation,
+            },
+            meta.margin,
+        )?;
+    }
+    Probe::train(&set, meta, options)
+}
+
+pub fn run_train(args: TrainArgs) -> anyhow::Result<ExitCode> {
+    let spec: EncoderSpec = match args.encoder.parse() {
+        Ok(s) => s,
+        Err(e) => return Ok(bad_input(e)),
+    };
+    let recordings = match parse_recordings(&args.recordings) {
+        Ok(r) => r,
+        Err(e) => return Ok(bad_input(e)),
+    };
+    if !(args.margin.is_finite() && args.margin >= 0.0) {
+        return Ok(bad_input("--margin must be 0 or more seconds"));
+    }
+    if let Some(c) = args.c
+        && !(c.is_finite() && c > 0.0)
+    {
+        return Ok(bad_input("--c must be a positive number"));
+    }
+    let kind = crop_kind(&args.embed, CropKind::Content);
+    let mut embedder = match Embedder::open(&spec, &args.embed) {
+        Ok(e) => e,
+        Err(e) => return Ok(bad_input(e)),
+    };
+    let gaze = match embedder.explicit_gaze(kind) {
+        Ok(g) => g,
+        Err(e) => return Ok(bad_input(e)),
+    };
+    let mut timelines = Vec::new();
+    for r in &recordings {
+        match embedder.embed(r, &args.state, kind, gaze.as_ref(), None) {
+            Ok(t) => timelines.push(t),
+            Err(e) => return Ok(bad_input(e)),
+        }
+    }
+    let meta = ProbeMeta {
+        state: args.state.clone(),
+        encoder: embedder.encoder.identity().to_string(),
+        encoder_spec: spec.to_string(),
+        crop: kind,
+        topic: args.embed.topic.clone(),
+        gaze,
+        margin: args.margin,
+    };
+    let options = ProbeOptions {
+        c: args.c,
+        balanced: !args.no_balance,
+        ..ProbeOptions::default()
+    };
+    let started = std::time::Instant::now();
+    let probe = match train_probe(&timelines, meta, &options) {
+        Ok(p) => p,
+        Err(e) => return Ok(failed(e)),
+    };
+    let took = started.elapsed();
+    probe
+        .save(&args.out)
+        .with_context(|| format!("writing {}", args.out.display()))?;
+    let m = &probe.metrics;
+    println!(
+        "trained {} on {} timelines ({} frames, {} after the change) in {:.2} s",
+        probe.state,
+        timelines.len(),
+        m.samples,
+        m.positives,
+        took.as_secs_f64()
+    );
+    println!(
+        "encoder {}, crop {}, C = {:.3e}, train accuracy {:.3}{}",
+        probe.encoder,
+        probe.crop,
+        probe.c,
+        m.train_accuracy,
+        m.validation_accuracy
+            .map(|a| format!(", validation accuracy {a:.3}"))
+            .unwrap_or_default()
+    );
+    println!("wrote {}", args.out.display());
+    Ok(ExitCode::SUCCESS)
+}
+
+fn detector_config(args: &EvalRecognizeArgs) -> Result<DetectorConfig, VisionError> {
+    let rule = match args.k_of_n.as_deref() {
+        None => DecisionRule::FirstAbove,
+        Some(text) => {
+            let parsed = text
+                .split_once('/')
+                .and_then(|(k, n)| Some((k.trim().parse().ok()?, n.trim().parse().ok()?)));
+            match parsed {
+                Some((k, n)) => DecisionRule::KOfN { k, n },
+                None => {
+                    return Err(VisionError::Eval(format!(
+                        "--k-of-n `{text}`: expected K/N, e.g. 3/5"
+                    )));
+                }
+            }
+        }
+    };
+    let config = DetectorConfig {
+        threshold: args.threshold,
+        rule,
+        min_elapsed: args.min_elapsed,
+    };
+    config.validate()?;
+    Ok(config)
+}
+
+pub fn run_eval(args: EvalRecognizeArgs) -> anyhow::Result<ExitCode> {
+    let probe = match Probe::load(&args.probe) {
+        Ok(p) => p,
+        Err(e) => return Ok(bad_input(e)),
+    };
+    let config = match detector_config(&args) {
+        Ok(c) => c,
+        Err(e) => return Ok(bad_input(e)),
+    };
+    let recordings = match parse_recordings(&args.recordings) {
+        Ok(r) => r,
+        Err(e) => return Ok(bad_input(e)),
+    };
+    let spec: EncoderSpec = match probe.encoder_spec.parse() {
+        Ok(s) => s,
+        Err(e) => return Ok(bad_input(format!("{}: {e}", args.probe.display()))),
+    };
+    let mut embedder = match Embedder::open(&spec, &args.embed) {
+        Ok(e) => e,
+        Err(e) => return Ok(bad_input(e)),
+    };
+    if embedder.encoder.identity() != probe.encoder {
+        return Ok(bad_input(format!(
+            "{} was trained with encoder {}, but {} is now {}",
+            args.probe.display(),
+            probe.encoder,
+            probe.encoder_spec,
+            embedder.encoder.identity()
+        )));
+    }
+    let kind = crop_kind(&args.embed, probe.crop);
+    let topic = probe.topic.clone();
+    let mut rows: Vec<EvalRow> = Vec::new();
+    let main_gaze = match gaze_for(&embedder, &probe, kind) {
+        Ok(g) => g,
+        Err(e) => return Ok(bad_input(e)),
+    };
+    for r in &recordings {
+        let t = match embedder.embed(r, &probe.state, kind, main_gaze.as_ref(), topic.as_deref()) {
+            Ok(t) => t,
+            Err(e) => return Ok(bad_input(e)),
+        };
+        let emb = souschef::vision::cache::CachedEmbeddings {
+            times: t.times,
+            embeddings: t.embeddings,
+        };
+        match eval::evaluate(&probe, &t.name, "", &emb, t.annotation, config) {
+            Ok(row) => rows.push(row),
+            Err(e) => return Ok(failed(e)),
+        }
+    }
+    if args.compare {
+        match compare(&probe, &recordings, &mut embedder, config) {
+            Ok(more) => rows.extend(more),
+            Err(e) => return Ok(failed(e)),
+        }
+    }
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&json_rows(&rows))?);
+    } else {
+        print!("{}", eval::format_table(&rows));
+        print!("{}", eval::format_summary(&rows));
+    }
+    if let Some(path) = &args.plot {
+        if let Err(e) = eval::plot(&rows, config.threshold, path) {
+            return Ok(failed(e));
+        }
+        eprintln!(
+            "plotted {}: one panel per row in table order; blue p(post-change), black threshold, green annotation, red estimate, grid 0.25 x 10 s",
+            path.display()
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The gazing area of `kind`: `--gaze`, else the one the probe was trained with when it
+/// is of that kind; `None` lets each recording declare its own.
+fn gaze_for(
+    embedder: &Embedder,
+    probe: &Probe,
+    kind: CropKind,
+) -> Result<Option<GazingArea>, VisionError> {
+    match embedder.explicit_gaze(kind)? {
+        Some(g) => Ok(Some(g)),
+        None => Ok(probe.gaze.clone().filter(|g| g.kind == kind)),
+    }
+}
+
+fn json_rows(rows: &[EvalRow]) -> Vec<serde_json::Value> {
+    rows.iter()
+        .map(|r| {
+            serde_json::json!({
+                "variant": r.variant,
+                "state": r.state,
+                "recording": r.recording,
+                "annotation_s": r.annotation,
+                "estimate_s": r.estimate,
+                "difference_s": r.difference(),
+            })
+        })
+        .collect()
+}
+
+/// The paper's comparisons: probes retrained on the first training timeline and on
+/// all of them, with content and entire gazing areas, each evaluated on `recordings`.
+fn compare(
+    probe: &Probe,
+    recordings: &[RecordingArg],
+    embedder: &mut Embedder,
+    config: DetectorConfig,
+) -> Result<Vec<EvalRow>, VisionError> {
+    if probe.training.is_empty() {
+        return Err(VisionError::Eval(
+            "the probe lists no training recordings to retrain from".into(),
+        ));
+    }
+    let training: Vec<RecordingArg> = probe
+        .training
+        .iter()
+        .map(|s| RecordingArg {
+            path: PathBuf::from(&s.recording),
+            annotation: Some(s.annotation),
+        })
+        .collect();
+    let options = ProbeOptions {
+        balanced: probe.balanced,
+        ..ProbeOptions::default()
+    };
+    let mut rows = Vec::new();
+    for kind in [CropKind::Content, CropKind::Entire] {
+        let gaze = gaze_for(embedder, probe, kind)?;
+        let mut train_set = Vec::new();
+        let mut skipped = None;
+        for r in &training {
+            match embedder.embed(r, &probe.state, kind, gaze.as_ref(), probe.topic.as_deref()) {
+                Ok(t) => train_set.push(t),
+                Err(e) => {
+                    skipped = Some(e);
+                    break;
+                }
+            }
+        }
+        if let Some(e) = skipped {
+            eprintln!("note: skipping the {kind} comparison: {e}");
+            continue;
+        }
+        let mut evals = Vec::new();
+        for r in recordings {
+            evals.push(embedder.embed(
+                r,
+                &probe.state,
+                kind,
+                gaze.as_ref(),
+                probe.topic.as_deref(),
+            )?);
+        }
+        let mut counts = vec![1];
+        if training.len() > 1 {
+            counts.push(training.len());
+        }
+        for n in counts {
+            let meta = ProbeMeta {
+                state: probe.state.clone(),
+                encoder: probe.encoder.clone(),
+                encoder_spec: probe.encoder_spec.clone(),
+                crop: kind,
+                topic: probe.topic.clone(),
+                gaze: gaze.clone(),
+                margin: probe.margin,
+            };
+            let variant_probe = train_probe(&train_set[..n], meta, &options)?;
+            let variant = format!("{kind}/{n}");
+            for t in &evals {
+                let emb = souschef::vision::cache::CachedEmbeddings {
+                    times: t.times.clone(),
+                    embeddings: t.embeddings.clone(),
+                };
+                rows.push(eval::evaluate(
+                    &variant_probe,
+                    &t.name,
+                    &variant,
+                    &emb,
+                    t.annotation,
+                    config,
+                )?);
+            }
+        }
+    }
+    Ok(rows)
+}
+
+fn parse_size(text: &str) -> Option<(u32, u32)> {
+    let (w, h) = text.split_once('x')?;
+    let (w, h) = (w.parse().ok()?, h.parse().ok()?);
+    (w > 0 && h > 0).then_some((w, h))
+}
+
+pub fn run_bench(command: BenchCommand) -> anyhow::Result<ExitCode> {
+    let BenchCommand::Encoder(args) = command;
+    let spec: EncoderSpec = match args.encoder.parse() {
+        Ok(s) => s,
+        Err(e) => return Ok(bad_input(e)),
+    };
+    let Some((w, h)) = parse_size(&args.size) else {
+        return Ok(bad_input(format!(
+            "--size `{}`: expected WxH, e.g. 640x480",
+            args.size
+        )));
+    };
+    let gaze = match &args.gaze {
+        Some(g) => GazingArea::parse_rect(CropKind::Content, g),
+        None => {
+            let (cw, ch) = (270.min(w), 180.min(h));
+            let (x0, y0) = ((w - cw) / 2, (h - ch) / 2);
+            GazingArea::rect(CropKind::Content, [x0, y0, x0 + cw, y0 + ch])
+        }
+    };
+    let gaze = match gaze {
+        Ok(g) => g,
+        Err(e) => return Ok(bad_input(e)),
+    };
+    if args.frames == 0 {
+        return Ok(bad_input("--frames must be at least 1"));
+    }
+    let options = ClipOptions {
+        intra_threads: args.threads,
+        max_batch: args.batch,
+        ..ClipOptions::default()
+    };
+    let mut encoder = match spec.open(&options) {
+        Ok(e) => e,
+        Err(e) => return Ok(bad_input(e)),
+    };
+    let jpegs = bench::synthetic_jpegs(64, w, h, 1)?;
+    // One warm-up batch so that one-time set-up is not counted.
+    bench::run(
+        encoder.as_mut(),
+        &jpegs,
+        Some(&gaze),
+        args.batch.max(1),
+        args.batch,
+    )?;
+    let report = match bench::run(
+        encoder.as_mut(),
+        &jpegs,
+        Some(&gaze),
+        args.frames,
+        args.batch,
+    ) {
+        Ok(r) => r,
+        Err(e) => return Ok(failed(e)),
+    };
+    println!(
+        "{}x{} JPEG frames, gazing area {}, batch {}, {} thread(s)",
+        w, h, gaze, args.batch, args.threads
+    );
+    println!("{}", report.describe(encoder.identity()));
+    Ok(ExitCode::SUCCESS)
+}
+
+pub fn run_model(command: ModelCommand) -> anyhow::Result<ExitCode> {
+    let ModelCommand::Fetch(args) = command;
+    let runtime = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .context("starting the download runtime")?;
+    let bar = progress_bar(0, "downloading");
+    if let Some(b) = &bar
+        && let Ok(style) = indicatif::ProgressStyle::with_template(
+            "{msg} {bar:30} {bytes}/{total_bytes} {bytes_per_sec} eta {eta}",
+        )
+    {
+        b.set_style(style);
+    }
+    let mut progress = |done: u64, total: Option<u64>| {
+        if let Some(b) = &bar {
+            if let Some(t) = total {
+                b.set_length(t);
+            }
+            b.set_position(done);
+        }
+    };
+    let outcome = runtime.block_on(fetch::fetch_model(
+        &args.url,
+        &args.sha256,
+        args.name.as_deref(),
+        args.retries,
+        &mut progress,
+    ));
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    match outcome {
+        Ok(f) => {
+            println!(
+                "fetched {} ({} bytes downloaded{}), checksum verified",
+                f.path.display(),
+                f.downloaded,
+                if f.resumed > 0 {
+                    format!(", resumed {} time(s)", f.resumed)
+                } else {
+                    String::new()
+                }
+            );
+            println!("use it with --encoder clip:{}", f.name);
+            Ok(ExitCode::SUCCESS)
+        }
+        Err(e @ VisionError::Download { .. }) if e.to_string().contains("sha256") => {
+            Ok(bad_input(e))
+        }
+        Err(e) => Ok(failed(e)),
+    }
 }

@@ -7,14 +7,19 @@
 //! timestamp and an RGB image, so the same code runs on MCAP recordings, directories of
 //! image files and the simulator's in-memory frames.
 
+pub mod bench;
+pub mod cache;
 pub mod dataset;
 pub mod detector;
+pub mod embed;
 pub mod encoder;
+pub mod eval;
 
 pub mod fetch;
 pub mod frame;
 pub mod gaze;
 pub mod probe;
+pub mod source;
 
 pub use dataset::{LabelledTimeline, TrainingSet};
 pub use detector::{DecisionRule, Detection, Detector, DetectorConfig};

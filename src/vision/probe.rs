@@ -286,6 +286,13 @@ pub struct Probe {
     /// The camera topic, when recordings have several.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub topic: Option<String>,
+    /// The gazing area given explicitly (`--gaze`); `None` when each recording
+    /// declared its own.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gaze: Option<super::GazingArea>,
+    /// Seconds around each annotation left out of training.
+    #[serde(default)]
+    pub margin: f64,
     /// Recordings and annotations it was trained on.
     pub training: Vec<TrainingSource>,
     /// The chosen inverse regularisation strength.
@@ -330,6 +337,10 @@ pub struct ProbeMeta {
     pub crop: super::CropKind,
     /// Camera topic.
     pub topic: Option<String>,
+    /// Explicit gazing area.
+    pub gaze: Option<super::GazingArea>,
+    /// Margin left out around each annotation, seconds.
+    pub margin: f64,
 }
 
 fn accuracy(model: &LinearModel, x: &DMatrix<f64>, y: &[bool]) -> f64 {
@@ -426,6 +437,8 @@ impl Probe {
             encoder_spec: meta.encoder_spec,
             crop: meta.crop,
             topic: meta.topic,
+            gaze: meta.gaze,
+            margin: meta.margin,
             training: set.sources.clone(),
             c,
             balanced: options.balanced,

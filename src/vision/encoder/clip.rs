@@ -38,14 +38,51 @@ impl Default for ClipOptions {
     }
 }
 
-/// Finds ONNX Runtime's shared library: the explicit path, else `ORT_DYLIB_PATH`.
+/// The souschef config file: `SOUSCHEF_CONFIG`, else `souschef/config.toml` in the
+/// platform's config directory (`~/.config` on Linux).
+pub fn config_file() -> Option<PathBuf> {
+    if let Some(p) = std::env::var_os("SOUSCHEF_CONFIG").filter(|p| !p.is_empty()) {
+        return Some(PathBuf::from(p));
+    }
+    dirs::config_dir().map(|d| d.join("souschef").join("config.toml"))
+}
+
+/// The library named by `onnxruntime = "PATH"` under `[vision]` in the config file.
+pub fn configured_library() -> Result<Option<PathBuf>, VisionError> {
+    let Some(path) = config_file() else {
+        return Ok(None);
+    };
+    let text = match std::fs::read_to_string(&path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(VisionError::io(path, e)),
+    };
+    let value: toml::Table = toml::from_str(&text).map_err(|e| VisionError::Format {
+        path: path.clone(),
+        reason: e.to_string(),
+    })?;
+    match value.get("vision").and_then(|v| v.get("onnxruntime")) {
+        None => Ok(None),
+        Some(toml::Value::String(s)) => Ok(Some(PathBuf::from(s))),
+        Some(_) => Err(VisionError::Format {
+            path,
+            reason: "[vision] onnxruntime must be a string (the library's path)".into(),
+        }),
+    }
+}
+
+/// Finds ONNX Runtime's shared library: the explicit path, else `ORT_DYLIB_PATH`, else
+/// the config file's `[vision] onnxruntime`.
 pub fn runtime_library(explicit: Option<&Path>) -> Result<PathBuf, VisionError> {
     if let Some(p) = explicit {
         return Ok(p.to_path_buf());
     }
-    match std::env::var_os("ORT_DYLIB_PATH") {
-        Some(p) if !p.is_empty() => Ok(PathBuf::from(p)),
-        _ => Err(VisionError::RuntimeLibrary {
+    if let Some(p) = std::env::var_os("ORT_DYLIB_PATH").filter(|p| !p.is_empty()) {
+        return Ok(PathBuf::from(p));
+    }
+    match configured_library()? {
+        Some(p) => Ok(p),
+        None => Err(VisionError::RuntimeLibrary {
             path: "(none given)".into(),
             reason: "ORT_DYLIB_PATH is not set and no library is configured".into(),
             min_minor: ort::MINOR_VERSION,
