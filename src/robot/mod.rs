@@ -8,6 +8,7 @@
 //! the headless runner run faster than real time; the rosbridge client drains what its
 //! network task received.
 
+pub mod rosbridge;
 pub mod sim;
 
 use std::fmt;
