@@ -81,7 +81,10 @@ fn check(args: &CheckArgs) -> Result<String, Stop> {
     );
     if let Some(problem) = problem {
         let grounded = pddl::ground(&domain, &problem).map_err(|e| {
-            let code = if matches!(e, GroundError::TooComplex { .. }) {
+            let code = if matches!(
+                e,
+                GroundError::TooComplex { .. } | GroundError::TooLarge { .. }
+            ) {
                 1
             } else {
                 EXIT_BAD_INPUT

@@ -36,6 +36,8 @@ pub enum GroundError {
     UndefinedFluent { location: String, term: String },
     #[error("grounding gave up: {what} has more than 20000 cases after normalisation")]
     TooComplex { what: String },
+    #[error("grounding gave up: more than {limit} action instances are reachable")]
+    TooLarge { limit: usize },
 }
 
 /// A ground atom by name, e.g. `(at ball1 rooma)`; names are lower case.

@@ -30,6 +30,9 @@ pub type Conj = Vec<Lit>;
 /// Most terms a grounded disjunctive normal form may have before grounding gives up.
 const MAX_TERMS: usize = 20_000;
 
+/// Most action instances grounding builds before it gives up.
+pub const MAX_INSTANCES: usize = 2_000_000;
+
 /// A ground effect: add or delete `atom` when `condition` holds.
 #[derive(Debug, Clone)]
 pub struct GroundEffect {
@@ -240,6 +243,9 @@ impl JoinCtx<'_> {
     }
 
     fn join(&self, step: usize, binding: &mut Vec<ObjId>, out: &mut Vec<Box<[ObjId]>>) {
+        if out.len() >= MAX_INSTANCES {
+            return;
+        }
         if step >= self.plan.order.len() {
             self.enumerate_free(step, 0, binding, out);
             return;
@@ -302,6 +308,9 @@ impl JoinCtx<'_> {
         binding: &mut Vec<ObjId>,
         out: &mut Vec<Box<[ObjId]>>,
     ) {
+        if out.len() >= MAX_INSTANCES {
+            return;
+        }
         if k == self.plan.free.len() {
             out.push(binding.clone().into_boxed_slice());
             return;
@@ -598,6 +607,11 @@ impl<'a> Explorer<'a> {
     }
 
     fn instantiate(&mut self, s: usize, binding: Box<[ObjId]>) -> Result<(), GroundError> {
+        if self.seen.len() >= MAX_INSTANCES {
+            return Err(GroundError::TooLarge {
+                limit: MAX_INSTANCES,
+            });
+        }
         let bound: Box<[ObjId]> = self.schemas[s]
             .num_bound
             .iter()
