@@ -271,16 +271,67 @@ impl Kitchen {
     ) -> Result<RecipePlan, PlanError> {
         let mut current = state.clone();
         let mut planned = Vec::new();
+        // Every state a step starts in is reachable from this one, so a task grounded
+        // once holds every operator the later steps can use: only the goal changes.
+        let base = steps.get(from).and_then(|first| {
+            let problem = self.step_problem(scene, from, first, state);
+            let mut grounded = self
+                .ground_text(&self.domain, &problem, "recipe.pddl", state, false)
+                .ok()?;
+            prefer_first_arm(&mut grounded.task.task);
+            Some(grounded)
+        });
         for (index, step) in steps.iter().enumerate().skip(from) {
             let problem = self.step_problem(scene, index, step, &current);
             let name = format!("{}.pddl", step_problem_name(index));
-            let grounded = self.ground_text(&self.domain, &problem, &name, &current, true)?;
             let function = step.kind.to_string();
-            let ops = search(&grounded, config.stepwise_algorithm, config.time_limit)
-                .map_err(|outcome| self.failure(outcome, index, step, &grounded, &current))?;
-            let task = &grounded.task.task;
-            let (final_state, actions) = label_actions(task, &grounded.initial, &ops, step)
-                .map_err(|reason| PlanError::Invalid {
+            let fast = base.as_ref().and_then(|b| step_task(b, step, &current));
+            let (grounded_owned, task, initial, ops, parsed);
+            let grounded: &GroundedTask = match (&fast, &base) {
+                (Some((t, init)), Some(b)) => {
+                    let found = search_task(t, init, config.stepwise_algorithm, config.time_limit);
+                    match found {
+                        Ok(found) => {
+                            parsed =
+                                parse_problem(&problem, &name).map_err(|d| PlanError::Pddl {
+                                    what: name.clone(),
+                                    message: d.to_string(),
+                                })?;
+                            task = t;
+                            initial = init.clone();
+                            ops = found;
+                            &b.task
+                        }
+                        Err(_) => {
+                            // The slow path below explains the failure.
+                            let g =
+                                self.ground_text(&self.domain, &problem, &name, &current, true)?;
+                            let outcome = search(&g, config.stepwise_algorithm, config.time_limit)
+                                .err()
+                                .unwrap_or(Outcome::Unsolvable);
+                            return Err(self.failure(outcome, index, step, &g, &current));
+                        }
+                    }
+                }
+                _ => {
+                    grounded_owned =
+                        self.ground_text(&self.domain, &problem, &name, &current, true)?;
+                    ops = search(
+                        &grounded_owned,
+                        config.stepwise_algorithm,
+                        config.time_limit,
+                    )
+                    .map_err(|outcome| {
+                        self.failure(outcome, index, step, &grounded_owned, &current)
+                    })?;
+                    task = &grounded_owned.task.task;
+                    initial = grounded_owned.initial.clone();
+                    parsed = grounded_owned.problem.clone();
+                    &grounded_owned.task
+                }
+            };
+            let (final_state, actions) =
+                label_actions(task, &initial, &ops, step).map_err(|reason| PlanError::Invalid {
                     step: index,
                     function: function.clone(),
                     reason,
@@ -292,14 +343,14 @@ impl Kitchen {
                     reason: "the plan does not reach the step's goal".into(),
                 });
             }
-            validate_actions(&self.domain, &grounded.problem, &actions).map_err(|reason| {
+            validate_actions(&self.domain, &parsed, &actions).map_err(|reason| {
                 PlanError::Invalid {
                     step: index,
                     function: function.clone(),
                     reason,
                 }
             })?;
-            let next = atoms_after(&grounded.task, &final_state, &current);
+            let next = atoms_after(grounded, &final_state, &current);
             planned.push(PlannedStep {
                 kind: step.kind.clone(),
                 goal: step.literals().cloned().collect(),
@@ -579,6 +630,59 @@ fn keep_burners_only(task: &mut Task) {
                 .is_none_or(|v| BURNER_VESSELS.contains(&v.as_str()))
             || o.name.starts_with("step-")
     });
+}
+
+/// The base task narrowed to one step: its goal as facts of the task, the step's start
+/// state, and only the operators relevant to that goal. `None` when a literal or an
+/// atom of the state has no fact in the base task (the caller grounds the step then).
+fn step_task(base: &Grounded, step: &StepGoal, state: &BTreeSet<Atom>) -> Option<(Task, State)> {
+    use crate::pddl::task::FactKind;
+    let grounded = &base.task;
+    let atoms: Vec<GroundAtom> = state.iter().map(to_ground).collect();
+    let initial = grounded.state_from_atoms(atoms.iter()).ok()?;
+    let mut goal = Vec::new();
+    for literal in step.literals() {
+        let atom = to_ground(&literal.atom);
+        let fact = grounded.fact_of(&atom);
+        match (literal.positive, fact) {
+            (true, Some(f)) => goal.push(f),
+            (true, None) if grounded.is_static_true(&atom) => {}
+            (true, None) => return None,
+            (false, Some(f)) => {
+                let complement = grounded
+                    .task
+                    .facts
+                    .iter()
+                    .position(|x| x.kind == FactKind::Complement(f))?;
+                goal.push(complement as u32);
+            }
+            (false, None) if grounded.is_static_true(&atom) => return None,
+            (false, None) => {}
+        }
+    }
+    goal.sort_unstable();
+    goal.dedup();
+    let mut task = grounded.task.clone();
+    task.goal = goal;
+    task.initial = initial.clone();
+    keep_relevant(&mut task);
+    Some((task, initial))
+}
+
+fn search_task(
+    task: &Task,
+    initial: &State,
+    algorithm: Algorithm,
+    time_limit: Option<Duration>,
+) -> Result<Vec<OpId>, Outcome> {
+    let mut config = SearchConfig::new(algorithm);
+    config.time_limit = time_limit;
+    let mut task = task.clone();
+    task.initial = initial.clone();
+    match solve(&task, &config).outcome {
+        Outcome::Plan { ops, .. } => Ok(ops),
+        other => Err(other),
+    }
 }
 
 /// Breaks the symmetry of the two arms: an action that needs arm2 free and does not
