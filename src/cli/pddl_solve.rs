@@ -1,13 +1,145 @@
-//! `souschef pddl solve`.
+//! `souschef pddl solve`: parse, ground and search, print the plan in IPC format.
 
+use std::io::Write;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+use anyhow::Context;
+
+use souschef::pddl;
+use souschef::pddl::search::{Algorithm, Outcome, SearchConfig, solve};
+use souschef::pddl::task::{OpId, Task};
+
+use super::EXIT_BAD_INPUT;
 
 #[derive(clap::Args)]
 pub struct SolveArgs {
-    #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
-    rest: Vec<String>,
+    /// The domain file.
+    domain: PathBuf,
+    /// The problem file.
+    problem: PathBuf,
+    /// Search and heuristic: astar-lmcut and astar-hmax are optimal, gbfs-ff and
+    /// lazy-ff are greedy and much faster on large tasks.
+    #[arg(long, default_value = "astar-lmcut", value_parser = parse_algorithm)]
+    search: Algorithm,
+    /// Also write the plan (same text as printed) to this file.
+    #[arg(long, value_name = "PATH")]
+    plan_file: Option<PathBuf>,
+    /// Wall-clock limit for the search, in seconds.
+    #[arg(long, value_name = "SECONDS", value_parser = parse_seconds)]
+    time_limit: Option<Duration>,
+    /// Limit on the search's own data (states, nodes, open lists), in megabytes.
+    #[arg(long, value_name = "MB")]
+    memory_limit: Option<u64>,
 }
 
-pub fn run(_args: SolveArgs) -> anyhow::Result<ExitCode> {
-    super::not_built("pddl solve")
+fn parse_algorithm(name: &str) -> Result<Algorithm, String> {
+    name.parse().map_err(|e: pddl::search::SearchError| e.to_string())
+}
+
+fn parse_seconds(text: &str) -> Result<Duration, String> {
+    match text.parse::<f64>() {
+        Ok(s) if s.is_finite() && s >= 0.0 => Ok(Duration::from_secs_f64(s)),
+        _ => Err(format!("`{text}` is not a number of seconds")),
+    }
+}
+
+pub fn run(args: SolveArgs) -> anyhow::Result<ExitCode> {
+    let start = Instant::now();
+    let grounded = match pddl::load_files(&args.domain, &args.problem)
+        .map_err(|e| e.to_string())
+        .and_then(|(domain, problem)| pddl::ground(&domain, &problem).map_err(|e| e.to_string()))
+    {
+        Ok(grounded) => grounded,
+        Err(message) => {
+            eprintln!("{message}");
+            return Ok(ExitCode::from(EXIT_BAD_INPUT));
+        }
+    };
+    let task = &grounded.task;
+    eprintln!(
+        "grounded: {} facts, {} operators in {:.3} s",
+        task.num_facts(),
+        task.operators.len(),
+        start.elapsed().as_secs_f64()
+    );
+    let config = SearchConfig {
+        algorithm: args.search,
+        time_limit: args.time_limit,
+        memory_limit: args.memory_limit.map(|mb| mb.saturating_mul(1 << 20)),
+        cancel: None,
+    };
+    let result = solve(task, &config);
+    let peak = peak_rss_bytes().unwrap_or(result.stats.peak_memory_bytes);
+    eprintln!(
+        "{}: {}, peak memory {:.1} MB, total time {:.3} s",
+        args.search,
+        result.stats,
+        peak as f64 / 1e6,
+        start.elapsed().as_secs_f64()
+    );
+    match result.outcome {
+        Outcome::Plan { ops, cost } => {
+            let text = plan_text(task, &ops, cost);
+            print!("{text}");
+            std::io::stdout().flush()?;
+            if let Some(path) = &args.plan_file {
+                write_atomically(path, text.as_bytes())
+                    .with_context(|| format!("cannot write the plan to {}", path.display()))?;
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        Outcome::Unsolvable => {
+            eprintln!("no plan: the task is proven unsolvable");
+            Ok(ExitCode::from(1))
+        }
+        Outcome::LimitReached(limit) => {
+            eprintln!("no plan: {limit} before the search was decided");
+            Ok(ExitCode::from(1))
+        }
+    }
+}
+
+/// The plan in IPC format: one line per operator (auxiliary ones left out), then the
+/// cost line.
+fn plan_text(task: &Task, ops: &[OpId], cost: u64) -> String {
+    let mut text = String::new();
+    for &op in ops {
+        let operator = &task.operators[op as usize];
+        if !operator.auxiliary {
+            text.push_str(&operator.ipc_line());
+            text.push('\n');
+        }
+    }
+    let kind = if task.has_cost_metric { "general cost" } else { "unit cost" };
+    text.push_str(&format!("; cost = {cost} ({kind})\n"));
+    text
+}
+
+/// Writes `bytes` to a temporary file next to `path`, syncs it, and renames it over.
+fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let dir = match path.parent() {
+        Some(dir) if !dir.as_os_str().is_empty() => dir.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
+    let mut file = std::fs::File::create(&tmp)?;
+    file.write_all(bytes)?;
+    file.sync_all()?;
+    drop(file);
+    std::fs::rename(&tmp, path)?;
+    if let Ok(dir) = std::fs::File::open(&dir) {
+        let _ = dir.sync_all();
+    }
+    Ok(())
+}
+
+/// The process's peak resident memory, where the system reports it.
+fn peak_rss_bytes() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
 }

@@ -34,6 +34,24 @@ const ZONE_UNKNOWN: u8 = 0;
 const ZONE_BEFORE: u8 = 1;
 const ZONE_GOAL: u8 = 2;
 
+/// Per-evaluation record of one relaxed operator.
+#[derive(Debug, Clone, Copy)]
+struct OpState {
+    /// Preconditions not reached yet in the first exploration.
+    unsatisfied: u32,
+    /// Precondition choice function: the precondition with the largest `h_max`
+    /// ([`NONE`] while the operator is unreached).
+    chosen: FactId,
+    /// `h_max` of the chosen precondition.
+    chosen_cost: u64,
+    /// Neighbours in the list of operators that chose the same precondition, so that
+    /// the cut and the incremental update visit only those ([`NIL`] ends a list).
+    prev: u32,
+    next: u32,
+}
+
+const NIL: u32 = u32::MAX;
+
 /// The LM-cut heuristic: admissible, and exact far more often than `h_max`.
 #[derive(Debug, Clone)]
 pub struct LmCutHeuristic {
@@ -41,13 +59,16 @@ pub struct LmCutHeuristic {
     /// Relaxed operators of each original operator (they are built consecutively).
     groups_start: Vec<u32>,
     original_cost: Vec<u64>,
+    /// Cost left on each original operator; the goal operator's slot (last) stays 0.
     remaining: Vec<u64>,
-    pre_counts: Vec<u32>,
-    unsatisfied: Vec<u32>,
-    /// Precondition choice function and the `h_max` value of the chosen precondition.
-    chosen: Vec<FactId>,
-    chosen_cost: Vec<u64>,
+    /// `origin` of each relaxed operator, with the goal operator mapped to the last slot
+    /// of `remaining`.
+    cost_slot: Vec<u32>,
+    fresh: Vec<OpState>,
+    ops: Vec<OpState>,
     hmax: Vec<u64>,
+    /// First operator that chose each fact as its precondition.
+    chooser: Vec<u32>,
     zone: Vec<u8>,
     in_cut: Vec<bool>,
     reduced: Vec<u32>,
@@ -71,20 +92,36 @@ impl LmCutHeuristic {
         for i in 1..groups_start.len() {
             groups_start[i] += groups_start[i - 1];
         }
-        let original_cost: Vec<u64> = task.operators.iter().map(|o| u64::from(o.cost)).collect();
-        let pre_counts = relaxed.pre_counts();
-        let num_relaxed = relaxed.num_ops();
+        let mut original_cost: Vec<u64> =
+            task.operators.iter().map(|o| u64::from(o.cost)).collect();
+        original_cost.push(0);
+        let cost_slot = relaxed
+            .origin
+            .iter()
+            .map(|&o| if o == NO_OPERATOR { num_ops as u32 } else { o })
+            .collect();
+        let fresh: Vec<OpState> = relaxed
+            .pre_counts()
+            .into_iter()
+            .map(|unsatisfied| OpState {
+                unsatisfied,
+                chosen: NONE,
+                chosen_cost: 0,
+                prev: NIL,
+                next: NIL,
+            })
+            .collect();
         LmCutHeuristic {
             groups_start,
             remaining: original_cost.clone(),
             original_cost,
-            unsatisfied: pre_counts.clone(),
-            pre_counts,
-            chosen: vec![NONE; num_relaxed],
-            chosen_cost: vec![0; num_relaxed],
+            cost_slot,
+            ops: fresh.clone(),
+            fresh,
             hmax: vec![UNREACHED; relaxed.num_facts],
+            chooser: vec![NIL; relaxed.num_facts],
             zone: vec![ZONE_UNKNOWN; relaxed.num_facts],
-            in_cut: vec![false; num_ops],
+            in_cut: vec![false; num_ops + 1],
             reduced: Vec::new(),
             cut: Vec::new(),
             stack: Vec::new(),
@@ -94,144 +131,175 @@ impl LmCutHeuristic {
         }
     }
 
-    fn op_cost(&self, u: u32) -> u64 {
-        match self.relaxed.origin[u as usize] {
-            NO_OPERATOR => 0,
-            o => self.remaining[o as usize],
-        }
-    }
-
-    fn reached(&self, u: u32) -> bool {
-        self.unsatisfied[u as usize] == 0
-    }
-
     /// Full `h_max` exploration from the state, recording chosen preconditions.
     fn first_exploration(&mut self) {
-        self.unsatisfied.copy_from_slice(&self.pre_counts);
-        self.hmax.fill(UNREACHED);
-        self.queue.clear();
-        for i in 0..self.state_facts.len() {
-            let f = self.state_facts[i];
-            self.hmax[f as usize] = 0;
-            self.queue.push(0, f);
+        let rt = &self.relaxed;
+        let (ops, hmax, queue) = (&mut self.ops, &mut self.hmax, &mut self.queue);
+        let (remaining, cost_slot) = (&self.remaining, &self.cost_slot);
+        let chooser = &mut self.chooser;
+        ops.copy_from_slice(&self.fresh);
+        hmax.fill(UNREACHED);
+        chooser.fill(NIL);
+        queue.clear();
+        for &f in &self.state_facts {
+            hmax[f as usize] = 0;
+            queue.push(0, f);
         }
-        while let Some((cost, fact)) = self.queue.pop() {
-            if cost > self.hmax[fact as usize] {
+        while let Some((cost, fact)) = queue.pop() {
+            if cost > hmax[fact as usize] {
                 continue;
             }
-            for i in 0..self.relaxed.pre_of(fact).len() {
-                let u = self.relaxed.pre_of(fact)[i];
-                let ui = u as usize;
-                self.unsatisfied[ui] -= 1;
-                if self.unsatisfied[ui] == 0 {
+            for &u in rt.pre_of(fact) {
+                let op = &mut ops[u as usize];
+                op.unsatisfied -= 1;
+                if op.unsatisfied == 0 {
                     // Facts come out in cost order, so the last precondition to be
                     // reached has the largest h_max value.
-                    self.chosen[ui] = fact;
-                    self.chosen_cost[ui] = cost;
-                    let reached = cost.saturating_add(self.op_cost(u));
-                    self.relax_effects(u, reached);
+                    op.chosen_cost = cost;
+                    link(ops, chooser, u, fact);
+                    let reached = cost.saturating_add(remaining[cost_slot[u as usize] as usize]);
+                    relax_effects(rt.eff(u), reached, hmax, queue);
                 }
-            }
-        }
-    }
-
-    fn relax_effects(&mut self, u: u32, reached: u64) {
-        for i in 0..self.relaxed.eff(u).len() {
-            let e = self.relaxed.eff(u)[i];
-            if reached < self.hmax[e as usize] {
-                self.hmax[e as usize] = reached;
-                self.queue.push(reached, e);
             }
         }
     }
 
     /// Re-establishes `h_max` after the costs of the operators in `reduced` went down.
     fn incremental_exploration(&mut self) {
-        self.queue.clear();
-        for i in 0..self.reduced.len() {
-            let o = self.reduced[i] as usize;
+        let rt = &self.relaxed;
+        let (ops, hmax, queue) = (&mut self.ops, &mut self.hmax, &mut self.queue);
+        let (remaining, cost_slot) = (&self.remaining, &self.cost_slot);
+        let chooser = &mut self.chooser;
+        queue.clear();
+        for &o in &self.reduced {
+            let o = o as usize;
             for u in self.groups_start[o]..self.groups_start[o + 1] {
-                if self.reached(u) {
-                    let reached = self.chosen_cost[u as usize] + self.op_cost(u);
-                    self.relax_effects(u, reached);
+                let op = ops[u as usize];
+                if op.chosen != NONE {
+                    let reached = op.chosen_cost + remaining[o];
+                    relax_effects(rt.eff(u), reached, hmax, queue);
                 }
             }
         }
-        while let Some((cost, fact)) = self.queue.pop() {
-            if cost > self.hmax[fact as usize] {
+        while let Some((cost, fact)) = queue.pop() {
+            if cost > hmax[fact as usize] {
                 continue;
             }
-            for i in 0..self.relaxed.pre_of(fact).len() {
-                let u = self.relaxed.pre_of(fact)[i];
-                let ui = u as usize;
-                if self.chosen[ui] != fact || self.chosen_cost[ui] <= cost {
+            let mut u = chooser[fact as usize];
+            while u != NIL {
+                let current = u;
+                u = ops[current as usize].next;
+                let old = ops[current as usize].chosen_cost;
+                if old <= cost {
                     continue;
                 }
-                let old = self.chosen_cost[ui];
                 let (mut best, mut best_cost) = (fact, cost);
-                for &p in self.relaxed.pre(u) {
-                    if self.hmax[p as usize] > best_cost {
+                for &p in rt.pre(current) {
+                    let c = hmax[p as usize];
+                    if c > best_cost {
                         best = p;
-                        best_cost = self.hmax[p as usize];
+                        best_cost = c;
                     }
                 }
-                self.chosen[ui] = best;
-                self.chosen_cost[ui] = best_cost;
+                if best != fact {
+                    unlink(ops, chooser, current);
+                    link(ops, chooser, current, best);
+                }
+                ops[current as usize].chosen_cost = best_cost;
                 if best_cost < old {
-                    let reached = best_cost + self.op_cost(u);
-                    self.relax_effects(u, reached);
+                    let reached = best_cost + remaining[cost_slot[current as usize] as usize];
+                    relax_effects(rt.eff(current), reached, hmax, queue);
                 }
             }
         }
     }
 
     fn mark_goal_zone(&mut self) {
-        self.zone.fill(ZONE_UNKNOWN);
+        let rt = &self.relaxed;
+        let zone = &mut self.zone;
+        zone.fill(ZONE_UNKNOWN);
         self.stack.clear();
-        self.zone[self.relaxed.goal_fact as usize] = ZONE_GOAL;
-        self.stack.push(self.relaxed.goal_fact);
+        zone[rt.goal_fact as usize] = ZONE_GOAL;
+        self.stack.push(rt.goal_fact);
         while let Some(fact) = self.stack.pop() {
-            for i in 0..self.relaxed.achievers(fact).len() {
-                let u = self.relaxed.achievers(fact)[i];
-                if self.reached(u) && self.op_cost(u) == 0 {
-                    let p = self.chosen[u as usize];
-                    if self.zone[p as usize] == ZONE_UNKNOWN {
-                        self.zone[p as usize] = ZONE_GOAL;
-                        self.stack.push(p);
-                    }
+            for &u in rt.achievers(fact) {
+                let op = &self.ops[u as usize];
+                if op.chosen != NONE
+                    && self.remaining[self.cost_slot[u as usize] as usize] == 0
+                    && zone[op.chosen as usize] == ZONE_UNKNOWN
+                {
+                    zone[op.chosen as usize] = ZONE_GOAL;
+                    self.stack.push(op.chosen);
                 }
             }
         }
     }
 
     fn find_cut(&mut self) {
+        let rt = &self.relaxed;
+        let zone = &mut self.zone;
         self.cut.clear();
         self.stack.clear();
-        for i in 0..self.state_facts.len() {
-            let f = self.state_facts[i];
-            if self.zone[f as usize] == ZONE_UNKNOWN {
-                self.zone[f as usize] = ZONE_BEFORE;
+        for &f in &self.state_facts {
+            if zone[f as usize] == ZONE_UNKNOWN {
+                zone[f as usize] = ZONE_BEFORE;
                 self.stack.push(f);
             }
         }
         while let Some(fact) = self.stack.pop() {
-            for i in 0..self.relaxed.pre_of(fact).len() {
-                let u = self.relaxed.pre_of(fact)[i];
-                if self.chosen[u as usize] != fact || !self.reached(u) {
-                    continue;
-                }
-                let effects = self.relaxed.eff(u);
-                if effects.iter().any(|&e| self.zone[e as usize] == ZONE_GOAL) {
+            let mut next = self.chooser[fact as usize];
+            while next != NIL {
+                let u = next;
+                next = self.ops[u as usize].next;
+                let effects = rt.eff(u);
+                if effects.iter().any(|&e| zone[e as usize] == ZONE_GOAL) {
                     self.cut.push(u);
                     continue;
                 }
                 for &e in effects {
-                    if self.zone[e as usize] == ZONE_UNKNOWN {
-                        self.zone[e as usize] = ZONE_BEFORE;
+                    if zone[e as usize] == ZONE_UNKNOWN {
+                        zone[e as usize] = ZONE_BEFORE;
                         self.stack.push(e);
                     }
                 }
             }
+        }
+    }
+}
+
+/// Puts operator `u` at the head of the list of operators that chose `fact`.
+fn link(ops: &mut [OpState], chooser: &mut [u32], u: u32, fact: FactId) {
+    let head = chooser[fact as usize];
+    let op = &mut ops[u as usize];
+    op.chosen = fact;
+    op.prev = NIL;
+    op.next = head;
+    if head != NIL {
+        ops[head as usize].prev = u;
+    }
+    chooser[fact as usize] = u;
+}
+
+/// Takes operator `u` out of the list of its chosen precondition.
+fn unlink(ops: &mut [OpState], chooser: &mut [u32], u: u32) {
+    let OpState {
+        prev, next, chosen, ..
+    } = ops[u as usize];
+    if prev == NIL {
+        chooser[chosen as usize] = next;
+    } else {
+        ops[prev as usize].next = next;
+    }
+    if next != NIL {
+        ops[next as usize].prev = prev;
+    }
+}
+
+fn relax_effects(effects: &[FactId], reached: u64, hmax: &mut [u64], queue: &mut MonotoneQueue) {
+    for &e in effects {
+        if reached < hmax[e as usize] {
+            hmax[e as usize] = reached;
+            queue.push(reached, e);
         }
     }
 }
@@ -253,26 +321,32 @@ impl Heuristic for LmCutHeuristic {
         while self.hmax[goal] != 0 {
             self.mark_goal_zone();
             self.find_cut();
-            let Some(cut_cost) = self.cut.iter().map(|&u| self.op_cost(u)).min() else {
+            let slots = &self.cost_slot;
+            let Some(cut_cost) = self
+                .cut
+                .iter()
+                .map(|&u| self.remaining[slots[u as usize] as usize])
+                .min()
+            else {
                 // Cannot happen for a reachable goal of positive h_max; stop safely
                 // with what has been proven so far.
                 break;
             };
+            if cut_cost == 0 {
+                break;
+            }
             total = total.saturating_add(cut_cost);
             self.reduced.clear();
-            for i in 0..self.cut.len() {
-                let o = self.relaxed.origin[self.cut[i] as usize];
-                if o != NO_OPERATOR && !self.in_cut[o as usize] {
-                    self.in_cut[o as usize] = true;
-                    self.remaining[o as usize] -= cut_cost;
-                    self.reduced.push(o);
+            for &u in &self.cut {
+                let o = slots[u as usize] as usize;
+                if !self.in_cut[o] {
+                    self.in_cut[o] = true;
+                    self.remaining[o] -= cut_cost;
+                    self.reduced.push(o as u32);
                 }
             }
             for &o in &self.reduced {
                 self.in_cut[o as usize] = false;
-            }
-            if cut_cost == 0 {
-                break;
             }
             self.incremental_exploration();
         }
