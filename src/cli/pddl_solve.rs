@@ -9,7 +9,6 @@ use anyhow::Context;
 
 use souschef::pddl;
 use souschef::pddl::search::{Algorithm, Outcome, SearchConfig, solve};
-use souschef::pddl::task::{OpId, Task};
 
 use super::EXIT_BAD_INPUT;
 
@@ -81,7 +80,7 @@ pub fn run(args: SolveArgs) -> anyhow::Result<ExitCode> {
     );
     match result.outcome {
         Outcome::Plan { ops, cost } => {
-            let text = plan_text(task, &ops, cost);
+            let text = pddl::format_plan(&pddl::plan::steps_of(task, &ops), cost, task.has_cost_metric);
             print!("{text}");
             std::io::stdout().flush()?;
             if let Some(path) = &args.plan_file {
@@ -99,22 +98,6 @@ pub fn run(args: SolveArgs) -> anyhow::Result<ExitCode> {
             Ok(ExitCode::from(1))
         }
     }
-}
-
-/// The plan in IPC format: one line per operator (auxiliary ones left out), then the
-/// cost line.
-fn plan_text(task: &Task, ops: &[OpId], cost: u64) -> String {
-    let mut text = String::new();
-    for &op in ops {
-        let operator = &task.operators[op as usize];
-        if !operator.auxiliary {
-            text.push_str(&operator.ipc_line());
-            text.push('\n');
-        }
-    }
-    let kind = if task.has_cost_metric { "general cost" } else { "unit cost" };
-    text.push_str(&format!("; cost = {cost} ({kind})\n"));
-    text
 }
 
 /// Writes `bytes` to a temporary file next to `path`, syncs it, and renames it over.
