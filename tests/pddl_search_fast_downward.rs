@@ -57,7 +57,10 @@ fn fd_optimal_cost(driver: &Path, domain: &Path, problem: &Path) -> u64 {
             String::from_utf8_lossy(&output.stdout)
         )
     });
-    let cost_line = plan.lines().find(|l| l.starts_with("; cost = ")).expect("cost line");
+    let cost_line = plan
+        .lines()
+        .find(|l| l.starts_with("; cost = "))
+        .expect("cost line");
     cost_line["; cost = ".len()..]
         .split_whitespace()
         .next()
@@ -85,11 +88,17 @@ fn astar_lmcut_finds_the_same_optimal_costs_as_fast_downward() {
             .args(["--search", "astar-lmcut"])
             .output()
             .expect("the binary runs");
-        assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+        assert!(
+            output.status.success(),
+            "{}",
+            String::from_utf8_lossy(&output.stderr)
+        );
         let text = String::from_utf8_lossy(&output.stdout);
         let steps: Vec<PlanStep> = pddl::parse_plan(&text, "stdout").expect("plan parses");
         let (d, p) = pddl::load_files(&domain, &problem).expect("fixtures load");
-        let ours = pddl::validate(&d, &p, &steps).expect("our plan is valid").cost;
+        let ours = pddl::validate(&d, &p, &steps)
+            .expect("our plan is valid")
+            .cost;
         let theirs = fd_optimal_cost(&driver, &domain, &problem);
         assert_eq!(ours, theirs, "optimal cost on {}", problem.display());
     }

@@ -57,7 +57,11 @@ fn validated_cost(domain: &Path, problem: &Path, stdout: &str) -> u64 {
     let (d, p) = pddl::load_files(domain, problem).expect("fixtures load");
     let valid = pddl::validate(&d, &p, &steps)
         .unwrap_or_else(|e| panic!("invalid plan for {}: {e}\n{stdout}", problem.display()));
-    let kind = if valid.general_cost { "general cost" } else { "unit cost" };
+    let kind = if valid.general_cost {
+        "general cost"
+    } else {
+        "unit cost"
+    };
     let cost_line = format!("; cost = {} ({kind})", valid.cost);
     assert!(
         stdout.lines().any(|l| l == cost_line),
@@ -73,8 +77,18 @@ fn every_search_solves_every_small_problem_with_a_valid_plan() {
         let problem = dir().join(domain_dir).join(problem);
         let mut optimal = None;
         for search in SEARCHES {
-            let run = solve(&domain, &problem, &["--search", search, "--time-limit", "20"]);
-            assert_eq!(run.code, 0, "{search} on {}: {}", problem.display(), run.stderr);
+            let run = solve(
+                &domain,
+                &problem,
+                &["--search", search, "--time-limit", "20"],
+            );
+            assert_eq!(
+                run.code,
+                0,
+                "{search} on {}: {}",
+                problem.display(),
+                run.stderr
+            );
             let cost = validated_cost(&domain, &problem, &run.stdout);
             assert!(
                 run.stderr.contains("expanded ") && run.stderr.contains("peak memory"),
@@ -82,9 +96,18 @@ fn every_search_solves_every_small_problem_with_a_valid_plan() {
                 run.stderr
             );
             if search.starts_with("astar") {
-                assert_eq!(*optimal.get_or_insert(cost), cost, "optimal costs differ on {}", problem.display());
+                assert_eq!(
+                    *optimal.get_or_insert(cost),
+                    cost,
+                    "optimal costs differ on {}",
+                    problem.display()
+                );
             } else if let Some(best) = optimal {
-                assert!(cost >= best, "{search} beat the optimum on {}", problem.display());
+                assert!(
+                    cost >= best,
+                    "{search} beat the optimum on {}",
+                    problem.display()
+                );
             }
         }
     }
@@ -100,7 +123,9 @@ fn action_costs_are_minimised_and_reported_as_general_cost() {
     let reference = std::fs::read_to_string(dir().join("roads/p1.plan")).expect("reference plan");
     let reference_steps = pddl::parse_plan(&reference, "p1.plan").expect("reference parses");
     let (d, p) = pddl::load_files(&domain, &problem).expect("fixtures load");
-    let reference_cost = pddl::validate(&d, &p, &reference_steps).expect("reference is valid").cost;
+    let reference_cost = pddl::validate(&d, &p, &reference_steps)
+        .expect("reference is valid")
+        .cost;
     assert!(validated_cost(&domain, &problem, &run.stdout) <= reference_cost);
 }
 
@@ -112,7 +137,11 @@ fn unsolvable_problems_are_proven_so_and_exit_1() {
         for search in SEARCHES {
             let run = solve(&domain, &problem, &["--search", search]);
             assert_eq!(run.code, 1, "{search}: {}", run.stderr);
-            assert!(run.stderr.contains("proven unsolvable"), "{search}: {}", run.stderr);
+            assert!(
+                run.stderr.contains("proven unsolvable"),
+                "{search}: {}",
+                run.stderr
+            );
             assert!(run.stdout.is_empty());
         }
     }
@@ -124,9 +153,21 @@ fn the_plan_file_holds_the_printed_plan() {
     let plan_file = tmp.path().join("plan.txt");
     let domain = dir().join("gripper/domain.pddl");
     let problem = dir().join("gripper/p1.pddl");
-    let run = solve(&domain, &problem, &["--search", "gbfs-ff", "--plan-file", plan_file.to_str().unwrap()]);
+    let run = solve(
+        &domain,
+        &problem,
+        &[
+            "--search",
+            "gbfs-ff",
+            "--plan-file",
+            plan_file.to_str().unwrap(),
+        ],
+    );
     assert_eq!(run.code, 0, "{}", run.stderr);
-    assert_eq!(std::fs::read_to_string(&plan_file).expect("plan written"), run.stdout);
+    assert_eq!(
+        std::fs::read_to_string(&plan_file).expect("plan written"),
+        run.stdout
+    );
 }
 
 #[test]
@@ -139,7 +180,11 @@ fn limits_and_bad_input_give_the_documented_exit_codes() {
 
     let run = solve(&domain, &problem, &["--search", "astar-blind"]);
     assert_eq!(run.code, 2);
-    assert!(run.stderr.contains("unknown search `astar-blind`"), "{}", run.stderr);
+    assert!(
+        run.stderr.contains("unknown search `astar-blind`"),
+        "{}",
+        run.stderr
+    );
 
     let run = solve(&domain, &dir().join("missing.pddl"), &[]);
     assert_eq!(run.code, 2);

@@ -34,7 +34,8 @@ pub struct SolveArgs {
 }
 
 fn parse_algorithm(name: &str) -> Result<Algorithm, String> {
-    name.parse().map_err(|e: pddl::search::SearchError| e.to_string())
+    name.parse()
+        .map_err(|e: pddl::search::SearchError| e.to_string())
 }
 
 fn parse_seconds(text: &str) -> Result<Duration, String> {
@@ -80,7 +81,11 @@ pub fn run(args: SolveArgs) -> anyhow::Result<ExitCode> {
     );
     match result.outcome {
         Outcome::Plan { ops, cost } => {
-            let text = pddl::format_plan(&pddl::plan::steps_of(task, &ops), cost, task.has_cost_metric);
+            let text = pddl::format_plan(
+                &pddl::plan::steps_of(task, &ops),
+                cost,
+                task.has_cost_metric,
+            );
             print!("{text}");
             std::io::stdout().flush()?;
             if let Some(path) = &args.plan_file {
@@ -106,7 +111,10 @@ fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
         Some(dir) if !dir.as_os_str().is_empty() => dir.to_path_buf(),
         _ => PathBuf::from("."),
     };
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
     let mut file = std::fs::File::create(&tmp)?;
     file.write_all(bytes)?;
