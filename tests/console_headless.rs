@@ -319,3 +319,34 @@ async fn labelling_a_real_recording_writes_labels_toml_when_marked() {
     assert!(saved.contains("at_s = 2.0"), "{saved}");
     assert!(saved.contains("source = \"operator\""), "{saved}");
 }
+
+#[test]
+fn the_binary_runs_a_script_on_the_bundled_session_and_prints_the_journal() {
+    let dir = tempfile::tempdir().unwrap();
+    let script = dir.path().join("convert.script");
+    std::fs::write(
+        &script,
+        "convert\nwait converted 10s\nexpect message converted\nselect-step 1\n\
+         edit-step sitr-fry(butter, melt, spatula)\nexpect message did you mean\nquit\nyes\n",
+    )
+    .unwrap();
+    let output = Process::new(env!("CARGO_BIN_EXE_souschef"))
+        .args(["run", "--headless", "--script"])
+        .arg(&script)
+        .env("SOUSCHEF_DATA", dir.path())
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert_eq!(
+        output.status.code(),
+        Some(0),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let events: Vec<serde_json::Value> = stdout
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert!(events.iter().any(|e| e["event"] == "converted"), "{stdout}");
+    assert!(events.iter().any(|e| e["event"] == "expect-ok"), "{stdout}");
+}

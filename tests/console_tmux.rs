@@ -115,6 +115,10 @@ fn the_console_starts_shows_help_stops_and_quits_in_a_real_terminal() {
     );
     assert!(screen.contains("space stop"), "{screen}");
 
+    tmux.keys(&["c"]);
+    let screen = tmux.wait_for("the converted sequence", |s| s.contains("pour(butter"));
+    assert!(screen.contains("offline"), "{screen}");
+
     tmux.keys(&["?"]);
     tmux.wait_for("the help overlay", |s| {
         s.contains("Keys on the main screen")
@@ -135,6 +139,10 @@ fn the_console_starts_shows_help_stops_and_quits_in_a_real_terminal() {
     tmux.wait_for("the stopped mode", |s| s.contains("STOPPED"));
 
     tmux.keys(&["q"]);
+    tmux.wait_for("the unsaved-work question", |s| {
+        s.contains("unsaved changes")
+    });
+    tmux.keys(&["y"]);
     let deadline = Instant::now() + Duration::from_secs(10);
     while tmux.alive() && Instant::now() < deadline {
         std::thread::sleep(Duration::from_millis(50));
