@@ -4,16 +4,21 @@
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Mutex, OnceLock};
 
+use super::command::PlanMode;
 use super::effect::{Converted, Event, PlanRequest, Planned, Report};
 use super::labelling::LabellingDesk;
 use super::runtime::{Reporter, Services};
-use super::sim_port::SimPort;
+use super::sim_port::{SimPort, kitchen_task};
+use super::state::{ActionStatus, PlanAction};
 use super::state::{LabellingView, Picture, PlanStep, RecipeView, SessionView};
 use super::update::{CallChecker, ShapeChecker};
 use crate::pddl::task::Task;
+use crate::recipe::goals::end_condition;
+use crate::recipe::plan::{Kitchen, PlanConfig, PlanError, PlannedStep};
 use crate::recipe::{self, Scene};
+use crate::recipe::{Atom, StepGoal, StepKind};
 
 /// What could not be done, for the operator.
 #[derive(Debug, thiserror::Error)]
@@ -145,6 +150,51 @@ fn section_of_lines(recipe: &str) -> Vec<Option<usize>> {
         .collect()
 }
 
+/// The kitchen domain, parsed once.
+fn kitchen() -> Result<&'static Kitchen, String> {
+    static KITCHEN: OnceLock<Result<Kitchen, String>> = OnceLock::new();
+    KITCHEN
+        .get_or_init(|| Kitchen::bundled().map_err(|e| e.to_string()))
+        .as_ref()
+        .map_err(Clone::clone)
+}
+
+/// Reads facts in the form `(pred arg ...)`.
+fn parse_atoms(facts: &[String]) -> Result<BTreeSet<Atom>, String> {
+    facts
+        .iter()
+        .map(|fact| {
+            let inner = fact
+                .trim()
+                .strip_prefix('(')
+                .and_then(|f| f.strip_suffix(')'))
+                .ok_or_else(|| format!("`{fact}` is not a fact"))?;
+            let mut words = inner.split_whitespace();
+            let predicate = words.next().ok_or_else(|| format!("`{fact}` is empty"))?;
+            let args: Vec<&str> = words.collect();
+            Ok(Atom::new(predicate, &args))
+        })
+        .collect()
+}
+
+/// The console's view of a planned step.
+fn plan_step_view(step: &PlannedStep) -> PlanStep {
+    PlanStep {
+        function: step.kind.to_string(),
+        actions: step
+            .actions
+            .iter()
+            .map(|a| PlanAction {
+                text: a.to_string(),
+                filled_in: a.filled_in,
+                status: ActionStatus::Waiting,
+            })
+            .collect(),
+        state_after: step.state_after.iter().map(ToString::to_string).collect(),
+        explanation: None,
+    }
+}
+
 fn missing(what: &str) -> String {
     format!("{what} is not available in this build yet")
 }
@@ -157,6 +207,8 @@ struct SimLink {
     task: Option<(Arc<Task>, BTreeSet<String>)>,
     version: u64,
     started: u64,
+    /// The objects of the scene the task was grounded for.
+    objects: Vec<String>,
 }
 
 /// The services of a session, backed by the core modules of this build.
@@ -174,6 +226,79 @@ impl KitchenServices {
             setup,
             desk,
             sim: Mutex::new(SimLink::default()),
+        }
+    }
+
+    /// True when `scene` has objects the simulated kitchen's task lacks (and records
+    /// the new set).
+    fn sim_objects_changed(&self, scene: &Scene) -> bool {
+        let objects: Vec<String> = scene.all_names().map(str::to_string).collect();
+        match self.sim.lock() {
+            Ok(mut sim) if sim.objects != objects => {
+                sim.objects = objects;
+                true
+            }
+            Ok(_) => false,
+            Err(_) => true,
+        }
+    }
+
+    /// Makes `task` (from `atoms`) the kitchen the next approved action runs in.
+    fn set_sim_task(&self, task: Task, atoms: BTreeSet<String>) {
+        if let Ok(mut sim) = self.sim.lock() {
+            sim.task = Some((Arc::new(task), atoms));
+            sim.version += 1;
+        }
+    }
+
+    fn scene(&self) -> Result<&Scene, String> {
+        self.setup.scene.as_ref().ok_or_else(|| {
+            format!(
+                "the session `{}` has no scene: add scene.pddl to its directory",
+                self.setup.name
+            )
+        })
+    }
+
+    /// Plans `steps[from..]` from `start`; a step without a plan comes back as a step
+    /// with its explanation after the steps before it.
+    fn plan_steps(
+        &self,
+        scene: &Scene,
+        steps: &[StepGoal],
+        from: usize,
+        start: &BTreeSet<Atom>,
+        mode: PlanMode,
+    ) -> Result<Vec<PlanStep>, String> {
+        let kitchen = kitchen()?;
+        let config = PlanConfig::default();
+        let run = |steps: &[StepGoal]| match mode {
+            PlanMode::Stepwise => kitchen.plan_stepwise(scene, steps, from, start, &config),
+            PlanMode::Whole => kitchen.plan_whole(scene, steps, from, start, &config),
+        };
+        match run(steps) {
+            Ok(plan) => Ok(plan.steps.iter().map(plan_step_view).collect()),
+            Err(PlanError::NoPlan {
+                step,
+                function,
+                explanation,
+            }) => {
+                let mut planned = if step > from {
+                    run(&steps[..step])
+                        .map(|p| p.steps.iter().map(plan_step_view).collect())
+                        .unwrap_or_default()
+                } else {
+                    Vec::new()
+                };
+                planned.push(PlanStep {
+                    function,
+                    actions: Vec::new(),
+                    state_after: Vec::new(),
+                    explanation: Some(explanation.to_string()),
+                });
+                Ok(planned)
+            }
+            Err(other) => Err(other.to_string()),
         }
     }
 
@@ -241,12 +366,52 @@ impl Services for KitchenServices {
         })
     }
 
-    fn plan(&self, _request: &PlanRequest) -> Result<Planned, String> {
-        Err(missing("the kitchen planner"))
+    fn plan(&self, request: &PlanRequest) -> Result<Planned, String> {
+        let base = self.scene()?;
+        let text: String = request.calls.iter().map(|c| format!("{c}\n")).collect();
+        let sequence = recipe::parse_sequence(&text, "sequence", Some(base)).map_err(|errors| {
+            let lines: Vec<String> = errors.iter().map(ToString::to_string).collect();
+            lines.join("; ")
+        })?;
+        let scene = sequence.extend_scene(base);
+        let steps = recipe::compile_goals(&sequence);
+        let (from, start) = match &request.start {
+            Some(facts) => (request.from_step.min(steps.len() - 1), parse_atoms(facts)?),
+            None => (0, scene.init.iter().cloned().collect::<BTreeSet<Atom>>()),
+        };
+        let planned = self.plan_steps(&scene, &steps, from, &start, request.mode)?;
+        let start_facts: BTreeSet<String> = start.iter().map(ToString::to_string).collect();
+        // A plan from the scene starts a fresh kitchen; a re-plan keeps the running one
+        // unless the recipe brought new objects the kitchen does not know.
+        let objects_changed = self.sim_objects_changed(&scene);
+        let restart = request.start.is_none() || objects_changed;
+        if restart {
+            let task = kitchen_task(&scene, &start)?;
+            self.set_sim_task(task, start_facts.clone());
+        }
+        Ok(Planned {
+            mode: request.mode,
+            from_step: from,
+            steps: planned,
+            initial_state: start_facts.into_iter().collect(),
+        })
     }
 
-    fn plan_safe_shutdown(&self, _start: &[String]) -> Result<PlanStep, String> {
-        Err(missing("the kitchen planner"))
+    fn plan_safe_shutdown(&self, start: &[String]) -> Result<PlanStep, String> {
+        let scene = self.scene()?.clone();
+        let start = parse_atoms(start)?;
+        let steps = [StepGoal {
+            kind: StepKind::End,
+            function_goal: Vec::new(),
+            condition: end_condition(),
+        }];
+        let mut planned = self.plan_steps(&scene, &steps, 0, &start, PlanMode::Stepwise)?;
+        let mut step = planned.pop().ok_or("the planner returned no step")?;
+        if let Some(explanation) = step.explanation {
+            return Err(explanation);
+        }
+        step.function = "safe shutdown: burners off, tap closed, hands free".to_string();
+        Ok(step)
     }
 
     fn execute(&self, step: usize, action: usize, text: &str, reports: Reporter) {
@@ -390,6 +555,7 @@ pub fn initial_state(setup: &SessionSetup) -> super::state::AppState {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::app::effect::PlanRequest;
 
     fn bundled_session() -> PathBuf {
         Path::new(env!("CARGO_MANIFEST_DIR")).join("sessions/butter-sunny-side-up")
@@ -418,6 +584,79 @@ mod tests {
             "{calls:?}"
         );
         assert!(calls[0].starts_with("pour(butter"), "{calls:?}");
+    }
+
+    #[test]
+    fn the_bundled_recipe_plans_with_filled_in_actions_and_a_safe_shutdown() {
+        let setup = SessionSetup::open(&bundled_session(), "person-set").unwrap();
+        let recipe = setup.recipe.clone();
+        let services = KitchenServices::new(setup);
+        let calls: Vec<String> = services
+            .convert(&recipe)
+            .unwrap()
+            .calls
+            .into_iter()
+            .map(|(c, _)| c)
+            .collect();
+        for mode in [PlanMode::Stepwise, PlanMode::Whole] {
+            let planned = services
+                .plan(&PlanRequest {
+                    calls: calls.clone(),
+                    mode,
+                    from_step: 0,
+                    start: None,
+                })
+                .unwrap();
+            assert_eq!(planned.steps.len(), calls.len() + 1, "{mode:?}");
+            assert_eq!(planned.steps.last().unwrap().function, "end");
+            let actions: Vec<&PlanAction> = planned.steps.iter().flat_map(|s| &s.actions).collect();
+            assert!(actions.iter().any(|a| a.filled_in), "{mode:?}");
+            assert!(actions.iter().any(|a| !a.filled_in), "{mode:?}");
+            assert!(
+                planned
+                    .initial_state
+                    .contains(&"(robot-at stove)".to_string())
+            );
+        }
+        // Mid-recipe, with a burner lit: the safe shutdown turns it off.
+        let shutdown = services
+            .plan_safe_shutdown(&[
+                "(robot-at stove)".into(),
+                "(arm-free arm1)".into(),
+                "(arm-free arm2)".into(),
+                "(at frying-pan stove)".into(),
+                "(stove-on frying-pan)".into(),
+                "(heat-level frying-pan middle)".into(),
+            ])
+            .unwrap();
+        assert!(
+            shutdown
+                .actions
+                .iter()
+                .any(|a| a.text.starts_with("(turn-off-stove")),
+            "{shutdown:?}"
+        );
+    }
+
+    #[test]
+    fn a_step_without_a_plan_is_explained_in_place() {
+        let setup = SessionSetup::open(&bundled_session(), "person-set").unwrap();
+        let services = KitchenServices::new(setup);
+        let planned = services
+            .plan(&PlanRequest {
+                calls: vec![
+                    "pour(butter, frying-pan)".into(),
+                    "boil(butter, melt)".into(),
+                ],
+                mode: PlanMode::Stepwise,
+                from_step: 0,
+                start: None,
+            })
+            .unwrap();
+        assert_eq!(planned.steps.len(), 2, "{planned:?}");
+        assert!(planned.steps[0].explanation.is_none());
+        let why = planned.steps[1].explanation.as_deref().unwrap();
+        assert!(why.contains("unreachable") || !why.is_empty(), "{why}");
     }
 
     #[test]
