@@ -9,6 +9,7 @@
 pub mod clock;
 pub mod command;
 pub mod effect;
+pub mod executor;
 pub mod labelling;
 pub mod runtime;
 pub mod services;
