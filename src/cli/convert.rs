@@ -1,23 +1,601 @@
 //! `souschef convert` and `souschef eval convert`.
 
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+
+use anyhow::{Context, bail};
+use serde_json::json;
+use souschef::llm::backend::Backend;
+use souschef::llm::cache::Cache;
+use souschef::llm::config::{self, BackendConfig, BackendKind, LlmSection};
+use souschef::llm::convert::{
+    self as conversion, Asker, Attempt, Conversion, PromptInputs, Validator,
+};
+use souschef::llm::prompt::{Example, PromptSet, read_examples};
+use souschef::llm::validate::SceneValidator;
+use souschef::recipe::function::CookingFunction;
+use souschef::recipe::{Scene, bundled, offline};
+
+use super::EXIT_BAD_INPUT;
 
 #[derive(clap::Args)]
 pub struct ConvertArgs {
-    #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
-    rest: Vec<String>,
+    /// The recipe: a text file, or a session directory holding recipe.md.
+    recipe: PathBuf,
+    /// offline (rule-based, the default when no backend is configured), openai, anthropic or gemini.
+    #[arg(long)]
+    backend: Option<String>,
+    /// The model name (overrides the configuration).
+    #[arg(long)]
+    model: Option<String>,
+    /// The API base URL (OpenAI-compatible servers: up to and including /v1).
+    #[arg(long)]
+    base_url: Option<String>,
+    /// A bundled scene name (person-set, all-in-kitchen) or a scene file.
+    #[arg(long)]
+    scene: Option<String>,
+    /// Attempts: the first reply and the feedback turns.
+    #[arg(long)]
+    attempts: Option<u32>,
+    /// Answer from the session's cache only; a miss is an error.
+    #[arg(long)]
+    replay: bool,
+    /// Print the result as JSON.
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(clap::Args)]
 pub struct EvalConvertArgs {
-    #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
-    rest: Vec<String>,
+    /// A directory of NAME.md + NAME.functions, or of sessions with recipe.md + functions.txt.
+    #[arg(long)]
+    recipes: PathBuf,
+    /// The backend to evaluate (default: offline).
+    #[arg(long)]
+    backend: Option<String>,
+    /// The model name.
+    #[arg(long)]
+    model: Option<String>,
+    /// The API base URL.
+    #[arg(long)]
+    base_url: Option<String>,
+    /// A bundled scene name for every recipe (default person-set).
+    #[arg(long)]
+    scene: Option<String>,
+    /// Print the result as JSON.
+    #[arg(long)]
+    json: bool,
 }
 
-pub fn run(_args: ConvertArgs) -> anyhow::Result<ExitCode> {
-    super::not_built("convert")
+enum Choice {
+    Offline,
+    Model(BackendConfig),
 }
 
-pub fn run_eval(_args: EvalConvertArgs) -> anyhow::Result<ExitCode> {
-    super::not_built("eval convert")
+fn settings() -> anyhow::Result<(LlmSection, String)> {
+    let path = std::env::var_os("SOUSCHEF_CONFIG")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from("souschef.toml"));
+    if path.is_file() {
+        Ok((config::load_file(&path)?, path.display().to_string()))
+    } else if std::env::var_os("SOUSCHEF_CONFIG").is_some() {
+        bail!(
+            "SOUSCHEF_CONFIG names {}, which is not a file",
+            path.display()
+        )
+    } else {
+        Ok((LlmSection::default(), "souschef.toml".to_string()))
+    }
+}
+
+fn choose(
+    section: &LlmSection,
+    origin: &str,
+    backend: Option<&str>,
+    model: Option<&str>,
+    base_url: Option<&str>,
+) -> anyhow::Result<Choice> {
+    let name = backend.or(section.backend.as_deref()).unwrap_or("offline");
+    if name == "offline" {
+        return Ok(Choice::Offline);
+    }
+    let kind: BackendKind = name
+        .parse()
+        .map_err(|e: String| anyhow::anyhow!("--backend: {e} (or offline)"))?;
+    let config =
+        BackendConfig::resolve(kind, section.backend_section(kind), origin, model, base_url)?;
+    Ok(Choice::Model(config))
+}
+
+/// The recipe file, its name (for bundled scenes) and the session directory of its cache.
+fn locate(recipe: &Path) -> anyhow::Result<(PathBuf, String, PathBuf)> {
+    if recipe.is_dir() {
+        let name = dir_name(recipe);
+        return Ok((recipe.join("recipe.md"), name, recipe.to_path_buf()));
+    }
+    let stem = recipe
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    if stem == "recipe"
+        && let Some(parent) = recipe.parent().filter(|p| !p.as_os_str().is_empty())
+    {
+        return Ok((recipe.to_path_buf(), dir_name(parent), parent.to_path_buf()));
+    }
+    Ok((
+        recipe.to_path_buf(),
+        stem.clone(),
+        PathBuf::from("sessions").join(stem),
+    ))
+}
+
+fn dir_name(dir: &Path) -> String {
+    std::fs::canonicalize(dir)
+        .ok()
+        .and_then(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
+        .unwrap_or_default()
+}
+
+fn load_scene(arg: Option<&str>, recipe_name: &str) -> anyhow::Result<Option<Scene>> {
+    match arg {
+        Some(name) if bundled::SCENE_NAMES.contains(&name) => {
+            let text = bundled::scene_text(recipe_name, name).with_context(|| {
+                format!("--scene {name}: no bundled scene for the recipe {recipe_name:?}; pass a scene file")
+            })?;
+            Ok(Some(Scene::parse(
+                text,
+                &bundled::scene_file_name(recipe_name, name),
+            )?))
+        }
+        Some(path) => {
+            let text = std::fs::read_to_string(path).with_context(|| format!("--scene {path}"))?;
+            Ok(Some(Scene::parse(&text, path)?))
+        }
+        None => Ok(bundled::scene_text(recipe_name, "person-set")
+            .map(|text| Scene::parse(text, &bundled::scene_file_name(recipe_name, "person-set")))
+            .transpose()?),
+    }
+}
+
+const BUILTIN_EXAMPLES: [(&str, &str, &str); 3] = [
+    (
+        "scrambled-egg",
+        include_str!("../../prompts/examples/scrambled-egg.md"),
+        include_str!("../../prompts/examples/scrambled-egg.functions"),
+    ),
+    (
+        "sunny-side-up",
+        include_str!("../../prompts/examples/sunny-side-up.md"),
+        include_str!("../../prompts/examples/sunny-side-up.functions"),
+    ),
+    (
+        "poached-egg",
+        include_str!("../../prompts/examples/poached-egg.md"),
+        include_str!("../../prompts/examples/poached-egg.functions"),
+    ),
+];
+
+fn prompts(section: &LlmSection) -> anyhow::Result<PromptSet> {
+    let dir = section.prompts.clone().or_else(|| {
+        let local = PathBuf::from("prompts");
+        local.join("convert.md").is_file().then_some(local)
+    });
+    let builtin: Vec<Example> = BUILTIN_EXAMPLES
+        .iter()
+        .map(|(name, recipe, functions)| Example {
+            name: name.to_string(),
+            recipe: recipe.to_string(),
+            functions: functions.to_string(),
+        })
+        .collect();
+    Ok(match dir {
+        Some(dir) => {
+            let examples = if dir.join("examples").is_dir() {
+                read_examples(&dir.join("examples"))?
+            } else {
+                builtin
+            };
+            PromptSet::load(&dir, examples)?
+        }
+        None => PromptSet::builtin(builtin)?,
+    })
+}
+
+fn catalogue() -> String {
+    CookingFunction::ALL
+        .iter()
+        .map(|f| format!("{}: {}", f.signature(), f.doc()))
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+fn objects_text(scene: Option<&Scene>) -> String {
+    let Some(scene) = scene else {
+        return "(no scene given: name objects in lower case with hyphens)".to_string();
+    };
+    let mut out = Vec::new();
+    for (label, kinds) in [
+        ("ingredients", &["ingredient", "mixture"][..]),
+        ("vessels", &["vessel"][..]),
+        ("tools", &["tool"][..]),
+        ("heat levels", &["level"][..]),
+        ("known states", &["state"][..]),
+    ] {
+        let mut names: Vec<String> = scene
+            .all_names()
+            .filter(|n| scene.kind_of(n).is_some_and(|k| kinds.contains(&k.name())))
+            .map(str::to_string)
+            .collect();
+        names.sort();
+        names.dedup();
+        if !names.is_empty() {
+            out.push(format!("{label}: {}", names.join(", ")));
+        }
+    }
+    out.join("\n")
+}
+
+fn convert_offline(recipe: &str, scene: Option<&Scene>) -> Conversion {
+    let result = offline::convert(recipe, scene);
+    let text = result.to_text();
+    let checked = SceneValidator::new(scene.cloned(), "offline").check(&text);
+    let mut errors: Vec<String> = result
+        .unmapped
+        .iter()
+        .map(|u| format!("recipe:{u}"))
+        .collect();
+    errors.extend(checked.errors);
+    let ok = errors.is_empty();
+    Conversion {
+        backend: "offline".to_string(),
+        model: offline::NAME.to_string(),
+        attempts: vec![Attempt {
+            reply: text,
+            errors,
+            warnings: checked.warnings.clone(),
+            functions: checked.functions.clone(),
+            cached: false,
+            key: String::new(),
+        }],
+        functions: checked.functions,
+        warnings: checked.warnings,
+        ok,
+    }
+}
+
+fn run_conversion(
+    choice: &Choice,
+    prompts: &PromptSet,
+    recipe: &str,
+    scene: Option<&Scene>,
+    cache_dir: Option<PathBuf>,
+    replay: bool,
+    attempts: u32,
+) -> anyhow::Result<Conversion> {
+    match choice {
+        Choice::Offline => Ok(convert_offline(recipe, scene)),
+        Choice::Model(config) => {
+            let asker = Asker::new(
+                Backend::new(config.clone())?,
+                cache_dir.map(Cache::new),
+                replay,
+            )?;
+            let functions = catalogue();
+            let objects = objects_text(scene);
+            let inputs = PromptInputs {
+                prompts,
+                functions: &functions,
+                objects: &objects,
+                recipe,
+            };
+            let validator = SceneValidator::new(scene.cloned(), "reply");
+            let runtime = tokio::runtime::Builder::new_current_thread()
+                .enable_all()
+                .build()?;
+            Ok(runtime.block_on(conversion::convert(&asker, inputs, &validator, attempts))?)
+        }
+    }
+}
+
+pub fn run(args: ConvertArgs) -> anyhow::Result<ExitCode> {
+    let (section, origin) = settings()?;
+    let choice = choose(
+        &section,
+        &origin,
+        args.backend.as_deref(),
+        args.model.as_deref(),
+        args.base_url.as_deref(),
+    )?;
+    let (file, name, session) = locate(&args.recipe)?;
+    let recipe = std::fs::read_to_string(&file)
+        .with_context(|| format!("cannot read the recipe {}", file.display()))?;
+    let scene = load_scene(args.scene.as_deref(), &name)?;
+    let prompts = prompts(&section)?;
+    let attempts = args
+        .attempts
+        .or(section.attempts)
+        .unwrap_or(conversion::DEFAULT_ATTEMPTS);
+    if attempts == 0 {
+        eprintln!("error: --attempts must be at least 1");
+        return Ok(ExitCode::from(EXIT_BAD_INPUT));
+    }
+    let outcome = run_conversion(
+        &choice,
+        &prompts,
+        &recipe,
+        scene.as_ref(),
+        Some(session.join("llm")),
+        args.replay,
+        attempts,
+    );
+    let conversion = match outcome {
+        Ok(conversion) => conversion,
+        Err(err) => {
+            eprintln!("error: {err:#}");
+            return Ok(ExitCode::from(1));
+        }
+    };
+    if args.json {
+        let attempts: Vec<_> = conversion
+            .attempts
+            .iter()
+            .map(|a| json!({"reply": a.reply, "errors": a.errors, "warnings": a.warnings, "cached": a.cached}))
+            .collect();
+        println!(
+            "{}",
+            json!({
+                "backend": conversion.backend,
+                "model": conversion.model,
+                "attempts": attempts,
+                "functions": conversion.functions,
+                "warnings": conversion.warnings,
+                "ok": conversion.ok,
+            })
+        );
+    } else {
+        if choice_is_offline(&choice) {
+            eprintln!("converted by {}", offline::DESCRIPTION);
+        }
+        for (i, attempt) in conversion.attempts.iter().enumerate() {
+            let from = if attempt.cached {
+                " (from the cache)"
+            } else {
+                ""
+            };
+            eprintln!("attempt {}{from}: {} error(s)", i + 1, attempt.errors.len());
+            for error in &attempt.errors {
+                eprintln!("  error: {error}");
+            }
+        }
+        for warning in &conversion.warnings {
+            eprintln!("warning: {warning}");
+        }
+        for call in &conversion.functions {
+            println!("{call}");
+        }
+    }
+    Ok(if conversion.ok {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}
+
+fn choice_is_offline(choice: &Choice) -> bool {
+    matches!(choice, Choice::Offline)
+}
+
+/// The recipes of an evaluation directory: (name, recipe file, annotation file).
+fn eval_set(dir: &Path) -> anyhow::Result<Vec<(String, PathBuf, PathBuf)>> {
+    let mut out = Vec::new();
+    let entries = std::fs::read_dir(dir).with_context(|| format!("--recipes {}", dir.display()))?;
+    let mut paths: Vec<PathBuf> = entries.filter_map(|e| e.ok().map(|e| e.path())).collect();
+    paths.sort();
+    for path in paths {
+        if path.is_dir() && path.join("recipe.md").is_file() && path.join("functions.txt").is_file()
+        {
+            out.push((
+                dir_name(&path),
+                path.join("recipe.md"),
+                path.join("functions.txt"),
+            ));
+        } else if path.extension().is_some_and(|e| e == "md")
+            && path.with_extension("functions").is_file()
+        {
+            let name = path
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            let annotation = path.with_extension("functions");
+            out.push((name, path, annotation));
+        }
+    }
+    if out.is_empty() {
+        bail!(
+            "--recipes {}: no NAME.md + NAME.functions pairs or sessions with recipe.md + functions.txt",
+            dir.display()
+        );
+    }
+    Ok(out)
+}
+
+/// Per-recipe comparison of a converted sequence with its annotation.
+struct Comparison {
+    exact: bool,
+    distance: usize,
+    missing: Vec<String>,
+    extra: Vec<String>,
+    argument_differences: Vec<(String, String)>,
+}
+
+fn compare(expected: &[String], got: &[String]) -> Comparison {
+    let (n, m) = (expected.len(), got.len());
+    let name = |c: &str| c.split('(').next().unwrap_or("").to_string();
+    // Edit distance over calls; a substitution of the same function is an argument difference.
+    let mut d = vec![vec![0usize; m + 1]; n + 1];
+    for (i, row) in d.iter_mut().enumerate() {
+        row[0] = i;
+    }
+    for (j, cell) in d[0].iter_mut().enumerate() {
+        *cell = j;
+    }
+    for i in 1..=n {
+        for j in 1..=m {
+            let cost = usize::from(expected[i - 1] != got[j - 1]);
+            d[i][j] = (d[i - 1][j] + 1)
+                .min(d[i][j - 1] + 1)
+                .min(d[i - 1][j - 1] + cost);
+        }
+    }
+    let (mut i, mut j) = (n, m);
+    let (mut missing, mut extra, mut args) = (Vec::new(), Vec::new(), Vec::new());
+    while i > 0 || j > 0 {
+        if i > 0 && j > 0 && expected[i - 1] == got[j - 1] && d[i][j] == d[i - 1][j - 1] {
+            i -= 1;
+            j -= 1;
+        } else if i > 0
+            && j > 0
+            && d[i][j] == d[i - 1][j - 1] + 1
+            && name(&expected[i - 1]) == name(&got[j - 1])
+        {
+            args.push((expected[i - 1].clone(), got[j - 1].clone()));
+            i -= 1;
+            j -= 1;
+        } else if i > 0 && d[i][j] == d[i - 1][j] + 1 {
+            missing.push(expected[i - 1].clone());
+            i -= 1;
+        } else if j > 0 && d[i][j] == d[i][j - 1] + 1 {
+            extra.push(got[j - 1].clone());
+            j -= 1;
+        } else {
+            missing.push(expected[i - 1].clone());
+            extra.push(got[j - 1].clone());
+            i -= 1;
+            j -= 1;
+        }
+    }
+    missing.reverse();
+    extra.reverse();
+    args.reverse();
+    Comparison {
+        exact: expected == got,
+        distance: d[n][m],
+        missing,
+        extra,
+        argument_differences: args,
+    }
+}
+
+pub fn run_eval(args: EvalConvertArgs) -> anyhow::Result<ExitCode> {
+    let (section, origin) = settings()?;
+    let choice = choose(
+        &section,
+        &origin,
+        args.backend.as_deref(),
+        args.model.as_deref(),
+        args.base_url.as_deref(),
+    )?;
+    let prompts = prompts(&section)?;
+    let set = eval_set(&args.recipes)?;
+    let colour =
+        std::io::stdout().is_terminal() && std::env::var_os("NO_COLOR").is_none() && !args.json;
+    let mut rows = Vec::new();
+    let mut exact = 0;
+    for (name, recipe_file, annotation_file) in &set {
+        let recipe = std::fs::read_to_string(recipe_file)
+            .with_context(|| recipe_file.display().to_string())?;
+        let annotation = std::fs::read_to_string(annotation_file)
+            .with_context(|| annotation_file.display().to_string())?;
+        let expected: Vec<String> = annotation
+            .lines()
+            .map(str::trim)
+            .filter(|l| !l.is_empty())
+            .map(str::to_string)
+            .collect();
+        let scene = load_scene(args.scene.as_deref().or(Some("person-set")), name)
+            .ok()
+            .flatten();
+        let cache = PathBuf::from("sessions").join(name).join("llm");
+        let conversion = run_conversion(
+            &choice,
+            &prompts,
+            &recipe,
+            scene.as_ref(),
+            Some(cache),
+            false,
+            conversion::DEFAULT_ATTEMPTS,
+        );
+        let (got, failure) = match conversion {
+            Ok(c) => (c.functions.clone(), c.errors().to_vec()),
+            Err(err) => (Vec::new(), vec![format!("{err:#}")]),
+        };
+        let cmp = compare(&expected, &got);
+        exact += usize::from(cmp.exact);
+        rows.push((name.clone(), cmp, failure, got.len(), expected.len()));
+    }
+    if args.json {
+        let recipes: Vec<_> = rows
+            .iter()
+            .map(|(name, c, errors, got, want)| {
+                json!({
+                    "recipe": name, "exact": c.exact, "edit_distance": c.distance,
+                    "calls": got, "annotated_calls": want,
+                    "missing": c.missing, "extra": c.extra,
+                    "argument_differences": c.argument_differences.iter().map(|(e, g)| json!({"expected": e, "got": g})).collect::<Vec<_>>(),
+                    "errors": errors,
+                })
+            })
+            .collect();
+        println!(
+            "{}",
+            json!({"backend": backend_name(&choice), "recipes": recipes, "exact": exact, "total": rows.len()})
+        );
+    } else {
+        println!("backend: {}", backend_name(&choice));
+        println!(
+            "{:<24} {:>5} {:>5} {:>7} {:>5} {:>4}",
+            "recipe", "exact", "edits", "missing", "extra", "args"
+        );
+        for (name, c, errors, _, _) in &rows {
+            println!(
+                "{:<24} {:>5} {:>5} {:>7} {:>5} {:>4}",
+                name,
+                if c.exact { "yes" } else { "no" },
+                c.distance,
+                c.missing.len(),
+                c.extra.len(),
+                c.argument_differences.len()
+            );
+            for call in &c.missing {
+                println!("    {}", paint(&format!("- missing {call}"), "34", colour));
+            }
+            for call in &c.extra {
+                println!("    {}", paint(&format!("+ extra {call}"), "31", colour));
+            }
+            for (e, g) in &c.argument_differences {
+                println!("    ~ {e} -> {g}");
+            }
+            for error in errors {
+                println!("    ! {error}");
+            }
+        }
+        println!("exact: {exact}/{}", rows.len());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn backend_name(choice: &Choice) -> String {
+    match choice {
+        Choice::Offline => format!("offline ({})", offline::NAME),
+        Choice::Model(c) => format!("{} {}", c.kind, c.model),
+    }
+}
+
+fn paint(text: &str, code: &str, colour: bool) -> String {
+    if colour {
+        format!("\x1b[{code}m{text}\x1b[0m")
+    } else {
+        text.to_string()
+    }
 }

@@ -13,6 +13,7 @@ pub mod cache;
 pub mod config;
 pub mod convert;
 pub mod prompt;
+pub mod validate;
 
 use std::path::PathBuf;
 
