@@ -19,6 +19,7 @@ use crate::recipe::goals::end_condition;
 use crate::recipe::plan::{Kitchen, PlanConfig, PlanError, PlannedStep};
 use crate::recipe::{self, Scene};
 use crate::recipe::{Atom, StepGoal, StepKind};
+use crate::session::journal::{Event as JournalEvent, Journal};
 
 /// What could not be done, for the operator.
 #[derive(Debug, thiserror::Error)]
@@ -216,6 +217,8 @@ pub struct KitchenServices {
     pub setup: SessionSetup,
     desk: LabellingDesk,
     sim: Mutex<SimLink>,
+    /// The session's journal, opened at the first event.
+    journal: Mutex<Option<Journal>>,
 }
 
 impl KitchenServices {
@@ -226,6 +229,7 @@ impl KitchenServices {
             setup,
             desk,
             sim: Mutex::new(SimLink::default()),
+            journal: Mutex::new(None),
         }
     }
 
@@ -474,8 +478,30 @@ impl Services for KitchenServices {
         self.desk.write_label(state, at, present)
     }
 
-    fn journal(&self, _event: &Event) -> Result<(), String> {
-        Ok(())
+    fn journal(&self, event: &Event) -> Result<(), String> {
+        let path = self.setup.dir.join("journal.jsonl");
+        let mut journal = self
+            .journal
+            .lock()
+            .map_err(|_| "the journal is unusable after an earlier failure".to_string())?;
+        if journal.is_none() {
+            let (opened, _replay) =
+                Journal::open(&path).map_err(|e| format!("cannot open {}: {e}", path.display()))?;
+            *journal = Some(opened);
+        }
+        let Some(journal) = journal.as_mut() else {
+            return Err(format!("cannot open {}", path.display()));
+        };
+        // The console's events keep their own names; the session journal stores them as
+        // area events so that a replay shows exactly what the console did.
+        let entry = JournalEvent::Other {
+            name: event.event.clone(),
+            payload: serde_json::json!({ "t": event.t, "detail": event.detail }),
+        };
+        journal
+            .append(entry)
+            .map(|_| ())
+            .map_err(|e| format!("cannot append to {}: {e}", path.display()))
     }
 }
 
@@ -559,6 +585,41 @@ mod tests {
 
     fn bundled_session() -> PathBuf {
         Path::new(env!("CARGO_MANIFEST_DIR")).join("sessions/butter-sunny-side-up")
+    }
+
+    #[test]
+    fn journal_events_are_on_disk_when_journal_returns() {
+        let dir = tempfile::tempdir().unwrap();
+        for file in ["recipe.md", "functions.txt"] {
+            std::fs::copy(bundled_session().join(file), dir.path().join(file)).unwrap();
+        }
+        let session = dir.path().join("butter-sunny-side-up");
+        std::fs::create_dir(&session).unwrap();
+        for file in ["recipe.md", "functions.txt"] {
+            std::fs::rename(dir.path().join(file), session.join(file)).unwrap();
+        }
+        let setup = SessionSetup::open(&session, "person-set").unwrap();
+        let services = KitchenServices::new(setup);
+        for (i, name) in ["command", "approved"].into_iter().enumerate() {
+            let event = Event {
+                t: i as f64,
+                event: name.to_string(),
+                detail: serde_json::json!({"n": i}),
+            };
+            services.journal(&event).unwrap();
+        }
+        let replay = crate::session::journal::replay(&session.join("journal.jsonl")).unwrap();
+        let names: Vec<String> = replay
+            .entries
+            .iter()
+            .map(|entry| match &entry.event {
+                JournalEvent::Other { name, payload } => {
+                    format!("{name}:{}", payload["detail"]["n"])
+                }
+                other => panic!("unexpected event {other:?}"),
+            })
+            .collect();
+        assert_eq!(names, ["command:0", "approved:1"]);
     }
 
     #[test]
