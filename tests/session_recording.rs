@@ -508,3 +508,98 @@ fn recordings_written_here_read_in_mcap_ros2() {
     let back: Vec<Label> = serde_json::from_str(mirrored).unwrap();
     assert_eq!(back, labels);
 }
+
+/// Protobuf bytes of a `foxglove.CompressedImage`, field by field.
+fn foxglove_protobuf(seconds: u64, nanos: u64, frame_id: &str, data: &[u8]) -> Vec<u8> {
+    fn varint(out: &mut Vec<u8>, mut v: u64) {
+        while v >= 0x80 {
+            out.push((v as u8) | 0x80);
+            v >>= 7;
+        }
+        out.push(v as u8);
+    }
+    fn bytes(out: &mut Vec<u8>, number: u64, value: &[u8]) {
+        varint(out, (number << 3) | 2);
+        varint(out, value.len() as u64);
+        out.extend_from_slice(value);
+    }
+    let mut timestamp = Vec::new();
+    varint(&mut timestamp, 1 << 3);
+    varint(&mut timestamp, seconds);
+    varint(&mut timestamp, 2 << 3);
+    varint(&mut timestamp, nanos);
+    let mut out = Vec::new();
+    bytes(&mut out, 1, &timestamp);
+    bytes(&mut out, 2, data);
+    bytes(&mut out, 3, b"jpeg");
+    bytes(&mut out, 4, frame_id.as_bytes());
+    out
+}
+
+#[test]
+fn foxglove_compressed_images_read_in_protobuf_and_json() {
+    use base64::Engine;
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("foxglove.mcap");
+    let file = std::io::BufWriter::new(std::fs::File::create(&path).unwrap());
+    let mut writer = mcap::Writer::new(file).unwrap();
+    let proto = writer
+        .add_schema("foxglove.CompressedImage", "protobuf", b"descriptor")
+        .unwrap();
+    let json = writer
+        .add_schema("foxglove.CompressedImage", "jsonschema", b"{}")
+        .unwrap();
+    let proto_channel = writer
+        .add_channel(proto, "/fg/proto", "protobuf", &BTreeMap::new())
+        .unwrap();
+    let json_channel = writer
+        .add_channel(json, "/fg/json", "json", &BTreeMap::new())
+        .unwrap();
+    let jpeg = session_common::jpeg(20, 10, 3);
+    for i in 0..3u64 {
+        let header = |channel_id| mcap::records::MessageHeader {
+            channel_id,
+            sequence: i as u32,
+            log_time: 1_000 + i,
+            publish_time: 1_000 + i,
+        };
+        let body = foxglove_protobuf(1_700_000_000 + i, 5, "fg", &jpeg);
+        writer
+            .write_to_known_channel(&header(proto_channel), &body)
+            .unwrap();
+        let body = serde_json::json!({
+            "timestamp": {"sec": 1_700_000_000 + i, "nsec": 5},
+            "frame_id": "fg",
+            "format": "jpeg",
+            "data": base64::engine::general_purpose::STANDARD.encode(&jpeg),
+        });
+        writer
+            .write_to_known_channel(&header(json_channel), body.to_string().as_bytes())
+            .unwrap();
+    }
+    writer.finish().unwrap();
+    drop(writer);
+    let reader = RecordingReader::open(&path).unwrap();
+    for topic in ["/fg/proto", "/fg/json"] {
+        let frames: Vec<_> = reader
+            .frames(topic, ..)
+            .unwrap()
+            .map(Result::unwrap)
+            .collect();
+        assert_eq!(frames.len(), 3, "{topic}");
+        for (i, frame) in frames.iter().enumerate() {
+            assert_eq!(
+                frame.stamp_ns,
+                (1_700_000_000 + i as i64) * 1_000_000_000 + 5
+            );
+            assert_eq!(frame.frame_id, "fg");
+            assert_eq!(
+                frame.image,
+                EncodedImage::Compressed {
+                    format: CompressedFormat::Jpeg,
+                    data: jpeg.clone()
+                }
+            );
+        }
+    }
+}

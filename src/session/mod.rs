@@ -7,6 +7,7 @@
 //! train the recognisers; `fs` holds the durable writes every file here goes through.
 
 pub mod directory;
+pub mod foxglove;
 pub mod fs;
 pub mod image;
 pub mod journal;

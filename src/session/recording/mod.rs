@@ -73,7 +73,7 @@ pub enum RecordingError {
     },
     /// The topic's schema is not an image type souschef reads.
     #[error(
-        "{path}: topic `{topic}` has schema `{schema}` ({encoding}), which is not an image type souschef reads (sensor_msgs/msg/CompressedImage, sensor_msgs/msg/Image, foxglove_msgs/msg/CompressedImage in cdr)"
+        "{path}: topic `{topic}` has schema `{schema}` ({encoding}), which is not an image type souschef reads (sensor_msgs/msg/CompressedImage and sensor_msgs/msg/Image in cdr, foxglove.CompressedImage in protobuf or json)"
     )]
     UnsupportedSchema {
         /// File concerned.

@@ -19,7 +19,7 @@ use mcap::records::{self, Record};
 use super::{LABELS_KEY, LABELS_METADATA, LIBRARY_PREFIX, RecordingError, RecordingWarning};
 use crate::session::image::{CompressedFormat, EncodedImage, ImageMessage, RawEncoding};
 use crate::session::labels::Label;
-use crate::session::ros2;
+use crate::session::{foxglove, ros2};
 
 const MAGIC: &[u8] = mcap::MAGIC;
 const RECORD_PREFIX: u64 = 9;
@@ -51,6 +51,8 @@ enum ImageSchema {
     Compressed,
     Raw,
     FoxgloveCompressed,
+    FoxgloveProtobuf,
+    FoxgloveJson,
 }
 
 /// A message as read from a chunk.
@@ -399,13 +401,14 @@ impl RecordingReader {
     fn image_schema(&self, channel_id: u16) -> Option<ImageSchema> {
         let channel = self.channels.get(&channel_id)?;
         let schema = self.schemas.get(&channel.schema_id)?;
-        if channel.message_encoding != "cdr" {
-            return None;
-        }
-        match schema.name.as_str() {
-            ros2::COMPRESSED_IMAGE | "sensor_msgs/CompressedImage" => Some(ImageSchema::Compressed),
-            ros2::RAW_IMAGE | "sensor_msgs/Image" => Some(ImageSchema::Raw),
-            ros2::FOXGLOVE_COMPRESSED_IMAGE => Some(ImageSchema::FoxgloveCompressed),
+        match (schema.name.as_str(), channel.message_encoding.as_str()) {
+            (ros2::COMPRESSED_IMAGE | "sensor_msgs/CompressedImage", "cdr") => {
+                Some(ImageSchema::Compressed)
+            }
+            (ros2::RAW_IMAGE | "sensor_msgs/Image", "cdr") => Some(ImageSchema::Raw),
+            (ros2::FOXGLOVE_COMPRESSED_IMAGE, "cdr") => Some(ImageSchema::FoxgloveCompressed),
+            ("foxglove.CompressedImage", "protobuf") => Some(ImageSchema::FoxgloveProtobuf),
+            ("foxglove.CompressedImage", "json") => Some(ImageSchema::FoxgloveJson),
             _ => None,
         }
     }
@@ -496,6 +499,26 @@ impl RecordingReader {
                     data: decoded.data.to_vec(),
                 };
                 (decoded.header, image)
+            }
+            ImageSchema::FoxgloveProtobuf | ImageSchema::FoxgloveJson => {
+                let decoded = if kind == ImageSchema::FoxgloveProtobuf {
+                    foxglove::decode_protobuf(&message.data)
+                } else {
+                    foxglove::decode_json(&message.data)
+                }
+                .map_err(bad)?;
+                let format = CompressedFormat::detect(&decoded.format, &decoded.data)
+                    .ok_or_else(|| bad(format!("unsupported image format `{}`", decoded.format)))?;
+                return Ok(ImageMessage {
+                    topic: topic.to_string(),
+                    log_time_ns: message.log_time,
+                    stamp_ns: decoded.stamp_ns,
+                    frame_id: decoded.frame_id,
+                    image: EncodedImage::Compressed {
+                        format,
+                        data: decoded.data,
+                    },
+                });
             }
             ImageSchema::Raw => {
                 let decoded =
