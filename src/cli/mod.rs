@@ -120,8 +120,3 @@ pub fn main() -> ExitCode {
         }
     }
 }
-
-/// The error of a subcommand whose driver has not been written yet.
-fn not_built(what: &str) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("`souschef {what}` is not available in this build yet")
-}
