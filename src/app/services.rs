@@ -590,13 +590,11 @@ mod tests {
     #[test]
     fn journal_events_are_on_disk_when_journal_returns() {
         let dir = tempfile::tempdir().unwrap();
-        for file in ["recipe.md", "functions.txt"] {
-            std::fs::copy(bundled_session().join(file), dir.path().join(file)).unwrap();
-        }
+        // The scene comes from the directory's name, so the copy keeps the bundled name.
         let session = dir.path().join("butter-sunny-side-up");
         std::fs::create_dir(&session).unwrap();
         for file in ["recipe.md", "functions.txt"] {
-            std::fs::rename(dir.path().join(file), session.join(file)).unwrap();
+            std::fs::copy(bundled_session().join(file), session.join(file)).unwrap();
         }
         let setup = SessionSetup::open(&session, "person-set").unwrap();
         let services = KitchenServices::new(setup);
