@@ -38,6 +38,48 @@ impl Clock for SystemClock {
     }
 }
 
+/// A shared clock reads the same time as the clock it shares.
+impl<C: Clock + ?Sized> Clock for Arc<C> {
+    fn now(&self) -> f64 {
+        (**self).now()
+    }
+}
+
+/// The machine's clock run faster (or slower) by a constant factor: the headless
+/// runner cooks minutes of simulated kitchen in seconds with it.
+#[derive(Debug, Clone)]
+pub struct ScaledClock {
+    start: Instant,
+    factor: f64,
+}
+
+impl ScaledClock {
+    /// A clock that reads 0 now and runs `factor` times as fast as the wall clock
+    /// (factors that are not finite and positive count as 1).
+    pub fn new(factor: f64) -> Self {
+        let factor = if factor.is_finite() && factor > 0.0 {
+            factor
+        } else {
+            1.0
+        };
+        ScaledClock {
+            start: Instant::now(),
+            factor,
+        }
+    }
+
+    /// How many times as fast as the wall clock it runs.
+    pub fn factor(&self) -> f64 {
+        self.factor
+    }
+}
+
+impl Clock for ScaledClock {
+    fn now(&self) -> f64 {
+        self.start.elapsed().as_secs_f64() * self.factor
+    }
+}
+
 /// A clock that only moves when told to; clones share the same time.
 #[derive(Debug, Clone, Default)]
 pub struct ManualClock {

@@ -174,6 +174,10 @@ impl JournalSink for Vec<Event> {
 pub enum Input {
     /// The operator approved the plan: start it.
     Start,
+    /// The operator (or auto mode) approved one more action: it runs after the actions
+    /// approved before it. After a stop or a failure it replaces the action that did
+    /// not complete, so a new plan (the safe shutdown, a re-plan) can run.
+    Approved(PlannedAction),
     /// The robot reported something.
     Robot(RobotEvent),
     /// The robot refused the action before it was sent (e.g. not connected).
@@ -290,6 +294,9 @@ pub struct Executor {
     connected: bool,
     /// A finish held back while the robot was unreachable.
     pending_finish: bool,
+    /// Execution index (in the session's journal) of the plan's first action.
+    first_index: u64,
+    recognisers: Option<std::sync::Arc<dyn Recognisers + Send + Sync>>,
 }
 
 impl Executor {
@@ -316,7 +323,60 @@ impl Executor {
             next_id: 1,
             connected: true,
             pending_finish: false,
+            first_index: 0,
+            recognisers: None,
         }
+    }
+
+    /// Numbers the plan's actions in the journal from `index` on (the session's
+    /// execution index of the first action), so a resumed session continues its count.
+    pub fn starting_at(mut self, index: u64) -> Self {
+        self.first_index = index;
+        self
+    }
+
+    /// Keeps `recognisers` to decide how actions approved later end.
+    pub fn with_recognisers(
+        mut self,
+        recognisers: std::sync::Arc<dyn Recognisers + Send + Sync>,
+    ) -> Self {
+        self.recognisers = Some(recognisers);
+        self
+    }
+
+    /// The execution index the next approved action will get.
+    pub fn next_index(&self) -> u64 {
+        self.first_index + self.plan.len() as u64
+    }
+
+    /// The actions approved so far (those cancelled by a stop and replaced are gone).
+    pub fn plan(&self) -> &[PlannedAction] {
+        &self.plan
+    }
+
+    /// How many of the approved actions the robot confirmed.
+    pub fn confirmed_count(&self) -> usize {
+        match &self.phase {
+            Phase::Ready => 0,
+            Phase::Running { index, .. }
+            | Phase::WaitingForRobot { index }
+            | Phase::Failed { index, .. }
+            | Phase::Stopped { index } => *index,
+            Phase::Completed => self.plan.len(),
+        }
+    }
+
+    /// Replaces the believed world state (the operator edited it) while nothing runs;
+    /// false, and nothing changes, while an action is on the robot.
+    pub fn set_world(&mut self, world: AtomSet) -> bool {
+        if matches!(
+            self.phase,
+            Phase::Running { .. } | Phase::WaitingForRobot { .. }
+        ) {
+            return false;
+        }
+        self.world = world;
+        true
     }
 
     /// Where execution is.
@@ -372,6 +432,7 @@ impl Executor {
                 Phase::Ready => self.send(now, 0),
                 _ => Ok(Vec::new()),
             },
+            Input::Approved(action) => self.on_approved(now, action),
             Input::Robot(event) => self.on_robot(now, event),
             Input::NotSent { id, reason } => self.on_not_sent(id, reason),
             Input::ChangeDetected {
@@ -383,6 +444,35 @@ impl Executor {
             Input::OperatorKeepWaiting => self.on_keep_waiting(now),
             Input::Stop => self.on_stop(),
             Input::Tick => self.on_tick(now),
+        }
+    }
+
+    fn on_approved(
+        &mut self,
+        now: Duration,
+        action: PlannedAction,
+    ) -> Result<Vec<Output>, ExecutorError> {
+        let ending = match &self.recognisers {
+            Some(recognisers) => ending_for(&action.action, recognisers.as_ref()),
+            None => ending_for(&action.action, &NoRecognisers),
+        };
+        let idle_at = match self.phase {
+            Phase::Ready if self.plan.is_empty() => Some(0),
+            Phase::Completed => Some(self.plan.len()),
+            // What did not complete is dropped: the new action follows the last
+            // confirmed one.
+            Phase::Stopped { index } | Phase::Failed { index, .. } => Some(index),
+            _ => None,
+        };
+        if let Some(index) = idle_at {
+            self.plan.truncate(index);
+            self.endings.truncate(index);
+        }
+        self.plan.push(action);
+        self.endings.push(ending);
+        match idle_at {
+            Some(index) => self.send(now, index),
+            None => Ok(Vec::new()),
         }
     }
 
@@ -410,7 +500,7 @@ impl Executor {
         let id = self.next_id;
         self.next_id += 1;
         self.record(Event::ActionSent {
-            index: index as u64,
+            index: self.first_index + index as u64,
             action: planned.action.to_string(),
         })?;
         let mut out = vec![Output::Send {
@@ -516,7 +606,7 @@ impl Executor {
             return self.fail(reason);
         }
         self.record(Event::ActionConfirmed {
-            index: index as u64,
+            index: self.first_index + index as u64,
             action: action.to_string(),
         })?;
         self.world = next_world;
@@ -534,7 +624,7 @@ impl Executor {
         };
         let action = self.plan[index].action.to_string();
         self.record(Event::ActionFailed {
-            index: index as u64,
+            index: self.first_index + index as u64,
             action,
             reason: reason.clone(),
         })?;
@@ -729,7 +819,7 @@ impl Executor {
 }
 
 /// The vessel an open-ended action cooks in.
-fn detection_vessel(action: &GroundAction) -> String {
+pub fn detection_vessel(action: &GroundAction) -> String {
     match action.name.as_str() {
         "cook" => "frying-pan".into(),
         "boil" => "pot".into(),
@@ -753,6 +843,8 @@ pub struct Step {
     pub outputs: Vec<Output>,
     /// Camera frames received, for the detector and the display.
     pub frames: Vec<CameraFrame>,
+    /// The robot's other events (stops, connection changes, progress), for display.
+    pub events: Vec<RobotEvent>,
 }
 
 impl<R: Robot> Runner<R> {
@@ -788,7 +880,8 @@ impl<R: Robot> Runner<R> {
                 step.frames.push(frame);
                 continue;
             }
-            let outputs = self.executor.handle(now, Input::Robot(event))?;
+            let outputs = self.executor.handle(now, Input::Robot(event.clone()))?;
+            step.events.push(event);
             self.carry_out(outputs, &mut step)?;
         }
         let outputs = self.executor.handle(now, Input::Tick)?;

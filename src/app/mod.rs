@@ -9,11 +9,11 @@
 pub mod clock;
 pub mod command;
 pub mod effect;
+pub mod execution;
 pub mod executor;
 pub mod labelling;
 pub mod runtime;
 pub mod services;
-pub mod sim_port;
 pub mod state;
 pub mod update;
 pub mod world;

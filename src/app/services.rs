@@ -6,11 +6,14 @@ use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex, OnceLock};
 
+use super::clock::{Clock, SystemClock};
 use super::command::PlanMode;
 use super::effect::{Converted, Event, PlanRequest, Planned, Report};
+use super::execution::{
+    ExecutionPort, ExecutionSetup, NoRecognition, Recognition, SharedJournal, kitchen_task,
+};
 use super::labelling::LabellingDesk;
 use super::runtime::{Reporter, Services};
-use super::sim_port::{SimPort, kitchen_task};
 use super::state::{ActionStatus, PlanAction};
 use super::state::{LabellingView, Picture, PlanStep, RecipeView, SessionView};
 use super::update::{CallChecker, ShapeChecker};
@@ -19,7 +22,8 @@ use crate::recipe::goals::end_condition;
 use crate::recipe::plan::{Kitchen, PlanConfig, PlanError, PlannedStep};
 use crate::recipe::{self, Scene};
 use crate::recipe::{Atom, StepGoal, StepKind};
-use crate::session::journal::{Event as JournalEvent, Journal};
+use crate::robot::sim::SimConfig;
+use crate::session::journal::Event as JournalEvent;
 
 /// What could not be done, for the operator.
 #[derive(Debug, thiserror::Error)]
@@ -203,7 +207,7 @@ fn missing(what: &str) -> String {
 /// The simulated kitchen's link and the task it should run on.
 #[derive(Default)]
 struct SimLink {
-    port: Option<SimPort>,
+    port: Option<ExecutionPort>,
     /// The grounded kitchen of the latest plan and the atoms that plan started from.
     task: Option<(Arc<Task>, BTreeSet<String>)>,
     version: u64,
@@ -212,24 +216,68 @@ struct SimLink {
     objects: Vec<String>,
 }
 
+/// How the services run the kitchen.
+#[derive(Clone)]
+pub struct ServiceOptions {
+    /// The session's clock, shared with the application.
+    pub clock: Arc<dyn Clock>,
+    /// The trained recognisers that end visual waits.
+    pub recognition: Arc<dyn Recognition>,
+    /// The simulated kitchen's settings.
+    pub sim: SimConfig,
+}
+
+impl Default for ServiceOptions {
+    fn default() -> Self {
+        ServiceOptions {
+            clock: Arc::new(SystemClock::new()),
+            recognition: Arc::new(NoRecognition),
+            sim: SimConfig::default(),
+        }
+    }
+}
+
 /// The services of a session, backed by the core modules of this build.
 pub struct KitchenServices {
     pub setup: SessionSetup,
     desk: LabellingDesk,
     sim: Mutex<SimLink>,
-    /// The session's journal, opened at the first event.
-    journal: Mutex<Option<Journal>>,
+    options: ServiceOptions,
+    /// The session's journal, shared with the executor.
+    journal: Arc<SharedJournal>,
 }
 
 impl KitchenServices {
-    /// Services for an opened session.
+    /// Services for an opened session, on the system clock, without recognisers.
     pub fn new(setup: SessionSetup) -> Self {
+        Self::with_options(setup, ServiceOptions::default())
+    }
+
+    /// Services for an opened session with the given clock, recognisers and kitchen.
+    pub fn with_options(setup: SessionSetup, options: ServiceOptions) -> Self {
         let desk = LabellingDesk::new(&setup.dir);
+        let journal = Arc::new(SharedJournal::new(setup.dir.join("journal.jsonl")));
         KitchenServices {
             setup,
             desk,
             sim: Mutex::new(SimLink::default()),
-            journal: Mutex::new(None),
+            options,
+            journal,
+        }
+    }
+
+    /// What the robot driver runs on; its execution count continues the journal's.
+    fn execution_setup(&self) -> ExecutionSetup {
+        let first_index = crate::session::journal::replay(self.journal.path())
+            .map(|replay| replay.resume_point().next_index)
+            .unwrap_or(0);
+        ExecutionSetup {
+            clock: self.options.clock.clone(),
+            journal: self.journal.clone(),
+            recognition: self.options.recognition.clone(),
+            sim: self.options.sim.clone(),
+            session_dir: self.setup.dir.clone(),
+            first_index,
         }
     }
 
@@ -310,14 +358,17 @@ impl KitchenServices {
     fn with_sim<R>(
         &self,
         reports: &Reporter,
-        use_port: impl FnOnce(&SimPort) -> R,
+        use_port: impl FnOnce(&ExecutionPort) -> R,
     ) -> Result<R, String> {
         let mut sim = self
             .sim
             .lock()
             .map_err(|_| "the robot link is poisoned".to_string())?;
         if sim.port.is_none() {
-            sim.port = Some(SimPort::spawn(reports.clone()));
+            sim.port = Some(ExecutionPort::spawn(
+                self.execution_setup(),
+                reports.clone(),
+            ));
         }
         if sim.started != sim.version {
             let Some((task, atoms)) = sim.task.clone() else {
@@ -420,7 +471,7 @@ impl Services for KitchenServices {
 
     fn execute(&self, step: usize, action: usize, text: &str, reports: Reporter) {
         let sent = self.with_sim(&reports, |port| {
-            port.execute(step, action, text, reports.clone())
+            port.execute(step, action, text, false, &reports)
         });
         if let Err(reason) = sent {
             reports.report(Report::ActionFailed {
@@ -434,7 +485,7 @@ impl Services for KitchenServices {
     fn stop(&self, reports: Reporter) {
         let running = self.sim.lock().is_ok_and(|sim| sim.port.is_some());
         if running {
-            if let Err(text) = self.with_sim(&reports, |port| port.stop(reports.clone())) {
+            if let Err(text) = self.with_sim(&reports, |port| port.stop(&reports)) {
                 reports.report(Report::Log { error: true, text });
                 reports.report(Report::Stopped);
             }
@@ -445,13 +496,22 @@ impl Services for KitchenServices {
     }
 
     fn confirm_change(&self, _step: usize, _action: usize, reports: Reporter) {
-        if let Err(text) = self.with_sim(&reports, |port| port.finish(reports.clone())) {
+        if let Err(text) = self.with_sim(&reports, |port| port.confirm()) {
             reports.report(Report::Log { error: true, text });
         }
     }
 
-    fn mark_change(&self, _at: f64) -> Result<String, String> {
-        Err(missing("recording labels"))
+    fn mark_change(&self, at: f64) -> Result<String, String> {
+        let sim = self
+            .sim
+            .lock()
+            .map_err(|_| "the robot link is poisoned".to_string())?;
+        match &sim.port {
+            Some(port) => port.mark(at),
+            None => {
+                Err("no recording to label: marks label the recording of a watched step".into())
+            }
+        }
     }
 
     fn retrain(&self, _state: &str) -> Result<String, String> {
@@ -479,29 +539,12 @@ impl Services for KitchenServices {
     }
 
     fn journal(&self, event: &Event) -> Result<(), String> {
-        let path = self.setup.dir.join("journal.jsonl");
-        let mut journal = self
-            .journal
-            .lock()
-            .map_err(|_| "the journal is unusable after an earlier failure".to_string())?;
-        if journal.is_none() {
-            let (opened, _replay) =
-                Journal::open(&path).map_err(|e| format!("cannot open {}: {e}", path.display()))?;
-            *journal = Some(opened);
-        }
-        let Some(journal) = journal.as_mut() else {
-            return Err(format!("cannot open {}", path.display()));
-        };
         // The console's events keep their own names; the session journal stores them as
         // area events so that a replay shows exactly what the console did.
-        let entry = JournalEvent::Other {
+        self.journal.append(JournalEvent::Other {
             name: event.event.clone(),
             payload: serde_json::json!({ "t": event.t, "detail": event.detail }),
-        };
-        journal
-            .append(entry)
-            .map(|_| ())
-            .map_err(|e| format!("cannot append to {}: {e}", path.display()))
+        })
     }
 }
 

@@ -232,6 +232,33 @@ pub trait Robot: Send {
     fn poll(&mut self, now: Duration) -> Vec<RobotEvent>;
 }
 
+/// A boxed robot is a robot, so drivers can choose the backend at run time.
+impl<R: Robot + ?Sized> Robot for Box<R> {
+    fn views(&self) -> Vec<ViewInfo> {
+        (**self).views()
+    }
+    fn connection(&self) -> ConnectionState {
+        (**self).connection()
+    }
+    fn execute(
+        &mut self,
+        now: Duration,
+        id: ActionId,
+        action: &GroundAction,
+    ) -> Result<(), RobotError> {
+        (**self).execute(now, id, action)
+    }
+    fn finish(&mut self, now: Duration, id: ActionId) -> Result<(), RobotError> {
+        (**self).finish(now, id)
+    }
+    fn stop(&mut self, now: Duration) {
+        (**self).stop(now)
+    }
+    fn poll(&mut self, now: Duration) -> Vec<RobotEvent> {
+        (**self).poll(now)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

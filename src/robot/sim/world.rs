@@ -19,6 +19,7 @@ pub trait ActionModel: Send {
 
 /// The action model of a grounded planning task: an action is the task operator with
 /// the same name and arguments.
+#[derive(Clone)]
 pub struct TaskModel {
     task: Arc<Task>,
     names: Vec<String>,

@@ -1,0 +1,988 @@
+//! The console's link to the robot: a driver thread runs the [`Executor`] on a robot
+//! (the simulated kitchen by default) with the session's recognisers and journal, and
+//! turns what happens into reports for the screen.
+//!
+//! The operator approves actions one at a time (or a step, or auto mode); each approved
+//! action goes to the executor, which decides how it ends (the robot, a timer, the
+//! detector of a trained probe, or the operator), journals every transition before it
+//! is reported, and advances the world state only by what the robot confirmed. While a
+//! probe watches a vessel, its camera frames are recorded in the session, so that the
+//! operator's "state changed now" key labels a real recording for retraining.
+
+use std::collections::BTreeSet;
+use std::path::PathBuf;
+use std::sync::mpsc::{Receiver, RecvTimeoutError, Sender, channel};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use chrono::Utc;
+use image::RgbImage;
+use image::imageops::FilterType;
+
+use super::clock::Clock;
+use super::effect::Report;
+use super::executor::{
+    Executor, ExecutorError, Input, JournalSink, Output, Phase, PlannedAction, Recognisers, Runner,
+    Step, detection_vessel,
+};
+use super::runtime::Reporter;
+use super::state::{Connection, Picture, next_picture_generation};
+use crate::pddl::task::Task;
+use crate::pddl::{ground::ground, parse_domain, parse_problem};
+use crate::recipe::compile::problem_text;
+use crate::recipe::goals::end_condition;
+use crate::recipe::{Atom, Scene};
+use crate::robot::sim::world::TaskModel;
+use crate::robot::sim::{SimConfig, SimKitchen};
+use crate::robot::{ActionId, ViewInfo};
+use crate::robot::{CameraFrame, ConnectionState, FrameImage, GroundAction, Robot, RobotEvent};
+use crate::session::image::CompressedFormat;
+use crate::session::journal::{Event, Journal};
+use crate::session::labels::{Label, LabelSet, LabelSource};
+use crate::session::recording::{RecordingOptions, RecordingWriter};
+
+/// How often the driver polls the robot when nothing else wakes it.
+const POLL: Duration = Duration::from_millis(20);
+/// The longest side of a crop sent to the screen.
+const CROP_SIZE: u32 = 96;
+/// Crops shown per second of clock time at most (the eye needs no more).
+const CROPS_PER_SECOND: f64 = 5.0;
+
+/// Grounds the kitchen task of a scene (and its extra objects) for the simulator's and
+/// the executor's action model.
+pub fn kitchen_task(scene: &Scene, start: &BTreeSet<Atom>) -> Result<Task, String> {
+    let domain = parse_domain(crate::recipe::bundled::DOMAIN, "pddl/kitchen/domain.pddl")
+        .map_err(|d| d.to_string())?;
+    let text = problem_text("console-kitchen", scene, start, &end_condition());
+    let problem = parse_problem(&text, "console-kitchen.pddl").map_err(|d| d.to_string())?;
+    ground(&domain, &problem)
+        .map(|grounded| grounded.task)
+        .map_err(|e| e.to_string())
+}
+
+/// The session journal, shared by the console's events and the executor's
+/// transitions; opened on first use, every event fsynced before `record` returns.
+pub struct SharedJournal {
+    path: PathBuf,
+    journal: Mutex<Option<Journal>>,
+}
+
+impl SharedJournal {
+    /// The journal at `path` (opened, and created when missing, on first write).
+    pub fn new(path: PathBuf) -> Self {
+        SharedJournal {
+            path,
+            journal: Mutex::new(None),
+        }
+    }
+
+    /// Where the journal is.
+    pub fn path(&self) -> &std::path::Path {
+        &self.path
+    }
+
+    /// Appends `event` and returns once it is on disk.
+    pub fn append(&self, event: Event) -> Result<(), String> {
+        let mut journal = self
+            .journal
+            .lock()
+            .map_err(|_| "the journal is unusable after an earlier failure".to_string())?;
+        if journal.is_none() {
+            let (opened, _replay) = Journal::open(&self.path)
+                .map_err(|e| format!("cannot open {}: {e}", self.path.display()))?;
+            *journal = Some(opened);
+        }
+        match journal.as_mut() {
+            Some(journal) => journal
+                .append(event)
+                .map(|_| ())
+                .map_err(|e| format!("cannot append to {}: {e}", self.path.display())),
+            None => Err(format!("cannot open {}", self.path.display())),
+        }
+    }
+}
+
+/// The executor's view of the shared journal.
+struct JournalHandle(Arc<SharedJournal>);
+
+impl JournalSink for JournalHandle {
+    fn record(&mut self, event: Event) -> Result<(), String> {
+        self.0.append(event)
+    }
+}
+
+/// One recognition result of a [`Watch`].
+#[derive(Debug, Clone)]
+pub struct Reading {
+    /// p(post-change) of the frame.
+    pub probability: f64,
+    /// True on the frame at which the detector declares the change.
+    pub changed: bool,
+    /// The gazing-area crop the encoder saw, for the screen.
+    pub crop: Option<RgbImage>,
+}
+
+/// A trained recogniser watching one vessel view.
+pub trait Watch: Send {
+    /// The encoder in use, as the screen names it.
+    fn encoder(&self) -> String;
+    /// The probability above which a frame counts as post-change.
+    fn threshold(&self) -> f64;
+    /// Recognises one frame of the watched view.
+    fn push(&mut self, frame: &CameraFrame) -> Result<Reading, String>;
+}
+
+/// The session's recognisers: which states have a trained probe, and a live watch on a
+/// view for one of them.
+pub trait Recognition: Recognisers + Send + Sync {
+    /// Starts watching `view` with `probe`.
+    fn watch(&self, probe: &str, view: &ViewInfo) -> Result<Box<dyn Watch>, String>;
+}
+
+/// No trained recogniser: the operator confirms every visual state.
+pub struct NoRecognition;
+
+impl Recognisers for NoRecognition {
+    fn probe_for(&self, _ingredient: &str, _state: &str) -> Option<(String, Duration)> {
+        None
+    }
+}
+
+impl Recognition for NoRecognition {
+    fn watch(&self, probe: &str, _view: &ViewInfo) -> Result<Box<dyn Watch>, String> {
+        Err(format!("no recogniser named {probe}"))
+    }
+}
+
+/// Adapts [`Recognition`] to the executor's object-safe recogniser bound.
+struct RecognisersOf(Arc<dyn Recognition>);
+
+impl Recognisers for RecognisersOf {
+    fn probe_for(&self, ingredient: &str, state: &str) -> Option<(String, Duration)> {
+        self.0.probe_for(ingredient, state)
+    }
+}
+
+/// What the driver runs on.
+#[derive(Clone)]
+pub struct ExecutionSetup {
+    /// Time of the session (the same clock as the application's).
+    pub clock: Arc<dyn Clock>,
+    pub journal: Arc<SharedJournal>,
+    pub recognition: Arc<dyn Recognition>,
+    /// Settings of the simulated kitchen (its seed decides the run's physics).
+    pub sim: SimConfig,
+    /// The session directory: recordings and labels go there.
+    pub session_dir: PathBuf,
+    /// Execution index of the first action (the journal's count so far).
+    pub first_index: u64,
+}
+
+/// The recording made while a probe watches a view.
+#[derive(Debug, Clone, PartialEq)]
+struct OpenRecording {
+    /// Relative to the session directory (`recordings/....mcap`).
+    name: String,
+    topic: String,
+    state: String,
+    /// Clock time (s) and stamp (ns) of its first frame.
+    start: Option<(f64, u64)>,
+}
+
+enum Order {
+    Start {
+        task: Arc<Task>,
+        atoms: BTreeSet<String>,
+    },
+    SetWorld {
+        atoms: BTreeSet<String>,
+    },
+    Execute {
+        step: usize,
+        action: usize,
+        text: String,
+        filled_in: bool,
+    },
+    Confirm,
+    Stop,
+    Mark {
+        at: f64,
+        reply: Sender<Result<String, String>>,
+    },
+}
+
+/// A handle on the driver thread; dropping it ends the thread.
+pub struct ExecutionPort {
+    orders: Sender<Order>,
+}
+
+impl ExecutionPort {
+    /// Starts the driver thread (the kitchen itself starts with [`ExecutionPort::start`]).
+    pub fn spawn(setup: ExecutionSetup, reports: Reporter) -> Self {
+        let (orders, inbox) = channel();
+        // When the thread cannot start, the orders channel is closed and every order
+        // reports that the kitchen is not running.
+        let _driver = std::thread::Builder::new()
+            .name("execution".into())
+            .spawn(move || Driver::new(setup, reports).run(inbox));
+        ExecutionPort { orders }
+    }
+
+    /// Builds (or rebuilds) the kitchen from a task and its current atoms.
+    pub fn start(&self, task: Arc<Task>, atoms: BTreeSet<String>) {
+        let _ = self.orders.send(Order::Start { task, atoms });
+    }
+
+    /// Replaces the believed world state (the operator edited it), when nothing runs.
+    pub fn set_world(&self, atoms: BTreeSet<String>) {
+        let _ = self.orders.send(Order::SetWorld { atoms });
+    }
+
+    /// Runs one approved action after those approved before it.
+    pub fn execute(
+        &self,
+        step: usize,
+        action: usize,
+        text: &str,
+        filled_in: bool,
+        reports: &Reporter,
+    ) {
+        let order = Order::Execute {
+            step,
+            action,
+            text: text.to_string(),
+            filled_in,
+        };
+        if self.orders.send(order).is_err() {
+            reports.report(Report::ActionFailed {
+                step,
+                action,
+                reason: "the robot driver is not running".into(),
+            });
+        }
+    }
+
+    /// The operator confirmed the awaited food state.
+    pub fn confirm(&self) {
+        let _ = self.orders.send(Order::Confirm);
+    }
+
+    /// Stops the robot now.
+    pub fn stop(&self, reports: &Reporter) {
+        if self.orders.send(Order::Stop).is_err() {
+            reports.report(Report::Stopped);
+        }
+    }
+
+    /// Labels a state change at clock time `at` in the recording being made; returns
+    /// once the label is on disk.
+    pub fn mark(&self, at: f64) -> Result<String, String> {
+        let (reply, answer) = channel();
+        self.orders
+            .send(Order::Mark { at, reply })
+            .map_err(|_| "the robot driver is not running".to_string())?;
+        answer
+            .recv_timeout(Duration::from_secs(10))
+            .map_err(|_| "the robot driver did not answer".to_string())?
+    }
+}
+
+struct Watching {
+    id: ActionId,
+    view: String,
+    watch: Box<dyn Watch>,
+    recording: Option<(RecordingWriter, OpenRecording)>,
+    frames: u64,
+    started: Instant,
+    last_crop: f64,
+}
+
+struct Driver {
+    setup: ExecutionSetup,
+    reports: Reporter,
+    runner: Option<Runner<Box<dyn Robot>>>,
+    /// (step, action) of each approved action of the runner's executor, by index.
+    positions: Vec<(usize, usize)>,
+    /// Confirmed actions already reported done.
+    reported_done: usize,
+    /// The running action already reported started: (executor index, robot id).
+    reported_running: Option<(usize, ActionId)>,
+    next_index: u64,
+    watching: Option<Watching>,
+    /// The last recording made while watching, which marks still label.
+    last_recording: Option<OpenRecording>,
+}
+
+impl Driver {
+    fn new(setup: ExecutionSetup, reports: Reporter) -> Self {
+        let next_index = setup.first_index;
+        Driver {
+            setup,
+            reports,
+            runner: None,
+            positions: Vec::new(),
+            reported_done: 0,
+            reported_running: None,
+            next_index,
+            watching: None,
+            last_recording: None,
+        }
+    }
+
+    fn run(mut self, inbox: Receiver<Order>) {
+        loop {
+            match inbox.recv_timeout(POLL) {
+                Ok(order) => self.order(order),
+                Err(RecvTimeoutError::Timeout) => {}
+                Err(RecvTimeoutError::Disconnected) => {
+                    self.close_recording();
+                    return;
+                }
+            }
+            self.poll();
+        }
+    }
+
+    fn report(&self, report: Report) {
+        self.reports.report(report);
+    }
+
+    fn order(&mut self, order: Order) {
+        match order {
+            Order::Start { task, atoms } => self.start(task, atoms),
+            Order::SetWorld { atoms } => {
+                if let Some(runner) = self.runner.as_mut()
+                    && !runner.executor.set_world(atoms)
+                {
+                    self.reports.report(Report::Log {
+                        error: true,
+                        text: "the world state cannot change while an action runs".into(),
+                    });
+                }
+            }
+            Order::Execute {
+                step,
+                action,
+                text,
+                filled_in,
+            } => self.execute(step, action, &text, filled_in),
+            Order::Confirm => self.input(Input::OperatorConfirmed),
+            Order::Stop => {
+                if self.runner.is_some() {
+                    self.input(Input::Stop);
+                } else {
+                    // Nothing was ever started, so nothing moves.
+                    self.report(Report::Stopped);
+                }
+            }
+            Order::Mark { at, reply } => {
+                let _ = reply.send(self.mark(at));
+            }
+        }
+    }
+
+    fn start(&mut self, task: Arc<Task>, atoms: BTreeSet<String>) {
+        if let Some(runner) = &self.runner {
+            self.next_index = runner.executor.next_index();
+        }
+        self.close_recording();
+        let model = TaskModel::new(task.clone());
+        let mut kitchen = SimKitchen::new(
+            self.setup.sim.clone(),
+            Box::new(model.clone()),
+            atoms.clone(),
+        );
+        let now = clock_now(&self.setup.clock);
+        // Advance to now, so simulation time follows the session's clock from here.
+        kitchen.poll(now);
+        let recognisers: Arc<dyn Recognisers + Send + Sync> =
+            Arc::new(RecognisersOf(self.setup.recognition.clone()));
+        let executor = Executor::new(
+            Vec::new(),
+            atoms.clone(),
+            Box::new(model),
+            recognisers.as_ref(),
+            Box::new(JournalHandle(self.setup.journal.clone())),
+        )
+        .starting_at(self.next_index)
+        .with_recognisers(recognisers);
+        let robot: Box<dyn Robot> = Box::new(kitchen);
+        self.runner = Some(Runner::new(
+            executor,
+            robot,
+            Box::new(self.setup.clock.clone()),
+        ));
+        self.positions.clear();
+        self.reported_done = 0;
+        self.reported_running = None;
+        // The journal says where a fresh kitchen starts, so a replay knows which
+        // confirmed actions to apply to which state.
+        let start = Event::Other {
+            name: KITCHEN_START.into(),
+            payload: serde_json::json!({ "facts": atoms, "first_index": self.next_index }),
+        };
+        if let Err(text) = self.setup.journal.append(start) {
+            self.report(Report::Log { error: true, text });
+        }
+        self.report(Report::Connection(Connection::Connected));
+    }
+
+    fn execute(&mut self, step: usize, action: usize, text: &str, filled_in: bool) {
+        let fail = |reason: String| {
+            self.reports.report(Report::ActionFailed {
+                step,
+                action,
+                reason,
+            });
+        };
+        let Some(ground) = GroundAction::parse(text) else {
+            return fail(format!("`{text}` is not an action"));
+        };
+        let Some(runner) = self.runner.as_ref() else {
+            return fail("the kitchen has not started (plan first)".into());
+        };
+        // The executor drops what a stop or failure left incomplete; so do we.
+        let kept = runner.executor.confirmed_count();
+        if matches!(
+            runner.executor.phase(),
+            Phase::Stopped { .. } | Phase::Failed { .. } | Phase::Completed
+        ) {
+            self.positions.truncate(kept);
+            self.reported_done = self.reported_done.min(kept);
+        }
+        self.positions.push((step, action));
+        self.input(Input::Approved(PlannedAction {
+            action: ground,
+            step: Some(step),
+            filled_in,
+        }));
+    }
+
+    fn input(&mut self, input: Input) {
+        let Some(runner) = self.runner.as_mut() else {
+            return;
+        };
+        let result = runner.input(input);
+        self.after(result);
+    }
+
+    fn poll(&mut self) {
+        let Some(runner) = self.runner.as_mut() else {
+            return;
+        };
+        let result = runner.step();
+        self.after(result);
+    }
+
+    /// Reports what an executor step changed and carries out its outputs.
+    fn after(&mut self, result: Result<Step, ExecutorError>) {
+        let step = match result {
+            Ok(step) => step,
+            Err(error) => {
+                // The journal cannot be written: nothing may go on unrecorded.
+                self.report(Report::Log {
+                    error: true,
+                    text: error.to_string(),
+                });
+                if let Some(runner) = self.runner.as_mut() {
+                    let now = runner.now();
+                    runner.robot.stop(now);
+                }
+                self.report(Report::Stopped);
+                return;
+            }
+        };
+        for event in &step.events {
+            match event {
+                RobotEvent::Stopped { .. } => self.report(Report::Stopped),
+                RobotEvent::Connection(state) => {
+                    self.report(Report::Connection(connection_of(state)));
+                }
+                _ => {}
+            }
+        }
+        self.report_progress();
+        for output in step.outputs {
+            self.output(output);
+        }
+        for frame in &step.frames {
+            self.frame(frame);
+        }
+    }
+
+    /// Started and done reports, from where the executor is now.
+    fn report_progress(&mut self) {
+        let Some(runner) = self.runner.as_ref() else {
+            return;
+        };
+        let confirmed = runner.executor.confirmed_count();
+        let facts: Vec<String> = runner.executor.world().iter().cloned().collect();
+        let running = match runner.executor.phase() {
+            Phase::Running { index, id, .. } => Some((*index, *id)),
+            _ => None,
+        };
+        let mut reports = Vec::new();
+        while self.reported_done < confirmed {
+            if let Some(&(step, action)) = self.positions.get(self.reported_done) {
+                reports.push(Report::ActionDone {
+                    step,
+                    action,
+                    facts: facts.clone(),
+                });
+            }
+            self.reported_done += 1;
+        }
+        if running != self.reported_running
+            && let Some((index, _)) = running
+            && let Some(&(step, action)) = self.positions.get(index)
+        {
+            reports.push(Report::ActionStarted { step, action });
+        }
+        self.reported_running = running;
+        for report in reports {
+            self.report(report);
+        }
+    }
+
+    fn output(&mut self, output: Output) {
+        match output {
+            Output::Watch { id, probe } => self.watch(id, &probe),
+            Output::Unwatch { id } => {
+                if self.watching.as_ref().is_some_and(|w| w.id == id) {
+                    self.close_recording();
+                }
+            }
+            Output::Ask { question, .. } => {
+                let target = self
+                    .running_action()
+                    .and_then(|a| a.target_state().map(str::to_string))
+                    .unwrap_or_else(|| "the state".into());
+                self.report(Report::NeedsConfirmation {
+                    target,
+                    reason: question,
+                });
+            }
+            Output::OfferReplan { reason, .. } => {
+                let failed = self.runner.as_ref().and_then(|r| match r.executor.phase() {
+                    Phase::Failed { index, .. } => self.positions.get(*index).copied(),
+                    _ => None,
+                });
+                if let Some((step, action)) = failed {
+                    self.report(Report::ActionFailed {
+                        step,
+                        action,
+                        reason,
+                    });
+                }
+            }
+            // The console offers the safe shutdown when the operator stops; completion
+            // shows as each action's done report.
+            Output::OfferSafeShutdown { .. } | Output::Completed => {}
+            // Robot-facing outputs are carried out by the runner.
+            Output::Send { .. } | Output::Finish { .. } | Output::StopRobot => {}
+        }
+    }
+
+    fn running_action(&self) -> Option<GroundAction> {
+        let runner = self.runner.as_ref()?;
+        match runner.executor.phase() {
+            Phase::Running { index, .. } => {
+                runner.executor.plan().get(*index).map(|p| p.action.clone())
+            }
+            _ => None,
+        }
+    }
+
+    fn watch(&mut self, id: ActionId, probe: &str) {
+        self.close_recording();
+        let Some(action) = self.running_action() else {
+            return;
+        };
+        let state = action.target_state().unwrap_or("").to_string();
+        let vessel = detection_vessel(&action);
+        let Some(view) = self
+            .runner
+            .as_ref()
+            .and_then(|r| r.robot.views().into_iter().find(|v| v.vessel == vessel))
+        else {
+            return self.cannot_watch(&state, format!("no camera films {vessel}"));
+        };
+        let watch = match self.setup.recognition.watch(probe, &view) {
+            Ok(watch) => watch,
+            Err(reason) => return self.cannot_watch(&state, reason),
+        };
+        self.report(Report::Watching {
+            target: action.to_string(),
+            encoder: watch.encoder(),
+            probe: Some(probe.to_string()),
+            threshold: watch.threshold(),
+        });
+        let recording = self.open_recording(&view, &state);
+        self.watching = Some(Watching {
+            id,
+            view: view.name.clone(),
+            watch,
+            recording,
+            frames: 0,
+            started: Instant::now(),
+            last_crop: f64::NEG_INFINITY,
+        });
+    }
+
+    /// The probe cannot run: the operator decides, told plainly why.
+    fn cannot_watch(&self, state: &str, reason: String) {
+        self.report(Report::NeedsConfirmation {
+            target: state.to_string(),
+            reason: format!("the recogniser cannot watch: {reason}"),
+        });
+    }
+
+    fn open_recording(
+        &self,
+        view: &ViewInfo,
+        state: &str,
+    ) -> Option<(RecordingWriter, OpenRecording)> {
+        let dir = self.setup.session_dir.join("recordings");
+        let stamp = Utc::now().format("%Y%m%dT%H%M%S");
+        let name = format!("recordings/{stamp}-{state}.mcap");
+        let created = std::fs::create_dir_all(&dir)
+            .map_err(|e| e.to_string())
+            .and_then(|()| {
+                RecordingWriter::create(
+                    self.setup.session_dir.join(&name),
+                    RecordingOptions::default(),
+                )
+                .map_err(|e| e.to_string())
+            });
+        match created {
+            Ok(writer) => Some((
+                writer,
+                OpenRecording {
+                    name,
+                    topic: view.topic.clone(),
+                    state: state.to_string(),
+                    start: None,
+                },
+            )),
+            Err(reason) => {
+                self.report(Report::Log {
+                    error: true,
+                    text: format!("not recording the watched view: {reason}"),
+                });
+                None
+            }
+        }
+    }
+
+    /// Ends the watch and completes its recording, with the labels marked in it.
+    fn close_recording(&mut self) {
+        let Some(watching) = self.watching.take() else {
+            return;
+        };
+        let Some((mut writer, open)) = watching.recording else {
+            return;
+        };
+        let labels_path = self.setup.session_dir.join("labels.toml");
+        if let Ok(labels) = LabelSet::load(&labels_path) {
+            let mine: Vec<Label> = labels
+                .for_recording(&open.name)
+                .into_iter()
+                .cloned()
+                .collect();
+            if let Err(e) = writer.set_labels(&mine) {
+                self.report(Report::Log {
+                    error: true,
+                    text: e.to_string(),
+                });
+            }
+        }
+        match writer.finish() {
+            Ok(path) => self.report(Report::Log {
+                error: false,
+                text: format!("recorded {}", path.display()),
+            }),
+            Err(e) => self.report(Report::Log {
+                error: true,
+                text: e.to_string(),
+            }),
+        }
+        self.last_recording = Some(open);
+    }
+
+    fn frame(&mut self, frame: &CameraFrame) {
+        let now = clock_now(&self.setup.clock).as_secs_f64();
+        let Some(watching) = self.watching.as_mut() else {
+            return;
+        };
+        if frame.view != watching.view {
+            return;
+        }
+        let stamp_ns = frame.stamp.as_nanos() as u64;
+        if let Some((writer, open)) = watching.recording.as_mut() {
+            if open.start.is_none() {
+                open.start = Some((now, stamp_ns));
+            }
+            if let Some(jpeg) = jpeg_bytes(&frame.image)
+                && let Err(e) = writer.write_image(
+                    &open.topic,
+                    stamp_ns as i64,
+                    &frame.view,
+                    CompressedFormat::Jpeg,
+                    &jpeg,
+                )
+            {
+                self.reports.report(Report::Log {
+                    error: true,
+                    text: format!("recording stopped: {e}"),
+                });
+                watching.recording = None;
+            }
+        }
+        let reading = match watching.watch.push(frame) {
+            Ok(reading) => reading,
+            Err(text) => {
+                self.reports.report(Report::Log { error: true, text });
+                return;
+            }
+        };
+        watching.frames += 1;
+        let fps = watching.frames as f64 / watching.started.elapsed().as_secs_f64().max(1e-3);
+        self.reports.report(Report::Confidence {
+            t: now,
+            p: reading.probability,
+            fps,
+        });
+        if now - watching.last_crop >= 1.0 / CROPS_PER_SECOND
+            && let Some(crop) = &reading.crop
+        {
+            watching.last_crop = now;
+            self.reports.report(Report::Crop(screen_picture(crop)));
+        }
+        if reading.changed {
+            let Some(runner) = self.runner.as_ref() else {
+                return;
+            };
+            let probe = match runner.executor.phase() {
+                Phase::Running {
+                    wait: super::executor::Wait::Detector { probe, .. },
+                    ..
+                } => probe.clone(),
+                _ => return,
+            };
+            self.report(Report::ChangeDetected { t: now });
+            self.input(Input::ChangeDetected {
+                probe,
+                probability: reading.probability,
+                log_time_ns: Some(stamp_ns),
+            });
+        }
+    }
+
+    fn mark(&self, at: f64) -> Result<String, String> {
+        let open = self
+            .watching
+            .as_ref()
+            .and_then(|w| w.recording.as_ref().map(|(_, open)| open))
+            .or(self.last_recording.as_ref())
+            .ok_or("no recording to label: marks label the recording of a watched step")?;
+        let (start_t, start_ns) = open
+            .start
+            .ok_or("the recording has no frame yet: mark again in a moment")?;
+        let at_s = (at - start_t).max(0.0);
+        let labels_path = self.setup.session_dir.join("labels.toml");
+        let mut labels = LabelSet::load(&labels_path).map_err(|e| e.to_string())?;
+        labels
+            .add(Label {
+                recording: open.name.clone(),
+                topic: open.topic.clone(),
+                state: open.state.clone(),
+                at_s,
+                stamp_ns: start_ns + (at_s * 1e9) as u64,
+                source: LabelSource::Operator,
+                created_at: Utc::now(),
+            })
+            .map_err(|(field, reason)| format!("label.{field}: {reason}"))?;
+        labels.save(&labels_path).map_err(|e| e.to_string())?;
+        Ok(format!(
+            "labelled {} at {at_s:.1} s in {}",
+            open.state, open.name
+        ))
+    }
+}
+
+/// The journal event that starts a fresh kitchen: its payload has the starting facts.
+pub const KITCHEN_START: &str = "kitchen.start";
+
+fn clock_now(clock: &Arc<dyn Clock>) -> Duration {
+    Duration::from_secs_f64(clock.now().max(0.0))
+}
+
+fn connection_of(state: &ConnectionState) -> Connection {
+    match state {
+        ConnectionState::Connected => Connection::Connected,
+        ConnectionState::Connecting { .. } => Connection::Connecting,
+        ConnectionState::Disconnected { .. } => Connection::Disconnected,
+    }
+}
+
+/// The JPEG bytes of a frame (encoded when the robot sent pixels).
+fn jpeg_bytes(image: &FrameImage) -> Option<Vec<u8>> {
+    match image {
+        FrameImage::Jpeg(bytes) => Some(bytes.as_ref().clone()),
+        FrameImage::Rgb(rgb) => {
+            let mut out = Vec::with_capacity(16 * 1024);
+            let mut encoder = image::codecs::jpeg::JpegEncoder::new_with_quality(&mut out, 85);
+            encoder.encode_image(rgb.as_ref()).ok()?;
+            Some(out)
+        }
+        // PNG frames are kept as the robot sent them only by the recorder of raw topics.
+        FrameImage::Png(_) => None,
+    }
+}
+
+/// A crop scaled down for the screen.
+fn screen_picture(crop: &RgbImage) -> Picture {
+    let (width, height) = crop.dimensions();
+    let scale = f64::from(CROP_SIZE) / f64::from(width.max(height).max(1));
+    let small = if scale < 1.0 {
+        image::imageops::resize(
+            crop,
+            ((f64::from(width) * scale) as u32).max(1),
+            ((f64::from(height) * scale) as u32).max(1),
+            FilterType::Triangle,
+        )
+    } else {
+        crop.clone()
+    };
+    Picture {
+        width: small.width(),
+        height: small.height(),
+        rgb: small.into_raw(),
+        generation: next_picture_generation(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::app::clock::ScaledClock;
+    use crate::app::effect::Message;
+    use crate::app::runtime::channel;
+    use crate::session::journal::replay;
+
+    fn bundled_scene() -> (Scene, BTreeSet<Atom>) {
+        let text =
+            crate::recipe::bundled::scene_text("butter-sunny-side-up", "person-set").unwrap();
+        let scene = Scene::parse(text, "scene.pddl").unwrap();
+        let init = scene.init.iter().cloned().collect();
+        (scene, init)
+    }
+
+    fn next_report(inbox: &mut tokio::sync::mpsc::UnboundedReceiver<Message>) -> Report {
+        let deadline = Instant::now() + Duration::from_secs(20);
+        loop {
+            match inbox.try_recv() {
+                Ok(Message::Report(report)) => return report,
+                Ok(_) => {}
+                Err(_) => {
+                    assert!(Instant::now() < deadline, "no report from the kitchen");
+                    std::thread::sleep(Duration::from_millis(5));
+                }
+            }
+        }
+    }
+
+    fn setup(dir: &std::path::Path) -> ExecutionSetup {
+        ExecutionSetup {
+            clock: Arc::new(ScaledClock::new(20.0)),
+            journal: Arc::new(SharedJournal::new(dir.join("journal.jsonl"))),
+            recognition: Arc::new(NoRecognition),
+            sim: SimConfig::default(),
+            session_dir: dir.to_path_buf(),
+            first_index: 7,
+        }
+    }
+
+    #[test]
+    fn approved_actions_run_through_the_executor_and_are_journalled_first() {
+        let dir = tempfile::tempdir().unwrap();
+        let (scene, init) = bundled_scene();
+        let task = kitchen_task(&scene, &init).unwrap();
+        let atoms: BTreeSet<String> = init.iter().map(ToString::to_string).collect();
+        let (reporter, mut inbox) = channel();
+        let port = ExecutionPort::spawn(setup(dir.path()), reporter.clone());
+        port.start(Arc::new(task), atoms);
+        assert_eq!(
+            next_report(&mut inbox),
+            Report::Connection(Connection::Connected)
+        );
+        port.execute(0, 0, "(turn-on-stove frying-pan arm1)", false, &reporter);
+        assert_eq!(
+            next_report(&mut inbox),
+            Report::ActionStarted { step: 0, action: 0 }
+        );
+        match next_report(&mut inbox) {
+            Report::ActionDone {
+                step: 0,
+                action: 0,
+                facts,
+            } => assert!(
+                facts.contains(&"(stove-on frying-pan)".to_string()),
+                "{facts:?}"
+            ),
+            other => panic!("{other:?}"),
+        }
+        // The confirmation was on disk before the report, numbered after the journal's
+        // earlier actions.
+        let journal = replay(&dir.path().join("journal.jsonl")).unwrap();
+        assert_eq!(
+            journal.last_confirmed(),
+            Some((7, "(turn-on-stove frying-pan arm1)"))
+        );
+        // An action the kitchen refuses fails with its reason and offers a re-plan.
+        port.execute(1, 0, "(fetch-water arm1)", false, &reporter);
+        let failed = (0..4).any(|_| {
+            matches!(next_report(&mut inbox),
+                Report::ActionFailed { step: 1, action: 0, reason } if !reason.is_empty())
+        });
+        assert!(failed, "an impossible action must fail");
+        // A stop is confirmed even with nothing running, and journalled.
+        port.stop(&reporter);
+        assert!((0..4).any(|_| next_report(&mut inbox) == Report::Stopped));
+        let journal = replay(&dir.path().join("journal.jsonl")).unwrap();
+        assert!(journal.resume_point().stopped);
+    }
+
+    #[test]
+    fn a_visual_wait_without_a_recogniser_asks_the_operator_and_marks_need_a_recording() {
+        let dir = tempfile::tempdir().unwrap();
+        let (scene, mut init) = bundled_scene();
+        // Butter already in the lit pan, so heating is the next action.
+        init.insert(Atom::new("in", &["butter", "frying-pan"]));
+        init.insert(Atom::new("stove-on", &["frying-pan"]));
+        let task = kitchen_task(&scene, &init).unwrap();
+        let atoms: BTreeSet<String> = init.iter().map(ToString::to_string).collect();
+        let (reporter, mut inbox) = channel();
+        let port = ExecutionPort::spawn(setup(dir.path()), reporter.clone());
+        port.start(Arc::new(task), atoms);
+        next_report(&mut inbox);
+        port.execute(0, 0, "(heat butter frying-pan melt)", false, &reporter);
+        let asked = (0..4).find_map(|_| match next_report(&mut inbox) {
+            Report::NeedsConfirmation { target, reason } => Some((target, reason)),
+            _ => None,
+        });
+        let (target, reason) = asked.expect("the operator is asked");
+        assert_eq!(target, "melt");
+        assert!(reason.contains("no recogniser"), "{reason}");
+        assert!(port.mark(1.0).unwrap_err().contains("no recording"));
+        port.confirm();
+        assert!((0..4).any(|_| matches!(
+            next_report(&mut inbox),
+            Report::ActionDone {
+                step: 0,
+                action: 0,
+                ..
+            }
+        )));
+    }
+}
