@@ -69,3 +69,85 @@ fn step_problems_and_whole_recipe_tasks_check() {
         }
     }
 }
+
+/// A kitchen with a bowl and a pot standing on the stove and the robot in front of it;
+/// `goal` is the goal of the problem.
+fn stove_problem(goal: &str) -> String {
+    format!(
+        "(define (problem burners) (:domain kitchen)
+           (:objects bowl - vessel)
+           (:init (robot-at stove) (arm-free arm1) (arm-free arm2)
+                  (has-burner pot) (has-burner frying-pan)
+                  (at bowl stove) (at pot stove))
+           (:goal {goal}))"
+    )
+}
+
+#[test]
+fn a_burner_is_lit_only_under_a_vessel_that_has_one() {
+    use souschef::pddl::search::{Algorithm, Outcome, SearchConfig, solve};
+    use souschef::pddl::{PlanStep, Reason, ground, validate};
+
+    let domain = parse_domain(bundled::DOMAIN, "domain.pddl").unwrap();
+    // The validator rejects lighting a burner under the bowl, naming the missing fact,
+    // and accepts the same under the pot.
+    let bowl = parse_problem(&stove_problem("(stove-on bowl)"), "bowl.pddl").unwrap();
+    let failure = validate(
+        &domain,
+        &bowl,
+        &[PlanStep::new("turn-on-stove", &["bowl", "arm1"])],
+    )
+    .unwrap_err();
+    assert_eq!(failure.step, Some(0));
+    assert_eq!(failure.reason, Reason::Unmet("(has-burner bowl)".into()));
+    let pot = parse_problem(&stove_problem("(stove-on pot)"), "pot.pddl").unwrap();
+    validate(
+        &domain,
+        &pot,
+        &[PlanStep::new("turn-on-stove", &["pot", "arm1"])],
+    )
+    .unwrap();
+
+    // No planner finds a way to light one under the bowl: grounding leaves no such
+    // operator, and the goal is proven unreachable.
+    let grounded = ground(&domain, &bowl).unwrap();
+    assert!(
+        grounded
+            .task
+            .operators
+            .iter()
+            .all(|o| !(o.name == "turn-on-stove" && o.args[0] == "bowl")),
+        "an operator lights a burner under the bowl"
+    );
+    for algorithm in Algorithm::ALL {
+        let outcome = solve(&grounded.task, &SearchConfig::new(algorithm)).outcome;
+        assert_eq!(outcome, Outcome::Unsolvable, "{algorithm}");
+    }
+    let grounded = ground(&domain, &pot).unwrap();
+    let outcome = solve(&grounded.task, &SearchConfig::new(Algorithm::AstarLmcut)).outcome;
+    assert!(
+        matches!(outcome, Outcome::Plan { cost: 1, .. }),
+        "{outcome:?}"
+    );
+}
+
+#[test]
+fn every_bundled_scene_says_which_vessels_have_a_burner() {
+    for recipe in RECIPES {
+        for scene_name in SCENE_NAMES {
+            let scene =
+                Scene::parse(bundled::scene_text(recipe, scene_name).unwrap(), "s").unwrap();
+            let burners: BTreeSet<String> = scene
+                .init
+                .iter()
+                .filter(|a| a.predicate == "has-burner")
+                .map(|a| a.args[0].clone())
+                .collect();
+            assert_eq!(
+                burners,
+                BTreeSet::from(["frying-pan".to_string(), "pot".to_string()]),
+                "{recipe}/{scene_name}"
+            );
+        }
+    }
+}

@@ -239,3 +239,29 @@ fn an_ingredient_at_no_spot_is_explained() {
     assert!(text.contains("(in broccoli pot) is unreachable"), "{text}");
     assert!(text.contains("(holding ?a broccoli)"), "{text}");
 }
+
+#[test]
+fn a_state_given_without_the_scenes_burners_still_plans_in_that_kitchen() {
+    let kitchen = Kitchen::bundled().unwrap();
+    let (scene, steps, state) = setup("poached-egg", "person-set");
+    let config = PlanConfig::default();
+    let mut bare = state.clone();
+    bare.retain(|a| a.predicate != "has-burner");
+    assert!(bare.len() < state.len());
+    for mode in [Mode::Stepwise, Mode::Whole] {
+        let run = |s: &BTreeSet<Atom>| match mode {
+            Mode::Stepwise => kitchen.plan_stepwise(&scene, &steps, 0, s, &config),
+            Mode::Whole => kitchen.plan_whole(&scene, &steps, 0, s, &config),
+        };
+        let full = run(&state).unwrap();
+        let from_bare = run(&bare).unwrap_or_else(|e| panic!("{mode}: {e}"));
+        assert_eq!(from_bare.steps, full.steps, "{mode}");
+    }
+    // A scene without the fact has no burner to light.
+    let mut no_burners = scene.clone();
+    no_burners.init.retain(|a| a.predicate != "has-burner");
+    let err = kitchen
+        .plan_stepwise(&no_burners, &steps, 0, &bare, &config)
+        .unwrap_err();
+    assert!(err.to_string().contains("has-burner"), "{err}");
+}

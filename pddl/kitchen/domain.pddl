@@ -2,8 +2,9 @@
 ; burner under the pot and one under the frying pan, the worktop called kitchen, and the
 ; sink). The first ten actions realise the ten cooking functions of a recipe; the last
 ; seven (hold, place, move-to, open-tap, close-tap, fetch-water, transfer) are the ones
-; a planner fills in. A burner is named by the vessel on it. The robot never walks away
-; from a lit burner or running water.
+; a planner fills in. A burner is named by the vessel on it, and the static fact
+; (has-burner ?v) of a scene says which vessels have one (the pot and the frying pan).
+; The robot never walks away from a lit burner or running water.
 (define (domain kitchen)
   (:requirements :typing :negative-preconditions :equality)
   (:types
@@ -24,6 +25,7 @@
     (holding ?a - arm ?o - object)
     (arm-free ?a - arm)
     (tap-open)
+    (has-burner ?v - vessel)
     (stove-on ?v - vessel)
     (heat-level ?v - vessel ?l - level)
     (heated ?i - ingredient ?s - state)
@@ -48,10 +50,12 @@
                        (robot-at ?s) (holding ?a1 ?t) (arm-free ?a2) (not (= ?a1 ?a2)))
     :effect (and (mixed ?m ?i1 ?i2 ?t) (in ?m ?v) (not (in ?i1 ?v)) (not (in ?i2 ?v))))
 
-  ; A burner is lit only under a vessel standing on the stove, at the middle level.
+  ; A burner is lit only under a vessel that has one and stands on the stove, at the
+  ; middle level.
   (:action turn-on-stove
     :parameters (?v - vessel ?a - arm)
-    :precondition (and (robot-at stove) (arm-free ?a) (not (stove-on ?v)) (at ?v stove))
+    :precondition (and (robot-at stove) (arm-free ?a) (has-burner ?v) (not (stove-on ?v))
+                       (at ?v stove))
     :effect (and (stove-on ?v) (heat-level ?v middle)))
 
   (:action set-stove

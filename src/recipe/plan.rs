@@ -10,13 +10,14 @@ use std::time::Duration;
 
 use crate::pddl::ground::{GroundAtom, GroundedTask, ground};
 use crate::pddl::search::{Algorithm, Outcome, SearchConfig, solve};
+use crate::pddl::syntax::Effect;
 use crate::pddl::task::{OpId, State, Task};
 use crate::pddl::{Domain, PlanStep, Problem, parse_domain, parse_problem, validate};
 
 use super::compile::{self, Translated, may_realise, problem_text, step_problem_name};
 use super::explain::{Explanation, explain_step};
 use super::goals::{Literal, StepGoal, StepKind};
-use super::scene::{Atom, BURNER_VESSELS, Scene};
+use super::scene::{Atom, Scene};
 
 /// How a recipe is planned.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -172,6 +173,8 @@ pub struct Kitchen {
     text: String,
     file: String,
     domain: Domain,
+    /// Predicates that some action adds or deletes; the others are static.
+    changed: BTreeSet<String>,
 }
 
 fn to_ground(atom: &Atom) -> GroundAtom {
@@ -200,10 +203,12 @@ impl Kitchen {
             what: file.to_string(),
             message: d.to_string(),
         })?;
+        let changed = changed_predicates(&domain);
         Ok(Kitchen {
             text: text.to_string(),
             file: file.to_string(),
             domain,
+            changed,
         })
     }
 
@@ -215,6 +220,21 @@ impl Kitchen {
     /// The domain text.
     pub fn text(&self) -> &str {
         &self.text
+    }
+
+    /// `state` with the scene's static facts (of predicates no action changes, such as
+    /// which vessels have a burner): they belong to the kitchen, not to a state, so a
+    /// state edited or recorded without them still plans in that kitchen.
+    pub fn with_scene_statics(&self, scene: &Scene, state: &BTreeSet<Atom>) -> BTreeSet<Atom> {
+        let mut full = state.clone();
+        full.extend(
+            scene
+                .init
+                .iter()
+                .filter(|a| !self.changed.contains(&a.predicate))
+                .cloned(),
+        );
+        full
     }
 
     fn ground_text(
@@ -231,7 +251,6 @@ impl Kitchen {
         };
         let parsed = parse_problem(problem, name).map_err(|d| pddl_error(d.to_string()))?;
         let mut task = ground(domain, &parsed).map_err(|e| pddl_error(e.to_string()))?;
-        keep_burners_only(&mut task.task);
         if for_search {
             prefer_first_arm(&mut task.task);
             keep_relevant(&mut task.task);
@@ -269,6 +288,7 @@ impl Kitchen {
         state: &BTreeSet<Atom>,
         config: &PlanConfig,
     ) -> Result<RecipePlan, PlanError> {
+        let state = &self.with_scene_statics(scene, state);
         let mut current = state.clone();
         let mut planned = Vec::new();
         // Every state a step starts in is reachable from this one, so a task grounded
@@ -378,6 +398,7 @@ impl Kitchen {
         state: &BTreeSet<Atom>,
         config: &PlanConfig,
     ) -> Result<RecipePlan, PlanError> {
+        let state = &self.with_scene_statics(scene, state);
         let rest = &steps[from.min(steps.len())..];
         let compiled = compile::compile_whole_recipe(&self.text, &self.file, scene, state, rest)
             .map_err(|e| PlanError::Pddl {
@@ -619,17 +640,25 @@ impl Kitchen {
     }
 }
 
-/// Removes the operators that would light a burner under a vessel without one: the
-/// kitchen has burners under the pot and the frying pan only.
-fn keep_burners_only(task: &mut Task) {
-    task.operators.retain(|o| {
-        let lights = o.name == "turn-on-stove" || o.name.ends_with("-turn-on-stove");
-        !lights
-            || o.args
-                .first()
-                .is_none_or(|v| BURNER_VESSELS.contains(&v.as_str()))
-            || o.name.starts_with("step-")
-    });
+/// The predicates that an action of the domain adds or deletes.
+fn changed_predicates(domain: &Domain) -> BTreeSet<String> {
+    fn walk(effect: &Effect, out: &mut BTreeSet<String>) {
+        match effect {
+            Effect::And(parts, _) => parts.iter().for_each(|e| walk(e, out)),
+            Effect::Add(atom) | Effect::Delete(atom, _) => {
+                out.insert(atom.predicate.as_str().to_string());
+            }
+            Effect::Forall(_, inner, _) | Effect::When(_, inner, _) => walk(inner, out),
+            Effect::IncreaseCost(..) => {}
+        }
+    }
+    let mut out = BTreeSet::new();
+    for action in &domain.actions {
+        if let Some(effect) = &action.effect {
+            walk(effect, &mut out);
+        }
+    }
+    out
 }
 
 /// The base task narrowed to one step: its goal as facts of the task, the step's start

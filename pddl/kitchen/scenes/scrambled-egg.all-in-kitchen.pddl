@@ -3,7 +3,8 @@
 ; the robot fetches it.
 ; A scene is the kitchen before cooking, as a PDDL problem without a goal: the objects
 ; besides the domain's constants, and the facts that hold (all others are false). The
-; robot starts at the stove with both arms free, the tap closed and both burners off.
+; robot starts at the stove with both arms free, the tap closed and both burners off;
+; the cooktop has a burner under the pot and one under the frying pan (has-burner).
 ; The recipe's functions give the goals; new target states they name are added as
 ; objects. Copy this file and edit it to describe another kitchen.
 (define (problem scrambled-egg-all-in-kitchen)
@@ -16,6 +17,7 @@
     melt surroundings-hardened whole-mixture-tender - state)
   (:init
     (robot-at stove) (arm-free arm1) (arm-free arm2)
+    (has-burner pot) (has-burner frying-pan)
     (in egg bowl)
     (at bowl kitchen)
     (at salt kitchen)
