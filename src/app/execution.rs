@@ -32,7 +32,7 @@ use crate::pddl::{ground::ground, parse_domain, parse_problem};
 use crate::recipe::compile::problem_text;
 use crate::recipe::goals::end_condition;
 use crate::recipe::{Atom, Scene};
-use crate::robot::sim::world::TaskModel;
+use crate::robot::sim::world::{ActionModel, TaskModel};
 use crate::robot::sim::{SimConfig, SimKitchen};
 use crate::robot::{ActionId, ViewInfo};
 use crate::robot::{CameraFrame, ConnectionState, FrameImage, GroundAction, Robot, RobotEvent};
@@ -48,16 +48,135 @@ const CROP_SIZE: u32 = 96;
 /// Crops shown per second of clock time at most (the eye needs no more).
 const CROPS_PER_SECOND: f64 = 5.0;
 
+/// A grounded kitchen with the PDDL problem it was grounded from (the journal keeps
+/// the text, so that a replay can apply the confirmed actions again).
+#[derive(Clone)]
+pub struct KitchenTask {
+    pub task: Arc<Task>,
+    pub problem: String,
+}
+
 /// Grounds the kitchen task of a scene (and its extra objects) for the simulator's and
 /// the executor's action model.
-pub fn kitchen_task(scene: &Scene, start: &BTreeSet<Atom>) -> Result<Task, String> {
+pub fn kitchen_task(scene: &Scene, start: &BTreeSet<Atom>) -> Result<KitchenTask, String> {
+    let text = problem_text("console-kitchen", scene, start, &end_condition());
+    ground_kitchen(&text)
+}
+
+fn ground_kitchen(problem: &str) -> Result<KitchenTask, String> {
     let domain = parse_domain(crate::recipe::bundled::DOMAIN, "pddl/kitchen/domain.pddl")
         .map_err(|d| d.to_string())?;
-    let text = problem_text("console-kitchen", scene, start, &end_condition());
-    let problem = parse_problem(&text, "console-kitchen.pddl").map_err(|d| d.to_string())?;
-    ground(&domain, &problem)
-        .map(|grounded| grounded.task)
-        .map_err(|e| e.to_string())
+    let parsed = parse_problem(problem, "console-kitchen.pddl").map_err(|d| d.to_string())?;
+    let grounded = ground(&domain, &parsed).map_err(|e| e.to_string())?;
+    Ok(KitchenTask {
+        task: Arc::new(grounded.task),
+        problem: problem.to_string(),
+    })
+}
+
+/// Where a session that ended without quitting stands, from its journal.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Resumed {
+    /// The kitchen's state: the last fresh kitchen's facts with every action confirmed
+    /// since applied to them.
+    pub facts: BTreeSet<String>,
+    /// Actions confirmed since that kitchen started.
+    pub confirmed: usize,
+    /// An action sent but neither confirmed nor failed: the robot may have done it.
+    pub in_flight: Option<String>,
+    /// Whether the last execution event was a stop.
+    pub stopped: bool,
+}
+
+/// Reads where execution stands from a session journal: `None` when no kitchen ran or
+/// the operator quit after it; otherwise the state that follows from what the robot
+/// confirmed. A journal whose actions do not apply is an error that says which line.
+pub fn resume_from_journal(path: &std::path::Path) -> Result<Option<Resumed>, String> {
+    let replay = crate::session::journal::replay(path)
+        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    struct Run {
+        facts: BTreeSet<String>,
+        problem: String,
+        confirmed: Vec<(u64, String)>,
+        in_flight: Option<String>,
+        stopped: bool,
+    }
+    let mut run: Option<Run> = None;
+    for entry in &replay.entries {
+        match &entry.event {
+            Event::Other { name, payload } if name == KITCHEN_START => {
+                let facts = payload["facts"].as_array().map(|a| {
+                    a.iter()
+                        .filter_map(|f| f.as_str().map(str::to_string))
+                        .collect()
+                });
+                let problem = payload["problem"].as_str().map(str::to_string);
+                run = match (facts, problem) {
+                    (Some(facts), Some(problem)) => Some(Run {
+                        facts,
+                        problem,
+                        confirmed: Vec::new(),
+                        in_flight: None,
+                        stopped: false,
+                    }),
+                    _ => {
+                        return Err(format!(
+                            "{} entry {}: `{KITCHEN_START}` without its facts and problem",
+                            path.display(),
+                            entry.seq
+                        ));
+                    }
+                };
+            }
+            Event::Other { name, payload }
+                if name == "command" && payload["detail"].as_str() == Some("quit") =>
+            {
+                run = None;
+            }
+            Event::ActionSent { action, .. } => {
+                if let Some(run) = run.as_mut() {
+                    run.in_flight = Some(action.clone());
+                    run.stopped = false;
+                }
+            }
+            Event::ActionConfirmed { action, .. } => {
+                if let Some(run) = run.as_mut() {
+                    run.confirmed.push((entry.seq, action.clone()));
+                    run.in_flight = None;
+                }
+            }
+            Event::ActionFailed { .. } => {
+                if let Some(run) = run.as_mut() {
+                    run.in_flight = None;
+                }
+            }
+            Event::Stop { .. } => {
+                if let Some(run) = run.as_mut() {
+                    run.stopped = true;
+                }
+            }
+            _ => {}
+        }
+    }
+    let Some(run) = run else {
+        return Ok(None);
+    };
+    let kitchen = ground_kitchen(&run.problem)?;
+    let model = TaskModel::new(kitchen.task);
+    let mut facts = run.facts;
+    for (seq, text) in &run.confirmed {
+        let action = GroundAction::parse(text)
+            .ok_or_else(|| format!("{} entry {seq}: `{text}` is not an action", path.display()))?;
+        model
+            .apply(&action, &mut facts)
+            .map_err(|e| format!("{} entry {seq}: {e}", path.display()))?;
+    }
+    Ok(Some(Resumed {
+        facts,
+        confirmed: run.confirmed.len(),
+        in_flight: run.in_flight,
+        stopped: run.stopped,
+    }))
 }
 
 /// The session journal, shared by the console's events and the executor's
@@ -191,7 +310,7 @@ struct OpenRecording {
 
 enum Order {
     Start {
-        task: Arc<Task>,
+        kitchen: KitchenTask,
         atoms: BTreeSet<String>,
     },
     SetWorld {
@@ -229,8 +348,8 @@ impl ExecutionPort {
     }
 
     /// Builds (or rebuilds) the kitchen from a task and its current atoms.
-    pub fn start(&self, task: Arc<Task>, atoms: BTreeSet<String>) {
-        let _ = self.orders.send(Order::Start { task, atoms });
+    pub fn start(&self, kitchen: KitchenTask, atoms: BTreeSet<String>) {
+        let _ = self.orders.send(Order::Start { kitchen, atoms });
     }
 
     /// Replaces the believed world state (the operator edited it), when nothing runs.
@@ -349,7 +468,7 @@ impl Driver {
 
     fn order(&mut self, order: Order) {
         match order {
-            Order::Start { task, atoms } => self.start(task, atoms),
+            Order::Start { kitchen, atoms } => self.start(kitchen, atoms),
             Order::SetWorld { atoms } => {
                 if let Some(runner) = self.runner.as_mut()
                     && !runner.executor.set_world(atoms)
@@ -381,12 +500,13 @@ impl Driver {
         }
     }
 
-    fn start(&mut self, task: Arc<Task>, atoms: BTreeSet<String>) {
+    fn start(&mut self, kitchen: KitchenTask, atoms: BTreeSet<String>) {
         if let Some(runner) = &self.runner {
             self.next_index = runner.executor.next_index();
         }
         self.close_recording();
-        let model = TaskModel::new(task.clone());
+        let model = TaskModel::new(kitchen.task.clone());
+        let problem = kitchen.problem;
         let mut kitchen = SimKitchen::new(
             self.setup.sim.clone(),
             Box::new(model.clone()),
@@ -419,7 +539,11 @@ impl Driver {
         // confirmed actions to apply to which state.
         let start = Event::Other {
             name: KITCHEN_START.into(),
-            payload: serde_json::json!({ "facts": atoms, "first_index": self.next_index }),
+            payload: serde_json::json!({
+                "facts": atoms,
+                "first_index": self.next_index,
+                "problem": problem,
+            }),
         };
         if let Err(text) = self.setup.journal.append(start) {
             self.report(Report::Log { error: true, text });
@@ -911,7 +1035,7 @@ mod tests {
         let atoms: BTreeSet<String> = init.iter().map(ToString::to_string).collect();
         let (reporter, mut inbox) = channel();
         let port = ExecutionPort::spawn(setup(dir.path()), reporter.clone());
-        port.start(Arc::new(task), atoms);
+        port.start(task, atoms);
         assert_eq!(
             next_report(&mut inbox),
             Report::Connection(Connection::Connected)
@@ -954,6 +1078,49 @@ mod tests {
     }
 
     #[test]
+    fn a_journal_left_without_quitting_resumes_at_the_confirmed_state() {
+        let dir = tempfile::tempdir().unwrap();
+        let journal_path = dir.path().join("journal.jsonl");
+        assert_eq!(resume_from_journal(&journal_path), Ok(None));
+        let (scene, init) = bundled_scene();
+        let task = kitchen_task(&scene, &init).unwrap();
+        let atoms: BTreeSet<String> = init.iter().map(ToString::to_string).collect();
+        let (reporter, mut inbox) = channel();
+        let port = ExecutionPort::spawn(setup(dir.path()), reporter.clone());
+        port.start(task, atoms.clone());
+        next_report(&mut inbox);
+        port.execute(0, 0, "(move-to stove sink)", false, &reporter);
+        port.execute(0, 1, "(open-tap arm1)", false, &reporter);
+        let mut done = 0;
+        while done < 2 {
+            if let Report::ActionDone { .. } = next_report(&mut inbox) {
+                done += 1;
+            }
+        }
+        drop(port);
+        let resumed = resume_from_journal(&journal_path)
+            .unwrap()
+            .expect("resumable");
+        assert_eq!(resumed.confirmed, 2);
+        assert_eq!(resumed.in_flight, None);
+        assert!(resumed.facts.contains("(tap-open)"));
+        assert!(
+            resumed.facts.contains("(robot-at sink)"),
+            "{:?}",
+            resumed.facts
+        );
+        assert!(!resumed.facts.contains("(robot-at stove)"));
+        // Quitting ends the run: the next opening starts from the scene.
+        SharedJournal::new(journal_path.clone())
+            .append(Event::Other {
+                name: "command".into(),
+                payload: serde_json::json!({"t": 1.0, "detail": "quit"}),
+            })
+            .unwrap();
+        assert_eq!(resume_from_journal(&journal_path), Ok(None));
+    }
+
+    #[test]
     fn a_visual_wait_without_a_recogniser_asks_the_operator_and_marks_need_a_recording() {
         let dir = tempfile::tempdir().unwrap();
         let (scene, mut init) = bundled_scene();
@@ -964,7 +1131,7 @@ mod tests {
         let atoms: BTreeSet<String> = init.iter().map(ToString::to_string).collect();
         let (reporter, mut inbox) = channel();
         let port = ExecutionPort::spawn(setup(dir.path()), reporter.clone());
-        port.start(Arc::new(task), atoms);
+        port.start(task, atoms);
         next_report(&mut inbox);
         port.execute(0, 0, "(heat butter frying-pan melt)", false, &reporter);
         let asked = (0..4).find_map(|_| match next_report(&mut inbox) {

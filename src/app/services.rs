@@ -10,14 +10,14 @@ use super::clock::{Clock, SystemClock};
 use super::command::PlanMode;
 use super::effect::{Converted, Event, PlanRequest, Planned, Report};
 use super::execution::{
-    ExecutionPort, ExecutionSetup, NoRecognition, Recognition, SharedJournal, kitchen_task,
+    ExecutionPort, ExecutionSetup, KitchenTask, NoRecognition, Recognition, Resumed, SharedJournal,
+    kitchen_task, resume_from_journal,
 };
 use super::labelling::LabellingDesk;
 use super::runtime::{Reporter, Services};
 use super::state::{ActionStatus, PlanAction};
 use super::state::{LabellingView, Picture, PlanStep, RecipeView, SessionView};
 use super::update::{CallChecker, ShapeChecker};
-use crate::pddl::task::Task;
 use crate::recipe::goals::end_condition;
 use crate::recipe::plan::{Kitchen, PlanConfig, PlanError, PlannedStep};
 use crate::recipe::{self, Scene};
@@ -209,7 +209,7 @@ fn missing(what: &str) -> String {
 struct SimLink {
     port: Option<ExecutionPort>,
     /// The grounded kitchen of the latest plan and the atoms that plan started from.
-    task: Option<(Arc<Task>, BTreeSet<String>)>,
+    task: Option<(KitchenTask, BTreeSet<String>)>,
     version: u64,
     started: u64,
     /// The objects of the scene the task was grounded for.
@@ -245,6 +245,8 @@ pub struct KitchenServices {
     options: ServiceOptions,
     /// The session's journal, shared with the executor.
     journal: Arc<SharedJournal>,
+    /// Where an unfinished earlier run left the kitchen, from the journal.
+    resumed: Result<Option<Resumed>, String>,
 }
 
 impl KitchenServices {
@@ -257,13 +259,51 @@ impl KitchenServices {
     pub fn with_options(setup: SessionSetup, options: ServiceOptions) -> Self {
         let desk = LabellingDesk::new(&setup.dir);
         let journal = Arc::new(SharedJournal::new(setup.dir.join("journal.jsonl")));
+        let resumed = resume_from_journal(journal.path());
         KitchenServices {
             setup,
             desk,
             sim: Mutex::new(SimLink::default()),
             options,
             journal,
+            resumed,
         }
+    }
+
+    /// Where an unfinished earlier run of this session left the kitchen.
+    pub fn resumed(&self) -> Option<&Resumed> {
+        self.resumed.as_ref().ok().and_then(Option::as_ref)
+    }
+
+    /// The state the console opens with: the session, and the kitchen as the journal
+    /// left it when an earlier run ended without quitting.
+    pub fn opening_state(&self) -> super::state::AppState {
+        use super::state::Level;
+        let mut state = initial_state(&self.setup);
+        match &self.resumed {
+            Ok(Some(resumed)) => {
+                state.world.advance(resumed.facts.iter().cloned());
+                let mut text = format!(
+                    "resumed: the journal shows {} confirmed action(s); the world state follows from them",
+                    resumed.confirmed
+                );
+                if let Some(action) = &resumed.in_flight {
+                    text.push_str(&format!(
+                        "; {action} was running when souschef ended: check the kitchen before going on"
+                    ));
+                }
+                text.push_str("; plan (p) to go on from here");
+                state.message = Some((Level::Warn, text));
+            }
+            Ok(None) => {}
+            Err(error) => {
+                state.message = Some((
+                    Level::Error,
+                    format!("the journal cannot be replayed, starting from the scene: {error}"),
+                ));
+            }
+        }
+        state
     }
 
     /// What the robot driver runs on; its execution count continues the journal's.
@@ -296,9 +336,9 @@ impl KitchenServices {
     }
 
     /// Makes `task` (from `atoms`) the kitchen the next approved action runs in.
-    fn set_sim_task(&self, task: Task, atoms: BTreeSet<String>) {
+    fn set_sim_task(&self, task: KitchenTask, atoms: BTreeSet<String>) {
         if let Ok(mut sim) = self.sim.lock() {
-            sim.task = Some((Arc::new(task), atoms));
+            sim.task = Some((task, atoms));
             sim.version += 1;
         }
     }
@@ -432,7 +472,14 @@ impl Services for KitchenServices {
         let steps = recipe::compile_goals(&sequence);
         let (from, start) = match &request.start {
             Some(facts) => (request.from_step.min(steps.len() - 1), parse_atoms(facts)?),
-            None => (0, scene.init.iter().cloned().collect::<BTreeSet<Atom>>()),
+            // The kitchen is where the journal left it, or as the scene sets it.
+            None => match self.resumed() {
+                Some(resumed) => (
+                    0,
+                    parse_atoms(&resumed.facts.iter().cloned().collect::<Vec<_>>())?,
+                ),
+                None => (0, scene.init.iter().cloned().collect::<BTreeSet<Atom>>()),
+            },
         };
         let planned = self.plan_steps(&scene, &steps, from, &start, request.mode)?;
         let start_facts: BTreeSet<String> = start.iter().map(ToString::to_string).collect();

@@ -7,10 +7,11 @@ use std::process::ExitCode;
 use std::sync::Arc;
 
 use anyhow::Context;
+use souschef::app::App;
+use souschef::app::clock::{Clock, ScaledClock};
 use souschef::app::services::{
-    KitchenServices, SessionSetup, bundled_session_dir, data_root, initial_state,
+    KitchenServices, ServiceOptions, SessionSetup, bundled_session_dir, data_root,
 };
-use souschef::app::{App, SystemClock};
 use souschef::headless::{Script, run_blocking};
 use souschef::tui::keymap::{Keymap, user_keymap_path};
 use souschef::tui::terminal::run_console;
@@ -36,6 +37,22 @@ pub struct RunArgs {
     /// Use no colours (as a non-empty NO_COLOR does).
     #[arg(long)]
     no_color: bool,
+    /// Run the simulated kitchen this many times faster than real time (scripts and
+    /// demonstrations: minutes of cooking in seconds).
+    #[arg(long, default_value_t = 1.0, value_parser = parse_speed)]
+    speed: f64,
+    /// Seed of the simulated kitchen's physics and camera noise.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+}
+
+fn parse_speed(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(speed) if speed.is_finite() && (0.01..=1000.0).contains(&speed) => Ok(speed),
+        _ => Err(format!(
+            "`{text}` is not a speed factor between 0.01 and 1000"
+        )),
+    }
 }
 
 pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
@@ -52,9 +69,15 @@ pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
             return Ok(ExitCode::from(super::EXIT_BAD_INPUT));
         }
     };
-    let state = initial_state(&setup);
-    let app = App::new(state, Arc::new(SystemClock::new()), setup.checker());
-    let services = Arc::new(KitchenServices::new(setup));
+    let clock: Arc<dyn Clock> = Arc::new(ScaledClock::new(args.speed));
+    let checker = setup.checker();
+    let mut options = ServiceOptions {
+        clock: clock.clone(),
+        ..ServiceOptions::default()
+    };
+    options.sim.seed = args.seed;
+    let services = Arc::new(KitchenServices::with_options(setup, options));
+    let app = App::new(services.opening_state(), clock, checker);
 
     if args.headless {
         let Some(path) = &args.script else {
