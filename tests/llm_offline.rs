@@ -164,3 +164,37 @@ fn presents_itself_as_rule_based() {
     assert_eq!(offline::NAME, "rule-based");
     assert!(offline::DESCRIPTION.contains("no language model"));
 }
+
+#[test]
+fn every_call_points_at_the_recipe_line_it_came_from() {
+    // Three sentences on three lines; implicit steps (the pours) belong to the sentence
+    // that needed them.
+    let recipe =
+        std::fs::read_to_string(root().join("sessions/sauteed-broccoli/recipe.md")).unwrap();
+    let out = offline::convert(&recipe, None);
+    let got: Vec<(String, usize)> = out
+        .calls
+        .iter()
+        .map(|c| (c.to_string(), c.span.line))
+        .collect();
+    let want = [
+        ("boil(water, boiled-water)", 1),
+        ("pour(broccoli, pot)", 1),
+        ("boil(broccoli, three-minutes)", 1),
+        ("turn-off-stove(pot)", 2),
+        ("pour(butter, frying-pan)", 2),
+        ("heat(butter, melt)", 2),
+        ("pour(broccoli, frying-pan)", 3),
+        ("stir-fry(broccoli, twenty-seconds, spatula)", 3),
+    ];
+    let want: Vec<(String, usize)> = want.iter().map(|(c, l)| (c.to_string(), *l)).collect();
+    assert_eq!(got, want);
+    // Two sentences on one line: the second one's calls start at its own column.
+    let out = offline::convert("Melt butter in the pan. Fry the egg until done.", None);
+    let columns: Vec<(usize, usize)> = out
+        .calls
+        .iter()
+        .map(|c| (c.span.line, c.span.column))
+        .collect();
+    assert_eq!(columns, [(1, 1), (1, 1), (1, 25), (1, 25)]);
+}

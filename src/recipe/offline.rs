@@ -373,6 +373,8 @@ struct Converter {
     current_ingredient: Option<String>,
     current_vessel: Option<String>,
     hot_vessel: Option<String>,
+    /// Where the sentence being read starts: every call it produces points there.
+    span: Span,
     out: OfflineConversion,
 }
 
@@ -399,11 +401,13 @@ impl Converter {
             current_ingredient: None,
             current_vessel: None,
             hot_vessel: None,
+            span: Span::new(1, 1),
             out: OfflineConversion::default(),
         }
     }
 
     fn sentence(&mut self, span: Span, text: &str) {
+        self.span = span;
         let all = words(text);
         let all = strip_leading_condition(&all);
         for clause in split_clauses(&all) {
@@ -419,7 +423,9 @@ impl Converter {
     }
 
     fn emit(&mut self, function: CookingFunction, args: &[&str]) {
-        self.out.calls.push(FunctionCall::new(function, args));
+        let mut call = FunctionCall::new(function, args);
+        call.span = self.span;
+        self.out.calls.push(call);
     }
 
     fn read(&self, words: &[String]) -> Clause {
