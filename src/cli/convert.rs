@@ -6,18 +6,10 @@ use std::process::ExitCode;
 
 use anyhow::{Context, bail};
 use serde_json::json;
-use souschef::llm::backend::Backend;
-use souschef::llm::cache::Cache;
-use souschef::llm::config::{self, BackendConfig, BackendKind, LlmSection};
-use souschef::llm::convert::{
-    self as conversion, Asker, Attempt, Conversion, PromptInputs, Validator,
-};
-use souschef::llm::prompt::{Example, PromptSet, read_examples};
-use souschef::llm::validate::SceneValidator;
-use souschef::recipe::function::CookingFunction;
+use souschef::llm::config;
+use souschef::llm::conversion::{BackendChoice, Converter, Overrides, RecipeConversion};
+use souschef::llm::convert::DEFAULT_ATTEMPTS;
 use souschef::recipe::{Scene, bundled, offline};
-
-use super::EXIT_BAD_INPUT;
 
 #[derive(clap::Args)]
 pub struct ConvertArgs {
@@ -66,46 +58,6 @@ pub struct EvalConvertArgs {
     /// Print the result as JSON.
     #[arg(long)]
     json: bool,
-}
-
-enum Choice {
-    Offline,
-    Model(BackendConfig),
-}
-
-fn settings() -> anyhow::Result<(LlmSection, String)> {
-    let path = std::env::var_os("SOUSCHEF_CONFIG")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from("souschef.toml"));
-    if path.is_file() {
-        Ok((config::load_file(&path)?, path.display().to_string()))
-    } else if std::env::var_os("SOUSCHEF_CONFIG").is_some() {
-        bail!(
-            "SOUSCHEF_CONFIG names {}, which is not a file",
-            path.display()
-        )
-    } else {
-        Ok((LlmSection::default(), "souschef.toml".to_string()))
-    }
-}
-
-fn choose(
-    section: &LlmSection,
-    origin: &str,
-    backend: Option<&str>,
-    model: Option<&str>,
-    base_url: Option<&str>,
-) -> anyhow::Result<Choice> {
-    let name = backend.or(section.backend.as_deref()).unwrap_or("offline");
-    if name == "offline" {
-        return Ok(Choice::Offline);
-    }
-    let kind: BackendKind = name
-        .parse()
-        .map_err(|e: String| anyhow::anyhow!("--backend: {e} (or offline)"))?;
-    let config =
-        BackendConfig::resolve(kind, section.backend_section(kind), origin, model, base_url)?;
-    Ok(Choice::Model(config))
 }
 
 /// The recipe file, its name (for bundled scenes) and the session directory of its cache.
@@ -158,178 +110,32 @@ fn load_scene(arg: Option<&str>, recipe_name: &str) -> anyhow::Result<Option<Sce
     }
 }
 
-const BUILTIN_EXAMPLES: [(&str, &str, &str); 3] = [
-    (
-        "scrambled-egg",
-        include_str!("../../prompts/examples/scrambled-egg.md"),
-        include_str!("../../prompts/examples/scrambled-egg.functions"),
-    ),
-    (
-        "sunny-side-up",
-        include_str!("../../prompts/examples/sunny-side-up.md"),
-        include_str!("../../prompts/examples/sunny-side-up.functions"),
-    ),
-    (
-        "poached-egg",
-        include_str!("../../prompts/examples/poached-egg.md"),
-        include_str!("../../prompts/examples/poached-egg.functions"),
-    ),
-];
-
-fn prompts(section: &LlmSection) -> anyhow::Result<PromptSet> {
-    let dir = section.prompts.clone().or_else(|| {
-        let local = PathBuf::from("prompts");
-        local.join("convert.md").is_file().then_some(local)
-    });
-    let builtin: Vec<Example> = BUILTIN_EXAMPLES
-        .iter()
-        .map(|(name, recipe, functions)| Example {
-            name: name.to_string(),
-            recipe: recipe.to_string(),
-            functions: functions.to_string(),
-        })
-        .collect();
-    Ok(match dir {
-        Some(dir) => {
-            let examples = if dir.join("examples").is_dir() {
-                read_examples(&dir.join("examples"))?
-            } else {
-                builtin
-            };
-            PromptSet::load(&dir, examples)?
-        }
-        None => PromptSet::builtin(builtin)?,
-    })
-}
-
-fn catalogue() -> String {
-    CookingFunction::ALL
-        .iter()
-        .map(|f| format!("{}: {}", f.signature(), f.doc()))
-        .collect::<Vec<_>>()
-        .join("\n")
-}
-
-fn objects_text(scene: Option<&Scene>) -> String {
-    let Some(scene) = scene else {
-        return "(no scene given: name objects in lower case with hyphens)".to_string();
-    };
-    let mut out = Vec::new();
-    for (label, kinds) in [
-        ("ingredients", &["ingredient", "mixture"][..]),
-        ("vessels", &["vessel"][..]),
-        ("tools", &["tool"][..]),
-        ("heat levels", &["level"][..]),
-        ("known states", &["state"][..]),
-    ] {
-        let mut names: Vec<String> = scene
-            .all_names()
-            .filter(|n| scene.kind_of(n).is_some_and(|k| kinds.contains(&k.name())))
-            .map(str::to_string)
-            .collect();
-        names.sort();
-        names.dedup();
-        if !names.is_empty() {
-            out.push(format!("{label}: {}", names.join(", ")));
-        }
-    }
-    out.join("\n")
-}
-
-fn convert_offline(recipe: &str, scene: Option<&Scene>) -> Conversion {
-    let result = offline::convert(recipe, scene);
-    let text = result.to_text();
-    let checked = SceneValidator::new(scene.cloned(), "offline").check(&text);
-    let mut errors: Vec<String> = result
-        .unmapped
-        .iter()
-        .map(|u| format!("recipe:{u}"))
-        .collect();
-    errors.extend(checked.errors);
-    let ok = errors.is_empty();
-    Conversion {
-        backend: "offline".to_string(),
-        model: offline::NAME.to_string(),
-        attempts: vec![Attempt {
-            reply: text,
-            errors,
-            warnings: checked.warnings.clone(),
-            functions: checked.functions.clone(),
-            cached: false,
-            key: String::new(),
-        }],
-        functions: checked.functions,
-        warnings: checked.warnings,
-        ok,
-    }
-}
-
-fn run_conversion(
-    choice: &Choice,
-    prompts: &PromptSet,
-    recipe: &str,
-    scene: Option<&Scene>,
-    cache_dir: Option<PathBuf>,
-    replay: bool,
-    attempts: u32,
-) -> anyhow::Result<Conversion> {
-    match choice {
-        Choice::Offline => Ok(convert_offline(recipe, scene)),
-        Choice::Model(config) => {
-            let asker = Asker::new(
-                Backend::new(config.clone())?,
-                cache_dir.map(Cache::new),
-                replay,
-            )?;
-            let functions = catalogue();
-            let objects = objects_text(scene);
-            let inputs = PromptInputs {
-                prompts,
-                functions: &functions,
-                objects: &objects,
-                recipe,
-            };
-            let validator = SceneValidator::new(scene.cloned(), "reply");
-            let runtime = tokio::runtime::Builder::new_current_thread()
-                .enable_all()
-                .build()?;
-            Ok(runtime.block_on(conversion::convert(&asker, inputs, &validator, attempts))?)
-        }
+fn overrides(backend: Option<&str>, model: Option<&str>, base_url: Option<&str>) -> Overrides {
+    Overrides {
+        backend: backend.map(str::to_string),
+        model: model.map(str::to_string),
+        base_url: base_url.map(str::to_string),
     }
 }
 
 pub fn run(args: ConvertArgs) -> anyhow::Result<ExitCode> {
-    let (section, origin) = settings()?;
-    let choice = choose(
-        &section,
-        &origin,
+    let (section, origin) = config::load_configured()?;
+    let wanted = overrides(
         args.backend.as_deref(),
         args.model.as_deref(),
         args.base_url.as_deref(),
-    )?;
+    );
     let (file, name, session) = locate(&args.recipe)?;
     let recipe = std::fs::read_to_string(&file)
         .with_context(|| format!("cannot read the recipe {}", file.display()))?;
     let scene = load_scene(args.scene.as_deref(), &name)?;
-    let prompts = prompts(&section)?;
-    let attempts = args
-        .attempts
-        .or(section.attempts)
-        .unwrap_or(conversion::DEFAULT_ATTEMPTS);
-    if attempts == 0 {
-        eprintln!("error: --attempts must be at least 1");
-        return Ok(ExitCode::from(EXIT_BAD_INPUT));
+    let mut converter = Converter::from_config(&section, &origin, &wanted)?
+        .with_scene(scene)
+        .with_cache(session.join("llm"), args.replay);
+    if let Some(attempts) = args.attempts {
+        converter = converter.with_attempts(attempts).context("--attempts")?;
     }
-    let outcome = run_conversion(
-        &choice,
-        &prompts,
-        &recipe,
-        scene.as_ref(),
-        Some(session.join("llm")),
-        args.replay,
-        attempts,
-    );
-    let conversion = match outcome {
+    let conversion = match converter.convert(&recipe) {
         Ok(conversion) => conversion,
         Err(err) => {
             eprintln!("error: {err:#}");
@@ -337,43 +143,9 @@ pub fn run(args: ConvertArgs) -> anyhow::Result<ExitCode> {
         }
     };
     if args.json {
-        let attempts: Vec<_> = conversion
-            .attempts
-            .iter()
-            .map(|a| json!({"reply": a.reply, "errors": a.errors, "warnings": a.warnings, "cached": a.cached}))
-            .collect();
-        println!(
-            "{}",
-            json!({
-                "backend": conversion.backend,
-                "model": conversion.model,
-                "attempts": attempts,
-                "functions": conversion.functions,
-                "warnings": conversion.warnings,
-                "ok": conversion.ok,
-            })
-        );
+        print_json(&conversion);
     } else {
-        if choice_is_offline(&choice) {
-            eprintln!("converted by {}", offline::DESCRIPTION);
-        }
-        for (i, attempt) in conversion.attempts.iter().enumerate() {
-            let from = if attempt.cached {
-                " (from the cache)"
-            } else {
-                ""
-            };
-            eprintln!("attempt {}{from}: {} error(s)", i + 1, attempt.errors.len());
-            for error in &attempt.errors {
-                eprintln!("  error: {error}");
-            }
-        }
-        for warning in &conversion.warnings {
-            eprintln!("warning: {warning}");
-        }
-        for call in &conversion.functions {
-            println!("{call}");
-        }
+        print_text(&conversion);
     }
     Ok(if conversion.ok {
         ExitCode::SUCCESS
@@ -382,8 +154,52 @@ pub fn run(args: ConvertArgs) -> anyhow::Result<ExitCode> {
     })
 }
 
-fn choice_is_offline(choice: &Choice) -> bool {
-    matches!(choice, Choice::Offline)
+fn print_json(conversion: &RecipeConversion) {
+    let attempts: Vec<_> = conversion
+        .attempts
+        .iter()
+        .map(|a| json!({"reply": a.reply, "errors": a.errors, "warnings": a.warnings, "cached": a.cached}))
+        .collect();
+    let sources: Vec<_> = conversion
+        .calls
+        .iter()
+        .map(|c| json!({"call": c.call, "line": c.line, "section": c.section, "inferred": c.inferred}))
+        .collect();
+    println!(
+        "{}",
+        json!({
+            "backend": conversion.backend,
+            "model": conversion.model,
+            "attempts": attempts,
+            "functions": conversion.functions(),
+            "sources": sources,
+            "warnings": conversion.warnings,
+            "ok": conversion.ok,
+        })
+    );
+}
+
+fn print_text(conversion: &RecipeConversion) {
+    if conversion.is_offline() {
+        eprintln!("converted by {}", offline::DESCRIPTION);
+    }
+    for (i, attempt) in conversion.attempts.iter().enumerate() {
+        let from = if attempt.cached {
+            " (from the cache)"
+        } else {
+            ""
+        };
+        eprintln!("attempt {}{from}: {} error(s)", i + 1, attempt.errors.len());
+        for error in &attempt.errors {
+            eprintln!("  error: {error}");
+        }
+    }
+    for warning in &conversion.warnings {
+        eprintln!("warning: {warning}");
+    }
+    for call in &conversion.calls {
+        println!("{}", call.call);
+    }
 }
 
 /// The recipes of an evaluation directory: (name, recipe file, annotation file).
@@ -488,15 +304,14 @@ fn compare(expected: &[String], got: &[String]) -> Comparison {
 }
 
 pub fn run_eval(args: EvalConvertArgs) -> anyhow::Result<ExitCode> {
-    let (section, origin) = settings()?;
-    let choice = choose(
-        &section,
-        &origin,
+    let (section, origin) = config::load_configured()?;
+    let wanted = overrides(
         args.backend.as_deref(),
         args.model.as_deref(),
         args.base_url.as_deref(),
-    )?;
-    let prompts = prompts(&section)?;
+    );
+    let converter =
+        Converter::from_config(&section, &origin, &wanted)?.with_attempts(DEFAULT_ATTEMPTS)?;
     let set = eval_set(&args.recipes)?;
     let colour =
         std::io::stdout().is_terminal() && std::env::var_os("NO_COLOR").is_none() && !args.json;
@@ -517,17 +332,13 @@ pub fn run_eval(args: EvalConvertArgs) -> anyhow::Result<ExitCode> {
             .ok()
             .flatten();
         let cache = PathBuf::from("sessions").join(name).join("llm");
-        let conversion = run_conversion(
-            &choice,
-            &prompts,
-            &recipe,
-            scene.as_ref(),
-            Some(cache),
-            false,
-            conversion::DEFAULT_ATTEMPTS,
-        );
+        let conversion = converter
+            .clone()
+            .with_scene(scene)
+            .with_cache(cache, false)
+            .convert(&recipe);
         let (got, failure) = match conversion {
-            Ok(c) => (c.functions.clone(), c.errors().to_vec()),
+            Ok(c) => (c.functions(), c.errors().to_vec()),
             Err(err) => (Vec::new(), vec![format!("{err:#}")]),
         };
         let cmp = compare(&expected, &got);
@@ -549,10 +360,10 @@ pub fn run_eval(args: EvalConvertArgs) -> anyhow::Result<ExitCode> {
             .collect();
         println!(
             "{}",
-            json!({"backend": backend_name(&choice), "recipes": recipes, "exact": exact, "total": rows.len()})
+            json!({"backend": backend_name(converter.choice()), "recipes": recipes, "exact": exact, "total": rows.len()})
         );
     } else {
-        println!("backend: {}", backend_name(&choice));
+        println!("backend: {}", backend_name(converter.choice()));
         println!(
             "{:<24} {:>5} {:>5} {:>7} {:>5} {:>4}",
             "recipe", "exact", "edits", "missing", "extra", "args"
@@ -585,11 +396,8 @@ pub fn run_eval(args: EvalConvertArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn backend_name(choice: &Choice) -> String {
-    match choice {
-        Choice::Offline => format!("offline ({})", offline::NAME),
-        Choice::Model(c) => format!("{} {}", c.kind, c.model),
-    }
+fn backend_name(choice: &BackendChoice) -> String {
+    format!("{} ({})", choice.name(), choice.model())
 }
 
 fn paint(text: &str, code: &str, colour: bool) -> String {

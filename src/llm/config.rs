@@ -160,6 +160,37 @@ pub fn load_file(path: &Path) -> Result<LlmSection> {
     parse_file(&path.display().to_string(), &text)
 }
 
+/// The environment variable naming the configuration file.
+pub const CONFIG_ENV: &str = "SOUSCHEF_CONFIG";
+/// The configuration file read from the working directory when [`CONFIG_ENV`] is unset.
+pub const CONFIG_FILE: &str = "souschef.toml";
+
+/// The `[llm]` table of the configuration file and the file's name: the file that
+/// `SOUSCHEF_CONFIG` names (an error when it is missing), else `souschef.toml` in the
+/// working directory if there is one, else an empty table.
+pub fn load_configured() -> Result<(LlmSection, String)> {
+    match std::env::var_os(CONFIG_ENV) {
+        Some(path) => {
+            let path = PathBuf::from(path);
+            if !path.is_file() {
+                return Err(LlmError::Config {
+                    origin: CONFIG_ENV.to_string(),
+                    message: format!("names {}, which is not a file", path.display()),
+                });
+            }
+            Ok((load_file(&path)?, path.display().to_string()))
+        }
+        None => {
+            let path = PathBuf::from(CONFIG_FILE);
+            if path.is_file() {
+                Ok((load_file(&path)?, CONFIG_FILE.to_string()))
+            } else {
+                Ok((LlmSection::default(), CONFIG_FILE.to_string()))
+            }
+        }
+    }
+}
+
 /// Parses configuration text; `origin` names it in errors.
 pub fn parse_file(origin: &str, text: &str) -> Result<LlmSection> {
     let root: FileRoot = toml::from_str(text).map_err(|err| LlmError::Config {

@@ -5,12 +5,15 @@
 //! The pieces are kept apart so each can be checked on its own: [`prompt`] turns
 //! editable templates into text, [`config`] reads the per-backend TOML sections,
 //! [`backend`] speaks the three wire formats with retries, [`cache`] stores every
-//! request and reply under the session so a conversion can be replayed offline, and
-//! [`convert`] runs parse -> validate -> feedback turns until a reply validates.
+//! request and reply under the session so a conversion can be replayed offline,
+//! [`convert`] runs parse -> validate -> feedback turns until a reply validates, and
+//! [`conversion`] puts it all together (backend chosen from the configuration or a
+//! session, the offline converter included) for the command line and the console.
 
 pub mod backend;
 pub mod cache;
 pub mod config;
+pub mod conversion;
 pub mod convert;
 pub mod prompt;
 pub mod validate;
@@ -149,6 +152,20 @@ pub enum LlmError {
         /// What is wrong, with line and column where it applies.
         message: String,
     },
+    /// A scene file (or bundled scene) cannot be read or parsed.
+    #[error("scene {origin}: {message}")]
+    Scene {
+        /// The scene's file or bundled name.
+        origin: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// The session directory cannot be opened.
+    #[error(transparent)]
+    Session(#[from] crate::session::SessionError),
+    /// The async runtime that drives the requests could not be started.
+    #[error("cannot start the request runtime: {0}")]
+    Runtime(String),
 }
 
 /// Shorthand for results of this module.
