@@ -296,3 +296,252 @@ fn missing_key_variable_is_named_before_any_request() {
             .contains("SOUSCHEF_TEST_KEY_THAT_IS_NEVER_SET")
     );
 }
+
+// ---- Whole conversions through each wire format ---------------------------------------
+
+use souschef::llm::conversion::{BackendChoice, Converter, RecipeConversion};
+use souschef::recipe::{Scene, bundled};
+
+const BROCCOLI: &str = include_str!("../sessions/sauteed-broccoli/recipe.md");
+const BROCCOLI_FUNCTIONS: &str = include_str!("../sessions/sauteed-broccoli/functions.txt");
+
+fn broccoli_scene() -> Scene {
+    let text = bundled::scene_text("sauteed-broccoli", "person-set").unwrap();
+    Scene::parse(text, "sauteed-broccoli.person-set.pddl").unwrap()
+}
+
+fn annotated() -> Vec<String> {
+    BROCCOLI_FUNCTIONS
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .map(str::to_string)
+        .collect()
+}
+
+/// A success body of `kind`'s wire format carrying `text`.
+fn reply_of(kind: BackendKind, text: &str) -> serde_json::Value {
+    match kind {
+        BackendKind::OpenAi => openai_reply(text),
+        BackendKind::Anthropic => anthropic_reply(text),
+        BackendKind::Gemini => gemini_reply(text),
+    }
+}
+
+/// The base URL of `server` as `kind` expects it.
+fn base_of(kind: BackendKind, server: &Server) -> String {
+    match kind {
+        BackendKind::OpenAi => server.url("/v1"),
+        BackendKind::Anthropic | BackendKind::Gemini => server.url(""),
+    }
+}
+
+/// The conversation a request carried, as (role, text) pairs in `kind`'s wire format.
+fn turns(kind: BackendKind, body: &serde_json::Value) -> Vec<(String, String)> {
+    let (list, text_of): (&str, fn(&serde_json::Value) -> String) = match kind {
+        BackendKind::OpenAi | BackendKind::Anthropic => ("messages", |m| {
+            m["content"].as_str().unwrap_or_default().to_string()
+        }),
+        BackendKind::Gemini => ("contents", |m| {
+            m["parts"][0]["text"]
+                .as_str()
+                .unwrap_or_default()
+                .to_string()
+        }),
+    };
+    body[list]
+        .as_array()
+        .unwrap_or_else(|| panic!("the request has no `{list}`: {body}"))
+        .iter()
+        .map(|m| {
+            (
+                m["role"].as_str().unwrap_or_default().to_string(),
+                text_of(m),
+            )
+        })
+        .collect()
+}
+
+fn converter(kind: BackendKind, server: &Server, attempts: u32) -> Converter {
+    let client = backend(kind, &base_of(kind, server), 5.0, 0);
+    let prompts = souschef::llm::conversion::prompts_for(&Default::default()).unwrap();
+    Converter::new(BackendChoice::Model(client.config().clone()), prompts)
+        .with_scene(Some(broccoli_scene()))
+        .with_attempts(attempts)
+        .unwrap()
+}
+
+fn prose_and_fence_reply_is_read(kind: BackendKind) -> RecipeConversion {
+    let reply = format!(
+        "Sure! Here is the function sequence for the sauteed broccoli:\n\n```text\n{}```\n\n\
+         Let me know if you need anything else.",
+        BROCCOLI_FUNCTIONS
+    );
+    let server = Server::start(vec![Scripted::json(200, reply_of(kind, &reply))]);
+    let conversion = converter(kind, &server, 3).convert(BROCCOLI).unwrap();
+    assert_eq!(server.requests().len(), 1, "{kind}: one request suffices");
+    assert!(conversion.ok, "{kind}: {:?}", conversion.errors());
+    assert_eq!(conversion.functions(), annotated(), "{kind}");
+    assert_eq!(conversion.attempts.len(), 1);
+    assert_eq!(
+        conversion.attempts[0].reply, reply,
+        "{kind}: the reply is kept as written"
+    );
+    assert!(
+        conversion
+            .warnings
+            .iter()
+            .any(|w| w.contains("Sure! Here is")),
+        "{kind}: the prose is pointed out: {:?}",
+        conversion.warnings
+    );
+    assert!(
+        !conversion.functions().iter().any(|c| c.contains("Sure")),
+        "{kind}: prose is not a call"
+    );
+    conversion
+}
+
+#[test]
+fn openai_prose_and_fence_around_the_calls() {
+    let conversion = prose_and_fence_reply_is_read(BackendKind::OpenAi);
+    assert_eq!(conversion.backend, "openai");
+    assert_eq!(conversion.model, "test-model");
+}
+
+#[test]
+fn anthropic_prose_and_fence_around_the_calls() {
+    assert_eq!(
+        prose_and_fence_reply_is_read(BackendKind::Anthropic).backend,
+        "anthropic"
+    );
+}
+
+#[test]
+fn gemini_prose_and_fence_around_the_calls() {
+    assert_eq!(
+        prose_and_fence_reply_is_read(BackendKind::Gemini).backend,
+        "gemini"
+    );
+}
+
+/// The first reply names `pan` (not an object of the scene) on its line 7; the feedback
+/// turn must say so, and the corrected reply is the final sequence.
+fn feedback_turn_corrects_an_unknown_object(kind: BackendKind) {
+    let wrong = BROCCOLI_FUNCTIONS.replace("pour(broccoli, frying-pan)", "pour(broccoli, pan)");
+    assert_ne!(wrong, BROCCOLI_FUNCTIONS);
+    let server = Server::start(vec![
+        Scripted::json(200, reply_of(kind, &wrong)),
+        Scripted::json(200, reply_of(kind, BROCCOLI_FUNCTIONS)),
+    ]);
+    let conversion = converter(kind, &server, 3).convert(BROCCOLI).unwrap();
+    let requests = server.requests();
+    assert_eq!(requests.len(), 2, "{kind}: one feedback turn");
+    let first = turns(kind, &requests[0].json());
+    let second = turns(kind, &requests[1].json());
+    assert_eq!(first.len(), 1, "{kind}");
+    assert_eq!(second.len(), 3, "{kind}: prompt, the reply, the feedback");
+    assert_eq!(
+        second[0], first[0],
+        "{kind}: the first turn is repeated as it was"
+    );
+    let assistant = if kind == BackendKind::Gemini {
+        "model"
+    } else {
+        "assistant"
+    };
+    assert_eq!(second[1], (assistant.to_string(), wrong.clone()), "{kind}");
+    let (role, feedback) = &second[2];
+    assert_eq!(role, "user", "{kind}");
+    assert!(
+        feedback.contains("`pan`"),
+        "{kind}: names the object: {feedback}"
+    );
+    assert!(
+        feedback.contains("reply:7:"),
+        "{kind}: says where (line 7 of the reply): {feedback}"
+    );
+    assert!(
+        feedback.contains("corrected function sequence"),
+        "{kind}: asks for a fix: {feedback}"
+    );
+    assert!(conversion.ok, "{kind}: {:?}", conversion.errors());
+    assert_eq!(conversion.functions(), annotated(), "{kind}");
+    assert_eq!(conversion.attempts.len(), 2, "{kind}");
+    assert!(
+        conversion.attempts[0]
+            .errors
+            .iter()
+            .any(|e| e.contains("`pan`")),
+        "{kind}: the first attempt keeps its errors: {:?}",
+        conversion.attempts[0].errors
+    );
+    assert!(conversion.attempts[1].errors.is_empty());
+}
+
+#[test]
+fn openai_feedback_turn_corrects_an_unknown_object() {
+    feedback_turn_corrects_an_unknown_object(BackendKind::OpenAi);
+}
+
+#[test]
+fn anthropic_feedback_turn_corrects_an_unknown_object() {
+    feedback_turn_corrects_an_unknown_object(BackendKind::Anthropic);
+}
+
+#[test]
+fn gemini_feedback_turn_corrects_an_unknown_object() {
+    feedback_turn_corrects_an_unknown_object(BackendKind::Gemini);
+}
+
+#[test]
+fn attempts_run_out_with_the_errors_kept() {
+    let wrong = "boil(water, boiled-water)\npour(broccoli, cauldron)\n";
+    let server = Server::start(vec![
+        Scripted::json(200, openai_reply(wrong)),
+        Scripted::json(200, openai_reply(wrong)),
+    ]);
+    let conversion = converter(BackendKind::OpenAi, &server, 2)
+        .convert(BROCCOLI)
+        .unwrap();
+    assert_eq!(
+        server.requests().len(),
+        2,
+        "no more than --attempts requests"
+    );
+    assert!(!conversion.ok);
+    assert_eq!(conversion.attempts.len(), 2);
+    assert!(
+        conversion.errors().iter().any(|e| e.contains("`cauldron`")),
+        "{:?}",
+        conversion.errors()
+    );
+}
+
+#[test]
+fn a_models_calls_get_the_recipe_sections_they_align_with() {
+    // The model leaves out the pour before boiling and adds a heat level: the aligned
+    // calls keep their sentences' sections and the others follow their neighbours.
+    let reply = "boil(water, boiled-water)\nboil(broccoli, three-minutes)\nturn-off-stove(pot)\n\
+                 pour(butter, frying-pan)\nheat(butter, melt)\nset-stove(low, frying-pan)\n\
+                 pour(broccoli, frying-pan)\nstir-fry(broccoli, twenty-seconds, spatula)\n";
+    let server = Server::start(vec![Scripted::json(200, anthropic_reply(reply))]);
+    let conversion = converter(BackendKind::Anthropic, &server, 1)
+        .convert(BROCCOLI)
+        .unwrap();
+    let sections: Vec<Option<usize>> = conversion.calls.iter().map(|c| c.section).collect();
+    assert_eq!(
+        sections,
+        [
+            Some(1),
+            Some(1),
+            Some(2),
+            Some(2),
+            Some(2),
+            Some(2),
+            Some(3),
+            Some(3)
+        ]
+    );
+    assert!(conversion.calls.iter().all(|c| c.inferred));
+}
