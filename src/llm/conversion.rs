@@ -150,6 +150,20 @@ impl RecipeConversion {
         self.attempts.last().map_or(&[], |a| a.errors.as_slice())
     }
 
+    /// Each call with its recipe section, in the shape the console's conversion pane
+    /// shows (`(call, section)`).
+    pub fn sectioned(&self) -> Vec<(String, Option<usize>)> {
+        self.calls
+            .iter()
+            .map(|c| (c.call.clone(), c.section))
+            .collect()
+    }
+
+    /// The errors of every attempt, in order (empty lists for attempts that validated).
+    pub fn attempt_errors(&self) -> Vec<Vec<String>> {
+        self.attempts.iter().map(|a| a.errors.clone()).collect()
+    }
+
     /// Whether the rule-based converter produced this, rather than a model.
     pub fn is_offline(&self) -> bool {
         self.backend == OFFLINE
