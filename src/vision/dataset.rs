@@ -29,6 +29,8 @@ pub struct TrainingSet {
     pub labels: Vec<bool>,
     /// Which timeline each sample came from (index into `sources`).
     pub group: Vec<usize>,
+    /// Each sample's time, seconds from its recording's start.
+    pub times: Vec<f64>,
     /// The timelines that were added.
     pub sources: Vec<TrainingSource>,
 }
@@ -85,11 +87,13 @@ impl TrainingSet {
             self.embeddings.push(e.clone());
             self.labels.push(*t >= timeline.annotation);
             self.group.push(group);
+            self.times.push(*t);
             added += 1;
         }
         self.sources.push(TrainingSource {
             recording: timeline.name.clone(),
             annotation: timeline.annotation,
+            duration: timeline.times.last().copied(),
         });
         Ok(added)
     }

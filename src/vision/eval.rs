@@ -59,11 +59,11 @@ pub fn evaluate(
 }
 
 fn seconds(v: Option<f64>) -> String {
-    v.map_or_else(|| "none".to_string(), |v| format!("{v:.1}"))
+    v.map_or_else(|| "none".to_string(), |v| format!("{v:.1}s"))
 }
 
 fn signed(v: Option<f64>) -> String {
-    v.map_or_else(|| "-".to_string(), |v| format!("{v:+.1}"))
+    v.map_or_else(|| "-".to_string(), |v| format!("{v:+.1}s"))
 }
 
 /// The paper's table, one line per timeline.
@@ -95,7 +95,7 @@ pub fn format_table(rows: &[EvalRow]) -> String {
             out.push_str(&format!("{:<w_var$}  ", r.variant));
         }
         out.push_str(&format!(
-            "{:<w_state$}  {:<w_rec$}  {:>9.1}s  {:>8}s  {:>9}s\n",
+            "{:<w_state$}  {:<w_rec$}  {:>9.1}s  {:>9}  {:>10}\n",
             r.state,
             r.recording,
             r.annotation,
@@ -226,7 +226,10 @@ mod tests {
         let rows = [row("", Some(8.5)), row("", None)];
         let table = format_table(&rows);
         assert!(table.contains("-1.5s"), "{table}");
-        assert!(table.contains("none"), "{table}");
+        assert!(
+            table.contains("none") && !table.contains("nones"),
+            "{table}"
+        );
         let summary = format_summary(&rows);
         assert!(summary.contains("1 of 2 detected"), "{summary}");
     }

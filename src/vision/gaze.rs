@@ -232,6 +232,15 @@ impl<'a> CropView<'a> {
 
     /// Copies the window into an owned image, masked-out pixels set to black.
     pub fn to_image(&self) -> RgbImage {
+        if self.mask.is_none() {
+            let mut bytes = Vec::with_capacity(self.width as usize * self.height as usize * 3);
+            for y in 0..self.height {
+                bytes.extend_from_slice(self.row(y));
+            }
+            if let Some(image) = RgbImage::from_raw(self.width, self.height, bytes) {
+                return image;
+            }
+        }
         let mut out = RgbImage::new(self.width, self.height);
         for y in 0..self.height {
             for x in 0..self.width {

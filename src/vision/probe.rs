@@ -1,8 +1,11 @@
 //! The linear probe: L2-regularised logistic regression on normalised embeddings
 //! (each embedding scaled to unit length, then standardised per dimension with the
 //! training set's mean and deviation), fitted with L-BFGS. The regularisation strength
-//! C is chosen on a validation split by a coarse sweep over powers of ten followed by a
+//! C is chosen by validation with a coarse sweep over powers of ten followed by a
 //! log-space bisection around the best value, as CLIP's linear-probe evaluation does.
+//! With two or more timelines the validation leaves one timeline out at a time and
+//! scores how far the detected change lands from the annotation: neighbouring frames
+//! of one timeline look alike, so a split inside timelines rewards memorising them.
 //! A probe is saved as a small JSON file that names its encoder, crop and training data.
 
 use std::path::Path;
@@ -253,6 +256,10 @@ pub struct TrainingSource {
     pub recording: String,
     /// The annotated change time, seconds from the recording's start.
     pub annotation: f64,
+    /// The recording's length in seconds (its last frame's time); absent in probes
+    /// trained before lengths were recorded.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub duration: Option<f64>,
 }
 
 /// Figures about a probe's fit.
@@ -293,6 +300,15 @@ pub struct Probe {
     /// Seconds around each annotation left out of training.
     #[serde(default)]
     pub margin: f64,
+    /// The ingredient whose state this is (`butter`), when known.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ingredient: Option<String>,
+    /// The vessel the training recordings filmed (`frying-pan`), when known.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vessel: Option<String>,
+    /// How the change is declared from the probe's probabilities when it runs live.
+    #[serde(default)]
+    pub detector: super::DetectorConfig,
     /// Recordings and annotations it was trained on.
     pub training: Vec<TrainingSource>,
     /// The chosen inverse regularisation strength.
@@ -411,6 +427,10 @@ impl Probe {
         lr.balanced = options.balanced;
         let (c, val_acc, val_loss) = match options.c {
             Some(c) => (c, None, None),
+            None if set.sources.len() >= 2 => {
+                let (c, acc, loss) = choose_c_by_timeline(&lr, &x_all, set);
+                (c, Some(acc), Some(loss))
+            }
             None => {
                 let (train_idx, val_idx) =
                     set.validation_split(options.block, options.validation_every);
@@ -439,6 +459,9 @@ impl Probe {
             topic: meta.topic,
             gaze: meta.gaze,
             margin: meta.margin,
+            ingredient: None,
+            vessel: None,
+            detector: super::DetectorConfig::default(),
             training: set.sources.clone(),
             c,
             balanced: options.balanced,
@@ -454,6 +477,16 @@ impl Probe {
                 validation_log_loss: val_loss,
             },
         })
+    }
+
+    /// The length of the longest training timeline in seconds. Probes written before
+    /// lengths were recorded stand in twice the annotation (the simulator films about
+    /// twice the time of the change); `None` without training timelines.
+    pub fn longest_training_timeline(&self) -> Option<f64> {
+        self.training
+            .iter()
+            .map(|s| s.duration.unwrap_or(2.0 * s.annotation))
+            .reduce(f64::max)
     }
 
     /// The embedding length the probe expects.
@@ -512,8 +545,112 @@ impl Probe {
                 reason: "mean, inv_std and weights differ in length".into(),
             });
         }
+        probe.detector.validate().map_err(|e| VisionError::Format {
+            path: path.to_path_buf(),
+            reason: format!("detector: {e}"),
+        })?;
         Ok(probe)
     }
+}
+
+/// One held-out timeline of the leave-one-timeline-out validation.
+struct Fold {
+    xt: DMatrix<f64>,
+    yt: Vec<bool>,
+    xv: DMatrix<f64>,
+    yv: Vec<bool>,
+    times: Vec<f64>,
+    annotation: f64,
+    warm: Option<LinearModel>,
+}
+
+/// Seconds between the first held-out frame the model puts past the change (the
+/// paper's first-frame rule at p = 0.5) and the annotation; a change never declared
+/// costs the time from the annotation to the end of the timeline.
+fn detection_error(model: &LinearModel, fold: &Fold) -> f64 {
+    let z = model.decision(&fold.xv);
+    match z.iter().position(|v| *v >= 0.0) {
+        Some(i) => (fold.times[i] - fold.annotation).abs(),
+        None => (fold.times.last().copied().unwrap_or(0.0) - fold.annotation).abs(),
+    }
+}
+
+/// Chooses C by leaving each timeline out in turn: the score of a C is the mean
+/// distance between the detected and the annotated change on the held-out timelines,
+/// ties going to the lower held-out log-loss. Returns C with the mean held-out
+/// accuracy and log-loss.
+fn choose_c_by_timeline(
+    base: &LogisticRegression,
+    x_all: &DMatrix<f64>,
+    set: &TrainingSet,
+) -> (f64, f64, f64) {
+    let pick = |idx: &[usize]| -> (DMatrix<f64>, Vec<bool>) {
+        (
+            x_all.select_rows(idx),
+            idx.iter().map(|&i| set.labels[i]).collect(),
+        )
+    };
+    let mut folds: Vec<Fold> = (0..set.sources.len())
+        .filter_map(|g| {
+            let val: Vec<usize> = (0..set.len()).filter(|&i| set.group[i] == g).collect();
+            let train: Vec<usize> = (0..set.len()).filter(|&i| set.group[i] != g).collect();
+            let (xt, yt) = pick(&train);
+            let usable = yt.iter().any(|v| *v) && yt.iter().any(|v| !*v) && !val.is_empty();
+            usable.then(|| {
+                let (xv, yv) = pick(&val);
+                Fold {
+                    xt,
+                    yt,
+                    xv,
+                    yv,
+                    times: val.iter().map(|&i| set.times[i]).collect(),
+                    annotation: set.sources[g].annotation,
+                    warm: None,
+                }
+            })
+        })
+        .collect();
+    let mut lr = base.clone();
+    lr.tol = 1e-5;
+    lr.max_iter = 300;
+    // (mean |detection error|, mean log-loss, mean accuracy)
+    let mut score = |log_c: f64| -> (f64, f64, f64) {
+        lr.c = 10f64.powf(log_c);
+        let mut total = (0.0, 0.0, 0.0);
+        for fold in folds.iter_mut() {
+            let model = lr.fit(&fold.xt, &fold.yt, fold.warm.as_ref());
+            total.0 += detection_error(&model, fold);
+            total.1 += log_loss(&model, &fold.xv, &fold.yv);
+            total.2 += accuracy(&model, &fold.xv, &fold.yv);
+            fold.warm = Some(model);
+        }
+        let n = folds.len().max(1) as f64;
+        (total.0 / n, total.1 / n, total.2 / n)
+    };
+    let better = |a: (f64, f64, f64), b: (f64, f64, f64)| {
+        a.0 < b.0 - 1e-9 || (a.0 <= b.0 + 1e-9 && a.1 < b.1)
+    };
+    let mut best = (0.0, (f64::INFINITY, f64::INFINITY, 0.0));
+    for k in -4..=4 {
+        let s = score(k as f64);
+        if better(s, best.1) {
+            best = (k as f64, s);
+        }
+    }
+    let mut delta = 0.5;
+    for _ in 0..2 {
+        for cand in [best.0 - delta, best.0 + delta] {
+            if !(-4.0..=4.0).contains(&cand) {
+                continue;
+            }
+            let s = score(cand);
+            if better(s, best.1) {
+                best = (cand, s);
+            }
+        }
+        delta /= 2.0;
+    }
+    (10f64.powf(best.0), best.1.2, best.1.1)
 }
 
 /// Sweeps C over powers of ten from 1e-6 to 1e6, then bisects in log space around the

@@ -182,6 +182,19 @@ impl Source {
             .and_then(|text| GazingArea::parse_rect(kind, text).ok())
     }
 
+    /// The vessel the recording films, as the simulator's metadata names it.
+    pub fn declared_vessel(&self) -> Option<String> {
+        let Source::Mcap { reader, .. } = self else {
+            return None;
+        };
+        reader
+            .metadata()
+            .iter()
+            .rev()
+            .filter(|m| m.name == SIM_METADATA)
+            .find_map(|m| m.metadata.get("vessel").cloned())
+    }
+
     /// Number of frames of `topic` (for progress bars).
     pub fn frame_count(&self, topic: &str) -> Result<usize, VisionError> {
         match self {
