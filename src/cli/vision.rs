@@ -6,6 +6,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Context;
+use souschef::session::Session;
 use souschef::vision::cache::EmbeddingCache;
 use souschef::vision::dataset::{LabelledTimeline, TrainingSet};
 use souschef::vision::detector::{DecisionRule, DetectorConfig};
@@ -27,6 +28,10 @@ pub struct EmbedArgs {
     /// Camera topic (needed when a recording has several image topics).
     #[arg(long)]
     topic: Option<String>,
+    /// A session directory: gazing areas come from its session.toml `[[view]]` of each
+    /// recording's topic, and recordings are also looked for in its recordings/.
+    #[arg(long, value_name = "DIR")]
+    session: Option<PathBuf>,
     /// ONNX Runtime intra-op threads for `clip:` encoders.
     #[arg(long, default_value_t = 1)]
     threads: usize,
@@ -62,6 +67,15 @@ pub struct TrainArgs {
     /// Do not weight the classes inversely to their frequency.
     #[arg(long)]
     no_balance: bool,
+    /// The ingredient whose state this is (`butter`), stored in the probe for the executor.
+    #[arg(long)]
+    ingredient: Option<String>,
+    /// Probability at or above which a frame counts as post-change when run live.
+    #[arg(long, default_value_t = 0.5)]
+    threshold: f64,
+    /// Declare the change live when K of the last N frames reach the threshold.
+    #[arg(long, value_name = "K/N")]
+    k_of_n: Option<String>,
     /// Where to write the probe (JSON).
     #[arg(long)]
     out: PathBuf,
@@ -165,12 +179,15 @@ fn failed(err: impl std::fmt::Display) -> ExitCode {
 struct Embedder {
     encoder: Box<dyn Encoder>,
     cache: Option<EmbeddingCache>,
+    session: Option<Session>,
     args: EmbedArgs,
 }
 
 /// One recording embedded with one gazing area.
 struct Embedded {
     name: String,
+    /// The vessel filmed, from the session's view or the recording's metadata.
+    vessel: Option<String>,
     annotation: f64,
     times: Vec<f64>,
     embeddings: Vec<Vec<f32>>,
@@ -189,11 +206,29 @@ impl Embedder {
         } else {
             EmbeddingCache::default_location()
         };
+        let session = match &args.session {
+            Some(dir) => Some(Session::open(dir).map_err(|e| VisionError::Eval(e.to_string()))?),
+            None => None,
+        };
         Ok(Embedder {
             encoder,
             cache,
+            session,
             args: args.clone(),
         })
+    }
+
+    /// The recording's path: as given, else inside the session's recordings directory.
+    fn locate(&self, arg: &RecordingArg) -> PathBuf {
+        if arg.path.exists() {
+            return arg.path.clone();
+        }
+        match &self.session {
+            Some(s) if s.recordings_dir().join(&arg.path).exists() => {
+                s.recordings_dir().join(&arg.path)
+            }
+            _ => arg.path.clone(),
+        }
     }
 
     fn explicit_gaze(&self, kind: CropKind) -> Result<Option<GazingArea>, VisionError> {
@@ -213,8 +248,12 @@ impl Embedder {
         gaze: Option<&GazingArea>,
         topic: Option<&str>,
     ) -> Result<Embedded, VisionError> {
-        let source = Source::open(&arg.path)?;
+        let source = Source::open(&self.locate(arg))?;
         let topic = source.topic(topic.or(self.args.topic.as_deref()))?;
+        let view = self
+            .session
+            .as_ref()
+            .and_then(|s| s.config.views.iter().find(|v| v.topic == topic));
         let annotation = match arg.annotation {
             Some(a) => a,
             None => source.stored_annotation(state, &topic)?.ok_or_else(|| {
@@ -231,9 +270,10 @@ impl Embedder {
                 ))
             })?,
         };
-        let area = match gaze {
-            Some(g) => g.clone(),
-            None => source.declared_gaze(kind).ok_or_else(|| {
+        let area = match (gaze, view.and_then(|v| v.gazing_area(kind))) {
+            (Some(g), _) => g.clone(),
+            (None, Some(from_session)) => from_session,
+            (None, None) => source.declared_gaze(kind).ok_or_else(|| {
                 VisionError::Eval(format!(
                     "{}: the recording declares no `{kind}` gazing area; give --gaze X0,Y0,X1,Y1",
                     arg.name()
@@ -265,6 +305,9 @@ impl Embedder {
         }
         Ok(Embedded {
             name: arg.name(),
+            vessel: view
+                .map(|v| v.vessel.clone())
+                .or_else(|| source.declared_vessel()),
             annotation,
             times: result.times,
             embeddings: result.embeddings,
@@ -369,11 +412,31 @@ pub fn run_train(args: TrainArgs) -> anyhow::Result<ExitCode> {
         balanced: !args.no_balance,
         ..ProbeOptions::default()
     };
+    let detector = match decision_rule(args.k_of_n.as_deref()).and_then(|rule| {
+        let config = DetectorConfig {
+            threshold: args.threshold,
+            rule,
+            min_elapsed: 0.0,
+        };
+        config.validate().map(|()| config)
+    }) {
+        Ok(d) => d,
+        Err(e) => return Ok(bad_input(e)),
+    };
     let started = std::time::Instant::now();
-    let probe = match train_probe(&timelines, meta, &options) {
+    let mut probe = match train_probe(&timelines, meta, &options) {
         Ok(p) => p,
         Err(e) => return Ok(failed(e)),
     };
+    probe.detector = detector;
+    probe.ingredient = args.ingredient.clone();
+    let vessels: std::collections::BTreeSet<&str> = timelines
+        .iter()
+        .filter_map(|t| t.vessel.as_deref())
+        .collect();
+    if vessels.len() == 1 {
+        probe.vessel = vessels.first().map(|v| v.to_string());
+    }
     let took = started.elapsed();
     probe
         .save(&args.out)
@@ -402,7 +465,18 @@ pub fn run_train(args: TrainArgs) -> anyhow::Result<ExitCode> {
 }
 
 fn detector_config(args: &EvalRecognizeArgs) -> Result<DetectorConfig, VisionError> {
-    let rule = match args.k_of_n.as_deref() {
+    let config = DetectorConfig {
+        threshold: args.threshold,
+        rule: decision_rule(args.k_of_n.as_deref())?,
+        min_elapsed: args.min_elapsed,
+    };
+    config.validate()?;
+    Ok(config)
+}
+
+/// `--k-of-n K/N`, or the first frame at the threshold without it.
+fn decision_rule(k_of_n: Option<&str>) -> Result<DecisionRule, VisionError> {
+    let rule = match k_of_n {
         None => DecisionRule::FirstAbove,
         Some(text) => {
             let parsed = text
@@ -418,13 +492,7 @@ fn detector_config(args: &EvalRecognizeArgs) -> Result<DetectorConfig, VisionErr
             }
         }
     };
-    let config = DetectorConfig {
-        threshold: args.threshold,
-        rule,
-        min_elapsed: args.min_elapsed,
-    };
-    config.validate()?;
-    Ok(config)
+    Ok(rule)
 }
 
 pub fn run_eval(args: EvalRecognizeArgs) -> anyhow::Result<ExitCode> {
