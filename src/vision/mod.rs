@@ -18,6 +18,7 @@ pub mod eval;
 pub mod fetch;
 pub mod frame;
 pub mod gaze;
+pub mod live;
 pub mod probe;
 pub mod source;
 
@@ -26,6 +27,7 @@ pub use detector::{DecisionRule, Detection, Detector, DetectorConfig};
 pub use encoder::{Encoder, EncoderSpec};
 pub use frame::Frame;
 pub use gaze::{CropKind, CropView, GazingArea};
+pub use live::{LiveOptions, LiveRecogniser, ProbeIndex, Reading, TrainedProbe, trained_probes};
 pub use probe::{Probe, ProbeOptions};
 
 use std::path::PathBuf;
@@ -110,6 +112,14 @@ pub enum VisionError {
         /// The address.
         url: String,
         /// What went wrong.
+        reason: String,
+    },
+    /// A state cannot be recognised live (no probe, no view, no gazing area).
+    #[error("no recogniser for `{state}`: {reason}")]
+    NoRecogniser {
+        /// The state asked for.
+        state: String,
+        /// Why there is none.
         reason: String,
     },
     /// Evaluation could not be carried out.
