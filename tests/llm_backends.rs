@@ -545,3 +545,147 @@ fn a_models_calls_get_the_recipe_sections_they_align_with() {
     );
     assert!(conversion.calls.iter().all(|c| c.inferred));
 }
+
+// ---- The failure cases over every wire format ------------------------------------------
+
+/// An error body as `kind`'s API writes it.
+fn error_of(kind: BackendKind, status: u16, message: &str) -> serde_json::Value {
+    match kind {
+        BackendKind::OpenAi => {
+            json!({"error": {"message": message, "type": "invalid_request_error", "code": null}})
+        }
+        BackendKind::Anthropic => {
+            json!({"type": "error", "error": {"type": "authentication_error", "message": message}})
+        }
+        BackendKind::Gemini => {
+            json!({"error": {"code": status, "message": message, "status": "UNAUTHENTICATED"}})
+        }
+    }
+}
+
+/// Runs `case` for the three backends at once (some cases wait a second on purpose).
+fn for_every_backend(case: fn(BackendKind)) {
+    let runs: Vec<_> = BackendKind::ALL
+        .into_iter()
+        .map(|kind| (kind, std::thread::spawn(move || case(kind))))
+        .collect();
+    for (kind, run) in runs {
+        if run.join().is_err() {
+            panic!("the case failed for {kind} (its message is above)");
+        }
+    }
+}
+
+#[test]
+fn every_backend_reports_a_refused_key_without_retrying_or_leaking_it() {
+    for_every_backend(|kind| {
+        let server = Server::start(vec![Scripted::json(
+            401,
+            error_of(kind, 401, &format!("invalid key {}", key())),
+        )]);
+        let client = backend(kind, &base_of(kind, &server), 5.0, 3);
+        let err = block_on(client.complete(&prompt())).unwrap_err();
+        assert!(
+            matches!(err, LlmError::Unauthorized { status: 401, .. }),
+            "{kind}: {err:?}"
+        );
+        assert!(err.to_string().contains(KEY_VAR), "{kind}: {err}");
+        assert!(
+            !err.to_string().contains(&format!(" {}", key())),
+            "{kind}: the key leaked: {err}"
+        );
+        assert_eq!(server.requests().len(), 1, "{kind}: not retried");
+    });
+}
+
+#[test]
+fn every_backend_honours_retry_after_on_429() {
+    for_every_backend(|kind| {
+        let server = Server::start(vec![
+            Scripted::json(429, error_of(kind, 429, "slow down")).with_header("retry-after", "1"),
+            Scripted::json(200, reply_of(kind, "heat(butter, melt)")),
+        ]);
+        // A base backoff far below a second: only Retry-After explains the wait.
+        let client = backend(kind, &base_of(kind, &server), 5.0, 2);
+        let started = Instant::now();
+        let reply = block_on(client.complete(&prompt())).unwrap();
+        assert_eq!(reply.text, "heat(butter, melt)", "{kind}");
+        assert!(
+            started.elapsed() >= Duration::from_millis(950),
+            "{kind}: waited only {:?}",
+            started.elapsed()
+        );
+        let requests = server.requests();
+        assert_eq!(requests.len(), 2, "{kind}");
+        assert_eq!(
+            requests[0].body, requests[1].body,
+            "{kind}: the same request again"
+        );
+    });
+}
+
+#[test]
+fn every_backend_retries_two_500s_then_succeeds() {
+    for_every_backend(|kind| {
+        let server = Server::start(vec![
+            Scripted::json(500, error_of(kind, 500, "internal")),
+            Scripted::raw(500, "<html>upstream error</html>"),
+            Scripted::json(200, reply_of(kind, "pour(egg, pot)")),
+        ]);
+        let client = backend(kind, &base_of(kind, &server), 5.0, 2);
+        let reply = block_on(client.complete(&prompt())).unwrap();
+        assert_eq!(reply.text, "pour(egg, pot)", "{kind}");
+        assert_eq!(server.requests().len(), 3, "{kind}");
+    });
+}
+
+#[test]
+fn every_backend_times_out_a_hung_server() {
+    for_every_backend(|kind| {
+        let server = Server::start(vec![
+            Scripted::json(200, reply_of(kind, "late")).after(Duration::from_secs(3)),
+        ]);
+        let client = backend(kind, &base_of(kind, &server), 0.3, 0);
+        let started = Instant::now();
+        let err = block_on(client.complete(&prompt())).unwrap_err();
+        assert!(matches!(err, LlmError::Timeout { .. }), "{kind}: {err:?}");
+        assert!(started.elapsed() < Duration::from_secs(2), "{kind}");
+    });
+}
+
+#[test]
+fn every_backend_names_malformed_json_and_the_missing_field() {
+    for_every_backend(|kind| {
+        let (broken, field) = match kind {
+            BackendKind::OpenAi => (json!({"choices": []}), "`choices[0]`"),
+            BackendKind::Anthropic => (
+                json!({"type": "message", "content": [{"type": "tool_use", "id": "t"}]}),
+                "`content[].text`",
+            ),
+            BackendKind::Gemini => (
+                json!({"candidates": [{"finishReason": "SAFETY"}]}),
+                "`candidates[0].content.parts`",
+            ),
+        };
+        let server = Server::start(vec![
+            Scripted::raw(200, "{\"partial\": tru"),
+            Scripted::json(200, broken),
+        ]);
+        let client = backend(kind, &base_of(kind, &server), 5.0, 0);
+        let err = block_on(client.complete(&prompt())).unwrap_err();
+        assert!(
+            matches!(err, LlmError::MalformedBody { .. }),
+            "{kind}: {err:?}"
+        );
+        assert!(
+            err.to_string().contains("partial"),
+            "{kind}: shows the start: {err}"
+        );
+        let err = block_on(client.complete(&prompt())).unwrap_err();
+        assert!(
+            matches!(err, LlmError::MissingField { .. }),
+            "{kind}: {err:?}"
+        );
+        assert!(err.to_string().contains(field), "{kind}: {err}");
+    });
+}
