@@ -322,3 +322,49 @@ fn replay_without_a_recorded_reply_exits_1() {
     assert_eq!(code(&out), 1, "{}", stderr(&out));
     assert!(stderr(&out).contains("no cached reply"), "{}", stderr(&out));
 }
+
+#[test]
+fn eval_convert_scores_the_offline_converter_against_annotations() {
+    let examples = Path::new(env!("CARGO_MANIFEST_DIR")).join("prompts/examples");
+    let work = Workspace::new(BROCCOLI);
+    let run = |dir: &Path| {
+        Command::new(env!("CARGO_BIN_EXE_souschef"))
+            .current_dir(work.path())
+            .env_remove("SOUSCHEF_CONFIG")
+            .args(["eval", "convert", "--json", "--recipes"])
+            .arg(dir)
+            .output()
+            .unwrap()
+    };
+    let out = run(&examples);
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    let value: Value = serde_json::from_str(&stdout(&out)).unwrap();
+    assert_eq!(value["exact"], 3);
+    assert_eq!(value["total"], 3);
+
+    // An annotation that differs: the pour is missing from the conversion's point of view
+    // and the tool differs.
+    let dir = work.path().join("annotated");
+    std::fs::create_dir(&dir).unwrap();
+    std::fs::write(dir.join("sauteed-broccoli.md"), BROCCOLI).unwrap();
+    let annotation = BROCCOLI_FUNCTIONS
+        .replace("pour(broccoli, pot)\n", "")
+        .replace("twenty-seconds, spatula", "twenty-seconds, wooden-spatula");
+    std::fs::write(dir.join("sauteed-broccoli.functions"), annotation).unwrap();
+    let out = run(&dir);
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    let value: Value = serde_json::from_str(&stdout(&out)).unwrap();
+    let recipe = &value["recipes"][0];
+    assert_eq!(recipe["recipe"], "sauteed-broccoli");
+    assert_eq!(recipe["exact"], false);
+    assert_eq!(recipe["edit_distance"], 2);
+    assert_eq!(recipe["extra"], json!(["pour(broccoli, pot)"]));
+    assert_eq!(recipe["missing"], json!([]));
+    assert_eq!(
+        recipe["argument_differences"],
+        json!([{
+            "expected": "stir-fry(broccoli, twenty-seconds, wooden-spatula)",
+            "got": "stir-fry(broccoli, twenty-seconds, spatula)"
+        }])
+    );
+}

@@ -9,6 +9,7 @@ use serde_json::json;
 use souschef::llm::config;
 use souschef::llm::conversion::{BackendChoice, Converter, Overrides, RecipeConversion};
 use souschef::llm::convert::DEFAULT_ATTEMPTS;
+use souschef::llm::eval::compare;
 use souschef::recipe::{Scene, bundled, offline};
 
 #[derive(clap::Args)]
@@ -234,73 +235,6 @@ fn eval_set(dir: &Path) -> anyhow::Result<Vec<(String, PathBuf, PathBuf)>> {
         );
     }
     Ok(out)
-}
-
-/// Per-recipe comparison of a converted sequence with its annotation.
-struct Comparison {
-    exact: bool,
-    distance: usize,
-    missing: Vec<String>,
-    extra: Vec<String>,
-    argument_differences: Vec<(String, String)>,
-}
-
-fn compare(expected: &[String], got: &[String]) -> Comparison {
-    let (n, m) = (expected.len(), got.len());
-    let name = |c: &str| c.split('(').next().unwrap_or("").to_string();
-    // Edit distance over calls; a substitution of the same function is an argument difference.
-    let mut d = vec![vec![0usize; m + 1]; n + 1];
-    for (i, row) in d.iter_mut().enumerate() {
-        row[0] = i;
-    }
-    for (j, cell) in d[0].iter_mut().enumerate() {
-        *cell = j;
-    }
-    for i in 1..=n {
-        for j in 1..=m {
-            let cost = usize::from(expected[i - 1] != got[j - 1]);
-            d[i][j] = (d[i - 1][j] + 1)
-                .min(d[i][j - 1] + 1)
-                .min(d[i - 1][j - 1] + cost);
-        }
-    }
-    let (mut i, mut j) = (n, m);
-    let (mut missing, mut extra, mut args) = (Vec::new(), Vec::new(), Vec::new());
-    while i > 0 || j > 0 {
-        if i > 0 && j > 0 && expected[i - 1] == got[j - 1] && d[i][j] == d[i - 1][j - 1] {
-            i -= 1;
-            j -= 1;
-        } else if i > 0
-            && j > 0
-            && d[i][j] == d[i - 1][j - 1] + 1
-            && name(&expected[i - 1]) == name(&got[j - 1])
-        {
-            args.push((expected[i - 1].clone(), got[j - 1].clone()));
-            i -= 1;
-            j -= 1;
-        } else if i > 0 && d[i][j] == d[i - 1][j] + 1 {
-            missing.push(expected[i - 1].clone());
-            i -= 1;
-        } else if j > 0 && d[i][j] == d[i][j - 1] + 1 {
-            extra.push(got[j - 1].clone());
-            j -= 1;
-        } else {
-            missing.push(expected[i - 1].clone());
-            extra.push(got[j - 1].clone());
-            i -= 1;
-            j -= 1;
-        }
-    }
-    missing.reverse();
-    extra.reverse();
-    args.reverse();
-    Comparison {
-        exact: expected == got,
-        distance: d[n][m],
-        missing,
-        extra,
-        argument_differences: args,
-    }
 }
 
 pub fn run_eval(args: EvalConvertArgs) -> anyhow::Result<ExitCode> {

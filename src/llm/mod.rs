@@ -15,6 +15,7 @@ pub mod cache;
 pub mod config;
 pub mod conversion;
 pub mod convert;
+pub mod eval;
 pub mod prompt;
 pub mod validate;
 
