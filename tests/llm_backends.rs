@@ -9,7 +9,10 @@ mod llm_common;
 
 use std::time::{Duration, Instant};
 
-use llm_common::{Scripted, Server, anthropic_reply, gemini_reply, openai_reply};
+use llm_common::{
+    BROCCOLI, BROCCOLI_FUNCTIONS, Scripted, Server, anthropic_reply, broccoli_calls, gemini_reply,
+    openai_reply,
+};
 use serde_json::json;
 use souschef::llm::LlmError;
 use souschef::llm::backend::{Backend, Message};
@@ -302,21 +305,9 @@ fn missing_key_variable_is_named_before_any_request() {
 use souschef::llm::conversion::{BackendChoice, Converter, RecipeConversion};
 use souschef::recipe::{Scene, bundled};
 
-const BROCCOLI: &str = include_str!("../sessions/sauteed-broccoli/recipe.md");
-const BROCCOLI_FUNCTIONS: &str = include_str!("../sessions/sauteed-broccoli/functions.txt");
-
 fn broccoli_scene() -> Scene {
     let text = bundled::scene_text("sauteed-broccoli", "person-set").unwrap();
     Scene::parse(text, "sauteed-broccoli.person-set.pddl").unwrap()
-}
-
-fn annotated() -> Vec<String> {
-    BROCCOLI_FUNCTIONS
-        .lines()
-        .map(str::trim)
-        .filter(|l| !l.is_empty())
-        .map(str::to_string)
-        .collect()
 }
 
 /// A success body of `kind`'s wire format carrying `text`.
@@ -381,7 +372,7 @@ fn prose_and_fence_reply_is_read(kind: BackendKind) -> RecipeConversion {
     let conversion = converter(kind, &server, 3).convert(BROCCOLI).unwrap();
     assert_eq!(server.requests().len(), 1, "{kind}: one request suffices");
     assert!(conversion.ok, "{kind}: {:?}", conversion.errors());
-    assert_eq!(conversion.functions(), annotated(), "{kind}");
+    assert_eq!(conversion.functions(), broccoli_calls(), "{kind}");
     assert_eq!(conversion.attempts.len(), 1);
     assert_eq!(
         conversion.attempts[0].reply, reply,
@@ -466,7 +457,7 @@ fn feedback_turn_corrects_an_unknown_object(kind: BackendKind) {
         "{kind}: asks for a fix: {feedback}"
     );
     assert!(conversion.ok, "{kind}: {:?}", conversion.errors());
-    assert_eq!(conversion.functions(), annotated(), "{kind}");
+    assert_eq!(conversion.functions(), broccoli_calls(), "{kind}");
     assert_eq!(conversion.attempts.len(), 2, "{kind}");
     assert!(
         conversion.attempts[0]

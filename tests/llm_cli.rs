@@ -8,11 +8,11 @@ mod llm_common;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-use llm_common::{Scripted, Server, anthropic_reply, openai_reply};
+use llm_common::{
+    BROCCOLI, BROCCOLI_FUNCTIONS, Scripted, Server, anthropic_reply, broccoli_calls, openai_reply,
+};
 use serde_json::{Value, json};
 
-const BROCCOLI: &str = include_str!("../sessions/sauteed-broccoli/recipe.md");
-const BROCCOLI_FUNCTIONS: &str = include_str!("../sessions/sauteed-broccoli/functions.txt");
 const KEY_VAR: &str = "SOUSCHEF_CLI_TEST_KEY";
 const KEY: &str = "sk-cli-test-0123456789";
 
@@ -76,15 +76,6 @@ fn code(out: &Output) -> i32 {
     out.status.code().expect("exited, not killed")
 }
 
-fn annotated() -> Vec<String> {
-    BROCCOLI_FUNCTIONS
-        .lines()
-        .map(str::trim)
-        .filter(|l| !l.is_empty())
-        .map(str::to_string)
-        .collect()
-}
-
 fn lines(text: &str) -> Vec<String> {
     text.lines().map(str::to_string).collect()
 }
@@ -102,7 +93,7 @@ fn offline_prints_the_sequence_and_exits_0() {
     let work = Workspace::new(BROCCOLI);
     let out = work.convert(None, &[]);
     assert_eq!(code(&out), 0, "{}", stderr(&out));
-    assert_eq!(lines(&stdout(&out)), annotated());
+    assert_eq!(lines(&stdout(&out)), broccoli_calls());
     let err = stderr(&out);
     assert!(
         err.contains("rule-based") && err.contains("no language model"),
@@ -124,7 +115,7 @@ fn offline_json_carries_the_calls_with_their_sections() {
     assert_eq!(value["backend"], "offline");
     assert_eq!(value["model"], "rule-based");
     assert_eq!(value["ok"], true);
-    assert_eq!(value["functions"], json!(annotated()));
+    assert_eq!(value["functions"], json!(broccoli_calls()));
     assert_eq!(value["attempts"].as_array().unwrap().len(), 1);
     assert_eq!(value["attempts"][0]["errors"], json!([]));
     let sections: Vec<u64> = value["sources"]
@@ -204,7 +195,7 @@ fn a_configured_server_is_asked_corrected_and_then_replayed_from_the_cache() {
     let config = work.config(&openai_config(&server));
     let out = work.convert(Some(&config), &[]);
     assert_eq!(code(&out), 0, "{}", stderr(&out));
-    assert_eq!(lines(&stdout(&out)), annotated());
+    assert_eq!(lines(&stdout(&out)), broccoli_calls());
     let err = stderr(&out);
     assert!(
         err.contains("attempt 1: 1 error(s)") && err.contains("`pan`"),
@@ -238,7 +229,7 @@ fn a_configured_server_is_asked_corrected_and_then_replayed_from_the_cache() {
     let value: Value = serde_json::from_str(&stdout(&out)).unwrap();
     assert_eq!(value["backend"], "openai");
     assert_eq!(value["model"], "test-model");
-    assert_eq!(value["functions"], json!(annotated()));
+    assert_eq!(value["functions"], json!(broccoli_calls()));
     let attempts = value["attempts"].as_array().unwrap();
     assert_eq!(attempts.len(), 2);
     assert!(attempts.iter().all(|a| a["cached"] == true));

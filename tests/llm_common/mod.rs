@@ -205,3 +205,18 @@ pub fn gemini_reply(text: &str) -> serde_json::Value {
         "usageMetadata": {"promptTokenCount": 10, "candidatesTokenCount": 5, "totalTokenCount": 15}
     })
 }
+
+/// The bundled broccoli recipe, a recipe of three sections.
+pub const BROCCOLI: &str = include_str!("../../sessions/sauteed-broccoli/recipe.md");
+/// Its annotated function sequence.
+pub const BROCCOLI_FUNCTIONS: &str = include_str!("../../sessions/sauteed-broccoli/functions.txt");
+
+/// The annotated broccoli sequence, one call per item.
+pub fn broccoli_calls() -> Vec<String> {
+    BROCCOLI_FUNCTIONS
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .map(str::to_string)
+        .collect()
+}
