@@ -69,6 +69,7 @@ pub fn run(args: SolveArgs) -> anyhow::Result<ExitCode> {
         time_limit: args.time_limit,
         memory_limit: args.memory_limit.map(|mb| mb.saturating_mul(1 << 20)),
         cancel: None,
+        cost_bound: None,
     };
     let result = solve(task, &config);
     let peak = peak_rss_bytes().unwrap_or(result.stats.peak_memory_bytes);

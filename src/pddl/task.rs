@@ -157,6 +157,100 @@ impl Task {
             .sum()
     }
 
+    /// The task from `initial` to `goal` with only the operators that can matter: those
+    /// reachable in the delete relaxation from `initial` that add a fact the goal or
+    /// another kept operator needs. No plan is lost (an unreachable operator never
+    /// applies, and one adding nothing needed can be dropped from any plan), and only the
+    /// kept operators are copied. Returns the task and the original id of each operator.
+    pub fn narrowed(&self, initial: &State, goal: &[FactId]) -> (Task, Vec<OpId>) {
+        let reachable = self.reachable_operators(initial);
+        let kept = self.relevant_operators(goal, &reachable);
+        let original: Vec<OpId> = (0..self.operators.len() as OpId)
+            .filter(|&o| kept[o as usize])
+            .collect();
+        let task = Task {
+            facts: self.facts.clone(),
+            operators: original
+                .iter()
+                .map(|&o| self.operators[o as usize].clone())
+                .collect(),
+            initial: initial.clone(),
+            goal: goal.to_vec(),
+            has_cost_metric: self.has_cost_metric,
+        };
+        (task, original)
+    }
+
+    /// Which operators become applicable in the delete relaxation from `initial`.
+    pub fn reachable_operators(&self, initial: &State) -> Vec<bool> {
+        let n = self.num_facts();
+        let mut reached: Vec<bool> = (0..n as FactId).map(|f| initial.contains(f)).collect();
+        let mut reachable = vec![false; self.operators.len()];
+        let mut changed = true;
+        while changed {
+            changed = false;
+            for (i, o) in self.operators.iter().enumerate() {
+                if !reachable[i] && o.precondition.iter().all(|&f| reached[f as usize]) {
+                    reachable[i] = true;
+                    changed = true;
+                }
+                if !reachable[i] {
+                    continue;
+                }
+                let mut reach = |adds: &[FactId], reached: &mut [bool]| {
+                    for &f in adds {
+                        if !reached[f as usize] {
+                            reached[f as usize] = true;
+                            changed = true;
+                        }
+                    }
+                };
+                reach(&o.add, &mut reached);
+                for c in &o.conditional {
+                    if c.condition.iter().all(|&f| reached[f as usize]) {
+                        reach(&c.add, &mut reached);
+                    }
+                }
+            }
+        }
+        reachable
+    }
+
+    /// Which of the operators marked in `among` are relevant to `goal`: they add a goal
+    /// fact or a precondition (or effect condition) of another relevant one.
+    pub fn relevant_operators(&self, goal: &[FactId], among: &[bool]) -> Vec<bool> {
+        let mut relevant = vec![false; self.num_facts()];
+        for &g in goal {
+            relevant[g as usize] = true;
+        }
+        let mut kept = vec![false; self.operators.len()];
+        let mut changed = true;
+        while changed {
+            changed = false;
+            for (i, o) in self.operators.iter().enumerate() {
+                if kept[i] || !among[i] {
+                    continue;
+                }
+                let adds = o.add.iter().any(|&f| relevant[f as usize])
+                    || o.conditional
+                        .iter()
+                        .any(|c| c.add.iter().any(|&f| relevant[f as usize]));
+                if adds {
+                    kept[i] = true;
+                    changed = true;
+                    for &f in o
+                        .precondition
+                        .iter()
+                        .chain(o.conditional.iter().flat_map(|c| c.condition.iter()))
+                    {
+                        relevant[f as usize] = true;
+                    }
+                }
+            }
+        }
+        kept
+    }
+
     /// The true atoms of a state, as printable facts (complements and auxiliary facts
     /// left out), in fact order.
     pub fn atoms_of<'a>(&'a self, state: &'a State) -> impl Iterator<Item = &'a Fact> + 'a {
@@ -271,6 +365,47 @@ mod tests {
         assert!(state.contains(64) && !state.contains(65));
         assert!(!state.contains(1000), "out of range facts are simply false");
         assert_eq!(State::from_words(state.words()), state);
+    }
+
+    #[test]
+    fn narrowing_keeps_the_reachable_operators_that_lead_to_the_goal() {
+        // 0 -> 1 -> 2 is the way to the goal 2; op 2 needs the unreachable fact 4; op 3
+        // adds only fact 3, which nothing needs; op 4 adds 2 under a condition on fact 1.
+        let mut conditional = op(&[0], &[], &[]);
+        conditional.conditional.push(ConditionalEffect {
+            condition: vec![1],
+            add: vec![2],
+            delete: vec![],
+        });
+        let task = Task {
+            facts: (0..5)
+                .map(|i| Fact {
+                    predicate: format!("f{i}"),
+                    args: vec![],
+                    kind: FactKind::Atom,
+                })
+                .collect(),
+            operators: vec![
+                op(&[0], &[1], &[]),
+                op(&[1], &[2], &[]),
+                op(&[4], &[2], &[]),
+                op(&[0], &[3], &[]),
+                conditional,
+            ],
+            initial: State::from_facts(5, [0]),
+            goal: vec![3],
+            has_cost_metric: false,
+        };
+        let start = State::from_facts(5, [0]);
+        let (narrow, original) = task.narrowed(&start, &[2]);
+        assert_eq!(original, vec![0, 1, 4]);
+        assert_eq!(narrow.operators.len(), 3);
+        assert_eq!(narrow.goal, vec![2]);
+        assert_eq!(narrow.initial, start);
+        assert_eq!(narrow.facts, task.facts);
+        // From a state where fact 4 holds, the operator needing it comes back.
+        let (_, original) = task.narrowed(&State::from_facts(5, [0, 4]), &[2]);
+        assert_eq!(original, vec![0, 1, 2, 4]);
     }
 
     #[test]

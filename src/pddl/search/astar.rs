@@ -7,7 +7,8 @@ use super::Outcome;
 use super::space::{H_DEAD, Space};
 use crate::pddl::heuristic::Heuristic;
 
-/// Runs A* ordered by f = g + h, ties broken towards lower h (deeper nodes). A state
+/// Runs A* ordered by f = g + h, ties broken towards lower h (deeper nodes); nodes whose
+/// f reaches the space's cost bound are pruned, since no plan through them beats it. A state
 /// reached again on a cheaper path is reopened, which keeps A* optimal when the
 /// heuristic is admissible but not consistent (LM-cut is not).
 pub fn astar(space: &mut Space, heuristic: &mut dyn Heuristic) -> Outcome {
@@ -16,6 +17,9 @@ pub fn astar(space: &mut Space, heuristic: &mut dyn Heuristic) -> Outcome {
     let Some(h0) = space.evaluate(heuristic, init, false) else {
         return Outcome::Unsolvable;
     };
+    if u64::from(h0) >= space.bound {
+        return Outcome::Unsolvable;
+    }
     let mut open = BinaryHeap::new();
     open.push(Reverse((u64::from(h0), h0, init)));
     while let Some(Reverse((f, _, id))) = open.pop() {
@@ -36,9 +40,14 @@ pub fn astar(space: &mut Space, heuristic: &mut dyn Heuristic) -> Outcome {
             let op = space.applicable[i];
             space.build_child(op);
             let g = node.g + space.cost(op);
+            if g >= space.bound {
+                continue;
+            }
             let (child, new) = space.register_child(id, op, g);
             if new {
-                if let Some(h) = space.evaluate(heuristic, child, true) {
+                if let Some(h) = space.evaluate(heuristic, child, true)
+                    && g + u64::from(h) < space.bound
+                {
                     open.push(Reverse((g + u64::from(h), h, child)));
                 }
                 continue;
@@ -51,6 +60,9 @@ pub fn astar(space: &mut Space, heuristic: &mut dyn Heuristic) -> Outcome {
             existing.parent = id;
             existing.op = op;
             let h = existing.h;
+            if g + u64::from(h) >= space.bound {
+                continue;
+            }
             if existing.closed {
                 existing.closed = false;
                 space.stats.reopened += 1;

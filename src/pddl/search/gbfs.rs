@@ -52,6 +52,9 @@ pub fn eager_greedy(space: &mut Space, heuristic: &mut dyn Heuristic) -> Outcome
         let g = space.nodes[id as usize].g;
         for i in 0..space.applicable.len() {
             let op = space.applicable[i];
+            if g + space.cost(op) >= space.bound {
+                continue;
+            }
             space.build_child(op);
             let (child, new) = space.register_child(id, op, g + space.cost(op));
             if !new {

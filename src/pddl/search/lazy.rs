@@ -50,9 +50,12 @@ pub fn lazy_greedy(space: &mut Space, heuristic: &mut dyn Heuristic) -> Outcome 
             let Some((parent, op)) = open.pop() else {
                 return Outcome::Unsolvable;
             };
+            let g = space.nodes[parent as usize].g + space.cost(op);
+            if g >= space.bound {
+                continue;
+            }
             space.load(parent);
             space.build_child(op);
-            let g = space.nodes[parent as usize].g + space.cost(op);
             let (child, new) = space.register_child(parent, op, g);
             if !new {
                 continue;

@@ -98,6 +98,10 @@ pub struct SearchConfig {
     pub memory_limit: Option<u64>,
     /// Set from another thread to stop the search early.
     pub cancel: Option<Arc<AtomicBool>>,
+    /// Only plans that cost less than this are sought: paths that reach it (in g, or
+    /// in g + h for A*, whose h is admissible) are pruned, and
+    /// [`Outcome::Unsolvable`] then means that no cheaper plan exists.
+    pub cost_bound: Option<u64>,
 }
 
 impl SearchConfig {
@@ -108,6 +112,7 @@ impl SearchConfig {
             time_limit: None,
             memory_limit: None,
             cancel: None,
+            cost_bound: None,
         }
     }
 }
@@ -137,7 +142,7 @@ pub enum Outcome {
     /// A plan (auxiliary operators included) and its cost.
     Plan { ops: Vec<OpId>, cost: u64 },
     /// The whole reachable space was searched (or the initial state is a relaxed dead
-    /// end): no plan exists.
+    /// end): no plan exists (none below the cost bound, when one is set).
     Unsolvable,
     /// A limit stopped the search before it was decided.
     LimitReached(Limit),

@@ -56,6 +56,8 @@ pub struct Space<'t> {
     countdown: u32,
     /// Bytes held outside the space (open lists), reported by the algorithm.
     pub extra_bytes: usize,
+    /// Paths must cost less than this ([`SearchConfig::cost_bound`]; `u64::MAX` if unset).
+    pub bound: u64,
 }
 
 impl<'t> Space<'t> {
@@ -77,6 +79,7 @@ impl<'t> Space<'t> {
             cancel: config.cancel.clone(),
             countdown: 0,
             extra_bytes: 0,
+            bound: config.cost_bound.unwrap_or(u64::MAX),
         }
     }
 

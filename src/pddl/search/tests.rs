@@ -177,6 +177,46 @@ fn lmcut_is_exact_on_gripper_with_one_ball_and_tighter_than_hmax() {
 }
 
 #[test]
+fn a_cost_bound_prunes_plans_that_are_not_cheaper() {
+    // gripper-2 costs 5 at best: below 5 nothing, below 6 an optimal plan.
+    let t = gripper(2);
+    for algorithm in Algorithm::ALL {
+        let mut config = SearchConfig::new(algorithm);
+        config.cost_bound = Some(5);
+        assert_eq!(
+            solve(&t, &config).outcome,
+            Outcome::Unsolvable,
+            "{algorithm}"
+        );
+        config.cost_bound = Some(0);
+        assert_eq!(
+            solve(&t, &config).outcome,
+            Outcome::Unsolvable,
+            "{algorithm}"
+        );
+    }
+    for algorithm in [Algorithm::AstarLmcut, Algorithm::AstarHmax] {
+        let mut config = SearchConfig::new(algorithm);
+        config.cost_bound = Some(6);
+        match solve(&t, &config).outcome {
+            Outcome::Plan { ops, cost } => {
+                assert_eq!(cost, 5, "{algorithm}");
+                assert_eq!(replay(&t, &ops), 5);
+            }
+            other => panic!("{algorithm}: {other:?}"),
+        }
+    }
+    // The bound also prunes the greedy searches: whatever they find is below it.
+    for algorithm in [Algorithm::GbfsFf, Algorithm::LazyFf] {
+        let mut config = SearchConfig::new(algorithm);
+        config.cost_bound = Some(8);
+        if let Outcome::Plan { cost, .. } = solve(&t, &config).outcome {
+            assert!(cost < 8, "{algorithm}: {cost}");
+        }
+    }
+}
+
+#[test]
 fn optimal_search_prefers_the_cheaper_longer_path() {
     // 0 -> 3 directly for 10, or 0 -> 1 -> 2 -> 3 for 3 in total.
     let t = task(
