@@ -4,14 +4,14 @@
 //! stays protected). Both give the same result shape: per step the function, its goal,
 //! its actions (each realising the function or filled in) and the state after it.
 
-use std::collections::BTreeSet;
+use std::collections::{BTreeSet, HashMap};
 use std::fmt;
 use std::time::Duration;
 
 use crate::pddl::ground::{GroundAtom, GroundedTask, ground};
 use crate::pddl::search::{Algorithm, Outcome, SearchConfig, solve};
 use crate::pddl::syntax::Effect;
-use crate::pddl::task::{OpId, State, Task};
+use crate::pddl::task::{FactId, OpId, State, Task};
 use crate::pddl::{Domain, PlanStep, Problem, parse_domain, parse_problem, validate};
 
 use super::compile::{self, Translated, may_realise, problem_text, step_problem_name};
@@ -49,7 +49,8 @@ impl fmt::Display for Mode {
 pub struct PlanConfig {
     /// The search of each step in step-by-step planning (optimal by default).
     pub stepwise_algorithm: Algorithm,
-    /// The searches tried on the whole-recipe task; the shortest plan found wins.
+    /// The searches tried on the whole-recipe task when planning it stage by stage runs
+    /// into a dead end; the shortest plan found wins.
     pub whole_algorithms: Vec<Algorithm>,
     /// A wall-clock budget per search; none by default.
     pub time_limit: Option<Duration>,
@@ -292,7 +293,8 @@ impl Kitchen {
         let mut current = state.clone();
         let mut planned = Vec::new();
         // Every state a step starts in is reachable from this one, so a task grounded
-        // once holds every operator the later steps can use: only the goal changes.
+        // once holds every operator the later steps can use: only the goal and the
+        // start state change from step to step.
         let base = steps.get(from).and_then(|first| {
             let problem = self.step_problem(scene, from, first, state);
             let mut grounded = self
@@ -305,25 +307,23 @@ impl Kitchen {
             let problem = self.step_problem(scene, index, step, &current);
             let name = format!("{}.pddl", step_problem_name(index));
             let function = step.kind.to_string();
-            let fast = base.as_ref().and_then(|b| step_task(b, step, &current));
-            let (grounded_owned, task, initial, ops, parsed);
-            let grounded: &GroundedTask = match (&fast, &base) {
-                (Some((t, init)), Some(b)) => {
-                    let found = search_task(t, init, config.stepwise_algorithm, config.time_limit);
-                    match found {
-                        Ok(found) => {
-                            parsed =
-                                parse_problem(&problem, &name).map_err(|d| PlanError::Pddl {
-                                    what: name.clone(),
-                                    message: d.to_string(),
-                                })?;
-                            task = t;
-                            initial = init.clone();
-                            ops = found;
-                            &b.task
-                        }
+            let invalid = |reason: String| PlanError::Invalid {
+                step: index,
+                function: function.clone(),
+                reason,
+            };
+            let fast = base
+                .as_ref()
+                .and_then(|b| Some((b, step_start_and_goal(b, step, &current)?)));
+            let slow;
+            let (grounded, initial, goal, ops) = match fast {
+                Some((b, (initial, goal))) => {
+                    let task = &b.task.task;
+                    match search_narrowed(task, &initial, &goal, config.stepwise_algorithm, config)
+                    {
+                        Ok(ops) => (b, initial, goal, ops),
                         Err(_) => {
-                            // The slow path below explains the failure.
+                            // The step grounded on its own explains the failure.
                             let g =
                                 self.ground_text(&self.domain, &problem, &name, &current, true)?;
                             let outcome = search(&g, config.stepwise_algorithm, config.time_limit)
@@ -333,44 +333,26 @@ impl Kitchen {
                         }
                     }
                 }
-                _ => {
-                    grounded_owned =
-                        self.ground_text(&self.domain, &problem, &name, &current, true)?;
-                    ops = search(
-                        &grounded_owned,
-                        config.stepwise_algorithm,
-                        config.time_limit,
-                    )
-                    .map_err(|outcome| {
-                        self.failure(outcome, index, step, &grounded_owned, &current)
-                    })?;
-                    task = &grounded_owned.task.task;
-                    initial = grounded_owned.initial.clone();
-                    parsed = grounded_owned.problem.clone();
-                    &grounded_owned.task
+                None => {
+                    slow = self.ground_text(&self.domain, &problem, &name, &current, true)?;
+                    let ops = search(&slow, config.stepwise_algorithm, config.time_limit)
+                        .map_err(|outcome| self.failure(outcome, index, step, &slow, &current))?;
+                    let goal = slow.task.task.goal.clone();
+                    (&slow, slow.initial.clone(), goal, ops)
                 }
             };
+            let task = &grounded.task.task;
             let (final_state, actions) =
-                label_actions(task, &initial, &ops, step).map_err(|reason| PlanError::Invalid {
-                    step: index,
-                    function: function.clone(),
-                    reason,
-                })?;
-            if !task.is_goal(&final_state) {
-                return Err(PlanError::Invalid {
-                    step: index,
-                    function,
-                    reason: "the plan does not reach the step's goal".into(),
-                });
+                label_actions(task, &initial, &ops, step).map_err(&invalid)?;
+            if !goal.iter().all(|&f| final_state.contains(f)) {
+                return Err(invalid("the plan does not reach the step's goal".into()));
             }
-            validate_actions(&self.domain, &parsed, &actions).map_err(|reason| {
-                PlanError::Invalid {
-                    step: index,
-                    function: function.clone(),
-                    reason,
-                }
+            let parsed = parse_problem(&problem, &name).map_err(|d| PlanError::Pddl {
+                what: name.clone(),
+                message: d.to_string(),
             })?;
-            let next = atoms_after(grounded, &final_state, &current);
+            validate_actions(&self.domain, &parsed, &actions).map_err(&invalid)?;
+            let next = atoms_after(&grounded.task, &final_state, &current);
             planned.push(PlannedStep {
                 kind: step.kind.clone(),
                 goal: step.literals().cloned().collect(),
@@ -420,20 +402,30 @@ impl Kitchen {
             &with_counter,
             true,
         )?;
-        let mut best: Option<Vec<OpId>> = None;
+        let mut memo = WindowMemo::default();
         let mut last_failure = None;
-        for &algorithm in &config.whole_algorithms {
-            match search(&grounded, algorithm, config.time_limit) {
-                Ok(ops) => {
-                    let ops = eliminate_redundant(&grounded.task.task, &grounded.initial, ops);
-                    let ops = improve_by_windows(&grounded, ops, config.time_limit);
-                    if best.as_ref().is_none_or(|b| ops.len() < b.len()) {
-                        best = Some(ops);
+        // First the functions one after another, each reached optimally from where the
+        // previous one left the kitchen; only when that runs into a dead end, the
+        // configured searches over the whole task.
+        let mut first = stagewise(&grounded, compiled.functions, config);
+        if first.is_none() {
+            for &algorithm in &config.whole_algorithms {
+                match search(&grounded, algorithm, config.time_limit) {
+                    Ok(ops) => {
+                        let ops = eliminate_redundant(&grounded.task.task, &grounded.initial, ops);
+                        if first
+                            .as_ref()
+                            .is_none_or(|b: &Vec<OpId>| ops.len() < b.len())
+                        {
+                            first = Some(ops);
+                        }
                     }
+                    Err(outcome) => last_failure = Some(outcome),
                 }
-                Err(outcome) => last_failure = Some(outcome),
             }
         }
+        let best =
+            first.map(|ops| improve_by_windows(&grounded, ops, config.time_limit, &mut memo));
         let Some(ops) = best else {
             // Find the first step that cannot be reached, step by step, to explain it.
             let outcome = last_failure.unwrap_or(Outcome::Unsolvable);
@@ -661,10 +653,13 @@ fn changed_predicates(domain: &Domain) -> BTreeSet<String> {
     out
 }
 
-/// The base task narrowed to one step: its goal as facts of the task, the step's start
-/// state, and only the operators relevant to that goal. `None` when a literal or an
+/// A step's start state and goal facts in the base task. `None` when a literal or an
 /// atom of the state has no fact in the base task (the caller grounds the step then).
-fn step_task(base: &Grounded, step: &StepGoal, state: &BTreeSet<Atom>) -> Option<(Task, State)> {
+fn step_start_and_goal(
+    base: &Grounded,
+    step: &StepGoal,
+    state: &BTreeSet<Atom>,
+) -> Option<(State, Vec<FactId>)> {
     use crate::pddl::task::FactKind;
     let grounded = &base.task;
     let atoms: Vec<GroundAtom> = state.iter().map(to_ground).collect();
@@ -683,7 +678,7 @@ fn step_task(base: &Grounded, step: &StepGoal, state: &BTreeSet<Atom>) -> Option
                     .facts
                     .iter()
                     .position(|x| x.kind == FactKind::Complement(f))?;
-                goal.push(complement as u32);
+                goal.push(complement as FactId);
             }
             (false, None) if grounded.is_static_true(&atom) => return None,
             (false, None) => {}
@@ -691,25 +686,36 @@ fn step_task(base: &Grounded, step: &StepGoal, state: &BTreeSet<Atom>) -> Option
     }
     goal.sort_unstable();
     goal.dedup();
-    let mut task = grounded.task.clone();
-    task.goal = goal;
-    task.initial = initial.clone();
-    keep_relevant(&mut task);
-    Some((task, initial))
+    Some((initial, goal))
 }
 
-fn search_task(
+/// Searches `task` from `initial` to `goal` on the task narrowed to the operators that
+/// can matter there ([`Task::narrowed`]); the plan comes back in `task`'s operator ids.
+fn search_narrowed(
     task: &Task,
     initial: &State,
+    goal: &[FactId],
+    algorithm: Algorithm,
+    config: &PlanConfig,
+) -> Result<Vec<OpId>, Outcome> {
+    search_narrowed_within(task, initial, goal, algorithm, config.time_limit, None)
+}
+
+/// [`search_narrowed`] with a cost bound: only plans cheaper than `bound` are sought.
+fn search_narrowed_within(
+    task: &Task,
+    initial: &State,
+    goal: &[FactId],
     algorithm: Algorithm,
     time_limit: Option<Duration>,
+    bound: Option<u64>,
 ) -> Result<Vec<OpId>, Outcome> {
-    let mut config = SearchConfig::new(algorithm);
-    config.time_limit = time_limit;
-    let mut task = task.clone();
-    task.initial = initial.clone();
-    match solve(&task, &config).outcome {
-        Outcome::Plan { ops, .. } => Ok(ops),
+    let (narrow, original) = task.narrowed(initial, goal);
+    let mut search = SearchConfig::new(algorithm);
+    search.time_limit = time_limit;
+    search.cost_bound = bound;
+    match solve(&narrow, &search).outcome {
+        Outcome::Plan { ops, .. } => Ok(ops.iter().map(|&o| original[o as usize]).collect()),
         other => Err(other),
     }
 }
@@ -744,47 +750,16 @@ fn prefer_first_arm(task: &mut Task) {
     }
 }
 
-/// Keeps only the operators that can contribute to the goal: those adding a fact the
-/// goal or another kept operator needs (backward relevance; no plan is lost, since an
-/// operator adding nothing needed can be dropped from any plan). Returns the original
-/// index of each kept operator.
-fn keep_relevant(task: &mut Task) -> Vec<usize> {
-    let mut relevant = vec![false; task.facts.len()];
-    for &g in &task.goal {
-        relevant[g as usize] = true;
-    }
-    let mut kept = vec![false; task.operators.len()];
-    let mut changed = true;
-    while changed {
-        changed = false;
-        for (i, o) in task.operators.iter().enumerate() {
-            if kept[i] {
-                continue;
-            }
-            let adds = o.add.iter().any(|&f| relevant[f as usize])
-                || o.conditional
-                    .iter()
-                    .any(|c| c.add.iter().any(|&f| relevant[f as usize]));
-            if adds {
-                kept[i] = true;
-                changed = true;
-                for &f in o
-                    .precondition
-                    .iter()
-                    .chain(o.conditional.iter().flat_map(|c| c.condition.iter()))
-                {
-                    relevant[f as usize] = true;
-                }
-            }
-        }
-    }
+/// Keeps only the operators that can contribute to the goal (see
+/// [`Task::relevant_operators`]; no plan is lost).
+fn keep_relevant(task: &mut Task) {
+    let kept = task.relevant_operators(&task.goal, &vec![true; task.operators.len()]);
     let mut index = 0;
     task.operators.retain(|_| {
         let keep = kept[index];
         index += 1;
         keep
     });
-    (0..kept.len()).filter(|&i| kept[i]).collect()
 }
 
 fn search(
@@ -981,6 +956,106 @@ fn states_along(task: &Task, initial: &State, plan: &[OpId]) -> Option<Vec<State
     Some(states)
 }
 
+/// How many functions ahead each stage of [`stagewise`] plans.
+const STAGE_LOOKAHEAD: usize = 3;
+
+/// A plan of the whole-recipe task made stage by stage, with lookahead: from the state
+/// the previous stage left, the shortest way past functions k..k+[`STAGE_LOOKAHEAD`]
+/// (past the last one: to the task's goal), of which the actions up to the one
+/// realising function k are kept. Looking ahead places the fill-ins of a function
+/// where the next ones need them (fetch the egg bowl on the way), at the price of
+/// optimal searches of a few functions each. `None` when a stage has no plan from
+/// there, since an earlier stage's choice can rule out a later function.
+fn stagewise(grounded: &Grounded, functions: usize, config: &PlanConfig) -> Option<Vec<OpId>> {
+    use crate::pddl::task::FactKind;
+    let task = &grounded.task.task;
+    let counter = |k: usize| {
+        let name = format!("step-{k}");
+        task.facts
+            .iter()
+            .position(|f| f.kind == FactKind::Atom && f.predicate == name && f.args.is_empty())
+            .map(|f| f as FactId)
+    };
+    let realising = |op: OpId| {
+        let name = &task.operators[op as usize].name;
+        name.starts_with("step-") || name.starts_with("skip-")
+    };
+    let mut state = grounded.initial.clone();
+    let mut plan = Vec::new();
+    let mut k = 0;
+    while k < functions.max(1) {
+        let target = k + STAGE_LOOKAHEAD;
+        let goal = if target >= functions {
+            task.goal.clone()
+        } else {
+            vec![counter(target)?]
+        };
+        let ops = search_narrowed(task, &state, &goal, Algorithm::AstarLmcut, config).ok()?;
+        // Keep the plan up to the action realising function k (all of it at the end).
+        let keep = if target >= functions {
+            ops.len()
+        } else {
+            ops.iter()
+                .position(|&op| realising(op))
+                .map_or(ops.len(), |i| i + 1)
+        };
+        for &op in &ops[..keep] {
+            state = task.operators[op as usize].apply(&state);
+        }
+        plan.extend_from_slice(&ops[..keep]);
+        if target >= functions {
+            break;
+        }
+        k += 1;
+    }
+    task.is_goal(&state).then_some(plan)
+}
+
+/// The windows searched during one whole-recipe planning: the plans of different
+/// searches, and the passes over one plan, meet the same windows again.
+#[derive(Default)]
+struct WindowMemo {
+    /// Per window (start state, goal facts), what its search found.
+    searched: HashMap<(State, Vec<FactId>), Searched>,
+}
+
+/// What one window search found: the bound it searched below, and the optimal plan if
+/// one costs less.
+type Searched = (u64, Option<Vec<OpId>>);
+
+impl WindowMemo {
+    /// An optimal plan from `start` to `goal` that costs less than `bound`, if any.
+    fn shortest(
+        &mut self,
+        task: &Task,
+        start: &State,
+        goal: Vec<FactId>,
+        bound: u64,
+        time_limit: Option<Duration>,
+    ) -> Option<Vec<OpId>> {
+        let key = (start.clone(), goal);
+        if let Some((searched, found)) = self.searched.get(&key) {
+            match found {
+                Some(ops) if task.plan_cost(ops) < bound => return Some(ops.clone()),
+                Some(_) => return None,
+                None if bound <= *searched => return None,
+                None => {}
+            }
+        }
+        let found = search_narrowed_within(
+            task,
+            start,
+            &key.1,
+            Algorithm::AstarLmcut,
+            time_limit,
+            Some(bound),
+        )
+        .ok();
+        self.searched.insert(key, (bound, found.clone()));
+        found
+    }
+}
+
 /// Plan improvement by optimal re-planning of windows: for each stretch of the plan
 /// that spans two consecutive functions, A* finds the shortest replacement that reaches
 /// what the rest of the plan needs; repeated until no window gets shorter.
@@ -988,6 +1063,7 @@ fn improve_by_windows(
     grounded: &Grounded,
     mut plan: Vec<OpId>,
     time_limit: Option<Duration>,
+    memo: &mut WindowMemo,
 ) -> Vec<OpId> {
     let task = &grounded.task.task;
     let realising = |op: OpId| {
@@ -1022,17 +1098,11 @@ fn improve_by_windows(
             if to <= from + 1 {
                 continue;
             }
-            let mut window = task.clone();
-            window.initial = states[from].clone();
-            window.goal = needed_facts(task, &states[to], &plan[to..]);
-            let original = keep_relevant(&mut window);
-            let mut config = SearchConfig::new(Algorithm::AstarLmcut);
-            config.time_limit = time_limit;
-            if let Outcome::Plan { ops, .. } = solve(&window, &config).outcome
-                && ops.len() < to - from
-            {
+            let goal = needed_facts(task, &states[to], &plan[to..]);
+            let bound = task.plan_cost(&plan[from..to]);
+            if let Some(ops) = memo.shortest(task, &states[from], goal, bound, time_limit) {
                 let mut candidate = plan[..from].to_vec();
-                candidate.extend(ops.iter().map(|&op| original[op as usize] as OpId));
+                candidate.extend_from_slice(&ops);
                 candidate.extend_from_slice(&plan[to..]);
                 if states_along(task, &grounded.initial, &candidate)
                     .is_some_and(|s| s.last().is_some_and(|last| task.is_goal(last)))
