@@ -12,7 +12,7 @@ use souschef::session::Session;
 use souschef::vision::detector::DecisionRule;
 use souschef::vision::{Frame, LiveOptions, LiveRecogniser, VisionError, trained_probes};
 
-/// A seed none of the bundled probes was trained on (bench/bundled-probes.sh uses 11-13).
+/// A seed none of the bundled probes was trained on (bench/bundled-probes.sh uses 11-16).
 const FRESH_SEED: u64 = 97;
 
 fn session(name: &str) -> Session {
@@ -78,12 +78,12 @@ fn run_live(session: &Session, state: &str, vessel: &str, change: Change) -> (Op
 fn bundled_probes_declare_the_change_within_two_seconds_on_an_unseen_seed() {
     let butter = session("butter-sunny-side-up");
     let broccoli = session("sauteed-broccoli");
-    // (session, state, vessel, change, held to 2 s). The butter and egg probes are not
-    // yet within 2 s on every unseen seed (see the recognition figures), so they are
-    // only required to declare the change.
+    // (session, state, vessel, change, held to 2 s). The egg probe is not yet within
+    // 2 s on unseen seeds (its rendered white is opaque well before the labelled set
+    // fraction), so it is only required to declare the change.
     for (session, state, vessel, change, within_two_seconds) in [
         (&broccoli, "boiled-water", "pot", Change::WaterBoiling, true),
-        (&butter, "melt", "frying-pan", Change::ButterMelting, false),
+        (&butter, "melt", "frying-pan", Change::ButterMelting, true),
         (
             &butter,
             "cooked-egg",

@@ -1,7 +1,10 @@
 //! The built-in encoder: hand-made features that need no model file. The crop is
 //! reduced to a small working grid by box averaging, converted to Oklab (a perceptual
 //! colour space), and described by per-cell colour statistics on a 4x4 spatial grid,
-//! colour histograms, and gradient and texture statistics of the lightness.
+//! colour histograms, gradient and texture statistics of the lightness, and statistics
+//! that a change of illumination leaves alone: lightness relative to the crop's mean
+//! and chromaticity (Oklab a and b over lightness). A uniform gain on the light scales
+//! Oklab's L, a and b alike, so these describe the food, not the lamp.
 
 use std::sync::OnceLock;
 
@@ -19,10 +22,23 @@ const AB_BINS: usize = 6;
 const CHROMA_BINS: usize = 6;
 const HUE_BINS: usize = 8;
 const ORIENT_BINS: usize = 8;
+const REL_BINS: usize = 10;
+/// Quantiles of relative lightness.
+const REL_QUANTILES: [f32; 5] = [0.1, 0.25, 0.5, 0.75, 0.9];
 
 /// Number of values in a builtin embedding.
-pub const BUILTIN_DIM: usize =
-    GRID * GRID * 4 + 7 + L_BINS + 2 * AB_BINS + CHROMA_BINS + HUE_BINS + 3 + ORIENT_BINS + 6;
+pub const BUILTIN_DIM: usize = GRID * GRID * 4
+    + 7
+    + L_BINS
+    + 2 * AB_BINS
+    + CHROMA_BINS
+    + HUE_BINS
+    + 3
+    + ORIENT_BINS
+    + 6
+    + REL_BINS
+    + REL_QUANTILES.len()
+    + 6;
 
 /// Colour, histogram, gradient and texture statistics of a crop; about 30 µs a crop.
 #[derive(Debug, Default, Clone)]
@@ -42,6 +58,7 @@ impl BuiltinEncoder {
         global_colour(&work, &mut out);
         histograms(&work, &mut out);
         gradients_and_texture(&work, &mut out);
+        illumination_invariant(&work, &mut out);
         debug_assert_eq!(out.len(), BUILTIN_DIM);
         out
     }
@@ -49,7 +66,7 @@ impl BuiltinEncoder {
 
 impl Encoder for BuiltinEncoder {
     fn identity(&self) -> &str {
-        "builtin-v1"
+        "builtin-v2"
     }
     fn dim(&self) -> usize {
         BUILTIN_DIM
@@ -307,6 +324,54 @@ fn gradients_and_texture(work: &WorkImage, out: &mut Vec<f32>) {
     ]);
 }
 
+/// Lightness relative to the crop's mean (histogram over 0.25..2.75 and quantiles),
+/// and chromaticity `a/L`, `b/L`: mean over the crop and over its most chromatic tenth
+/// (a yolk, a browned edge), with that tenth's mean relative lightness.
+fn illumination_invariant(work: &WorkImage, out: &mut Vec<f32>) {
+    let pixels: Vec<[f32; 3]> = work
+        .lab
+        .iter()
+        .zip(&work.valid)
+        .filter(|(_, v)| **v)
+        .map(|(lab, _)| *lab)
+        .collect();
+    let n = pixels.len().max(1) as f32;
+    let mean_l = (pixels.iter().map(|p| p[0]).sum::<f32>() / n).max(1e-4);
+    let mut rel: Vec<f32> = pixels.iter().map(|p| p[0] / mean_l).collect();
+    let mut hist = [0f32; REL_BINS];
+    for r in &rel {
+        hist[bin(*r, 0.25, 2.75, REL_BINS)] += 1.0;
+    }
+    out.extend(hist.iter().map(|v| v / n));
+    rel.sort_by(f32::total_cmp);
+    for q in REL_QUANTILES {
+        let i = ((rel.len() as f32 - 1.0) * q).round().max(0.0) as usize;
+        out.push(rel.get(i).copied().unwrap_or(0.0));
+    }
+    let chromaticity = |p: &[f32; 3]| {
+        let l = p[0].max(1e-3);
+        (p[1] / l, p[2] / l)
+    };
+    let mut all = (0f32, 0f32);
+    let mut ranked: Vec<(f32, f32, f32, f32)> = pixels
+        .iter()
+        .map(|p| {
+            let (a, b) = chromaticity(p);
+            all.0 += a;
+            all.1 += b;
+            (a.hypot(b), a, b, p[0] / mean_l)
+        })
+        .collect();
+    ranked.sort_by(|x, y| y.0.total_cmp(&x.0));
+    let top = &ranked[..(ranked.len() / 10).max(1).min(ranked.len())];
+    let k = top.len().max(1) as f32;
+    let (ta, tb, tl) = top
+        .iter()
+        .fold((0f32, 0f32, 0f32), |s, p| (s.0 + p.1, s.1 + p.2, s.2 + p.3));
+    out.extend([all.0 / n, all.1 / n, ta / k, tb / k, tl / k]);
+    out.push(top.iter().map(|p| p.0).sum::<f32>() / k);
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -343,6 +408,40 @@ mod tests {
         // Flat images have no gradient; stripes do.
         let grad = GRID * GRID * 4 + 7 + L_BINS + 2 * AB_BINS + CHROMA_BINS + HUE_BINS;
         assert!(fy[grad] < 1e-4 && fs[grad] > 0.05);
+    }
+
+    #[test]
+    fn illumination_invariant_features_ignore_a_dimmer_lamp_but_see_the_food() {
+        let enc = BuiltinEncoder::new();
+        let scene = |gain: f32, yolk: [f32; 3]| {
+            RgbImage::from_fn(96, 96, |x, y| {
+                let (dx, dy) = (x as f32 - 48.0, y as f32 - 48.0);
+                let c = if dx.hypot(dy) < 12.0 {
+                    yolk
+                } else if dx.hypot(dy) < 30.0 {
+                    [0.9, 0.9, 0.85]
+                } else {
+                    [0.25, 0.25, 0.27]
+                };
+                // The gain applies to linear light, as a dimmer lamp would.
+                image::Rgb(c.map(|v| ((v.powf(2.2) * gain).powf(1.0 / 2.2) * 255.0) as u8))
+            })
+        };
+        let start = BUILTIN_DIM - (REL_BINS + REL_QUANTILES.len() + 6);
+        let bright = enc.embed(&CropView::whole(&scene(1.0, [0.98, 0.6, 0.08])));
+        let dim = enc.embed(&CropView::whole(&scene(0.8, [0.98, 0.6, 0.08])));
+        let paler = enc.embed(&CropView::whole(&scene(1.0, [0.99, 0.75, 0.4])));
+        let dist = |a: &[f32], b: &[f32]| {
+            a[start..]
+                .iter()
+                .zip(&b[start..])
+                .map(|(x, y)| (x - y).abs())
+                .fold(0.0, f32::max)
+        };
+        // Oklab's mean lightness moves with the lamp; the invariant part hardly does.
+        assert!((bright[GRID * GRID * 4] - dim[GRID * GRID * 4]).abs() > 0.03);
+        assert!(dist(&bright, &dim) < 0.02, "{}", dist(&bright, &dim));
+        assert!(dist(&bright, &paler) > 0.05, "{}", dist(&bright, &paler));
     }
 
     #[test]
