@@ -535,6 +535,7 @@ impl<'e> Build<'e> {
         };
 
         let mut operators = Vec::new();
+        let complemented_set: HashSet<AtomId> = complement_of.keys().copied().collect();
         for d in &self.drafts {
             let pre = lits_facts(&d.precondition);
             let mut groups: BTreeMap<Vec<FactId>, (Vec<FactId>, Vec<FactId>)> = BTreeMap::new();
@@ -545,7 +546,6 @@ impl<'e> Build<'e> {
                 let g = groups.entry(lits_facts(cond)).or_default();
                 if *add { g.0.push(f) } else { g.1.push(f) }
             }
-            let complemented_set: HashSet<AtomId> = complement_of.keys().copied().collect();
             for (atom, (adds, dels)) in touched(d, &complemented_set) {
                 let comp = complement_of[&atom];
                 if adds.iter().any(|c| c.is_empty()) {
