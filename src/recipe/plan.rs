@@ -301,6 +301,17 @@ impl Kitchen {
                 .ground_text(&self.domain, &problem, "recipe.pddl", state, false)
                 .ok()?;
             prefer_first_arm(&mut grounded.task.task);
+            // Only operators that some step's goal needs matter; dropping the others
+            // once makes narrowing each step cheaper.
+            let mut needed: Vec<FactId> = steps[from..]
+                .iter()
+                .filter_map(|s| step_goal_facts(&grounded, s))
+                .flatten()
+                .collect();
+            needed.sort_unstable();
+            needed.dedup();
+            let task = &mut grounded.task.task;
+            task.operators = task.narrowed(&grounded.initial, &needed).0.operators;
             Some(grounded)
         });
         for (index, step) in steps.iter().enumerate().skip(from) {
@@ -660,10 +671,15 @@ fn step_start_and_goal(
     step: &StepGoal,
     state: &BTreeSet<Atom>,
 ) -> Option<(State, Vec<FactId>)> {
+    let atoms: Vec<GroundAtom> = state.iter().map(to_ground).collect();
+    let initial = base.task.state_from_atoms(atoms.iter()).ok()?;
+    Some((initial, step_goal_facts(base, step)?))
+}
+
+/// A step's goal as facts of the base task, sorted; `None` when a literal has none.
+fn step_goal_facts(base: &Grounded, step: &StepGoal) -> Option<Vec<FactId>> {
     use crate::pddl::task::FactKind;
     let grounded = &base.task;
-    let atoms: Vec<GroundAtom> = state.iter().map(to_ground).collect();
-    let initial = grounded.state_from_atoms(atoms.iter()).ok()?;
     let mut goal = Vec::new();
     for literal in step.literals() {
         let atom = to_ground(&literal.atom);
@@ -686,7 +702,7 @@ fn step_start_and_goal(
     }
     goal.sort_unstable();
     goal.dedup();
-    Some((initial, goal))
+    Some(goal)
 }
 
 /// Searches `task` from `initial` to `goal` on the task narrowed to the operators that
