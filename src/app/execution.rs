@@ -33,7 +33,7 @@ use crate::recipe::compile::problem_text;
 use crate::recipe::goals::end_condition;
 use crate::recipe::{Atom, Scene};
 use crate::robot::sim::world::{ActionModel, TaskModel};
-use crate::robot::sim::{SimConfig, SimKitchen};
+use crate::robot::sim::{Fault, SimConfig, SimKitchen};
 use crate::robot::{ActionId, ViewInfo};
 use crate::robot::{CameraFrame, ConnectionState, FrameImage, GroundAction, Robot, RobotEvent};
 use crate::session::image::CompressedFormat;
@@ -291,6 +291,8 @@ pub struct ExecutionSetup {
     pub recognition: Arc<dyn Recognition>,
     /// Settings of the simulated kitchen (its seed decides the run's physics).
     pub sim: SimConfig,
+    /// Faults the simulated kitchen will show, at clock times (tests and drills).
+    pub faults: Vec<Fault>,
     /// The session directory: recordings and labels go there.
     pub session_dir: PathBuf,
     /// Execution index of the first action (the journal's count so far).
@@ -304,8 +306,13 @@ struct OpenRecording {
     name: String,
     topic: String,
     state: String,
+    /// What is watched: the ingredient and the vessel it cooks in.
+    ingredient: String,
+    vessel: String,
     /// Clock time (s) and stamp (ns) of its first frame.
     start: Option<(f64, u64)>,
+    /// Stamp (ns) of its last frame.
+    end_ns: u64,
 }
 
 enum Order {
@@ -512,6 +519,9 @@ impl Driver {
             Box::new(model.clone()),
             atoms.clone(),
         );
+        for fault in &self.setup.faults {
+            kitchen.inject(fault.clone());
+        }
         let now = clock_now(&self.setup.clock);
         // Advance to now, so simulation time follows the session's clock from here.
         kitchen.poll(now);
@@ -741,7 +751,8 @@ impl Driver {
             probe: Some(probe.to_string()),
             threshold: watch.threshold(),
         });
-        let recording = self.open_recording(&view, &state);
+        let ingredient = action.ingredient().unwrap_or("").to_string();
+        let recording = self.open_recording(&view, &state, &ingredient);
         self.watching = Some(Watching {
             id,
             view: view.name.clone(),
@@ -765,6 +776,7 @@ impl Driver {
         &self,
         view: &ViewInfo,
         state: &str,
+        ingredient: &str,
     ) -> Option<(RecordingWriter, OpenRecording)> {
         let dir = self.setup.session_dir.join("recordings");
         let stamp = Utc::now().format("%Y%m%dT%H%M%S");
@@ -785,7 +797,10 @@ impl Driver {
                     name,
                     topic: view.topic.clone(),
                     state: state.to_string(),
+                    ingredient: ingredient.to_string(),
+                    vessel: view.vessel.clone(),
                     start: None,
+                    end_ns: 0,
                 },
             )),
             Err(reason) => {
@@ -807,6 +822,9 @@ impl Driver {
             return;
         };
         let labels_path = self.setup.session_dir.join("labels.toml");
+        if let Err(text) = self.label_true_change(&open, &labels_path) {
+            self.report(Report::Log { error: true, text });
+        }
         if let Ok(labels) = LabelSet::load(&labels_path) {
             let mine: Vec<Label> = labels
                 .for_recording(&open.name)
@@ -833,6 +851,47 @@ impl Driver {
         self.last_recording = Some(open);
     }
 
+    /// Labels the recording with the simulator's ground truth of the watched change,
+    /// unless the operator already labelled that state in it.
+    fn label_true_change(
+        &self,
+        open: &OpenRecording,
+        labels_path: &std::path::Path,
+    ) -> Result<(), String> {
+        let (Some(runner), Some((_, start_ns))) = (self.runner.as_ref(), open.start) else {
+            return Ok(());
+        };
+        let truth = runner.robot.true_changes().into_iter().find(|c| {
+            c.ingredient == open.ingredient
+                && c.vessel == open.vessel
+                && c.stamp.as_nanos() as u64 >= start_ns
+        });
+        let Some(truth) = truth else {
+            return Ok(());
+        };
+        let mut labels = LabelSet::load(labels_path).map_err(|e| e.to_string())?;
+        if labels
+            .for_recording(&open.name)
+            .iter()
+            .any(|l| l.state == open.state)
+        {
+            return Ok(());
+        }
+        let stamp_ns = truth.stamp.as_nanos() as u64;
+        labels
+            .add(Label {
+                recording: open.name.clone(),
+                topic: open.topic.clone(),
+                state: open.state.clone(),
+                at_s: (stamp_ns - start_ns) as f64 / 1e9,
+                stamp_ns,
+                source: LabelSource::Simulator,
+                created_at: Utc::now(),
+            })
+            .map_err(|(field, reason)| format!("label.{field}: {reason}"))?;
+        labels.save(labels_path).map_err(|e| e.to_string())
+    }
+
     fn frame(&mut self, frame: &CameraFrame) {
         let now = clock_now(&self.setup.clock).as_secs_f64();
         let Some(watching) = self.watching.as_mut() else {
@@ -846,6 +905,7 @@ impl Driver {
             if open.start.is_none() {
                 open.start = Some((now, stamp_ns));
             }
+            open.end_ns = open.end_ns.max(stamp_ns);
             if let Some(jpeg) = jpeg_bytes(&frame.image)
                 && let Err(e) = writer.write_image(
                     &open.topic,
@@ -1022,6 +1082,7 @@ mod tests {
             journal: Arc::new(SharedJournal::new(dir.join("journal.jsonl"))),
             recognition: Arc::new(NoRecognition),
             sim: SimConfig::default(),
+            faults: Vec::new(),
             session_dir: dir.to_path_buf(),
             first_index: 7,
         }

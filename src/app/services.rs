@@ -22,7 +22,7 @@ use crate::recipe::goals::end_condition;
 use crate::recipe::plan::{Kitchen, PlanConfig, PlanError, PlannedStep};
 use crate::recipe::{self, Scene};
 use crate::recipe::{Atom, StepGoal, StepKind};
-use crate::robot::sim::SimConfig;
+use crate::robot::sim::{Fault, SimConfig};
 use crate::session::journal::Event as JournalEvent;
 
 /// What could not be done, for the operator.
@@ -225,6 +225,8 @@ pub struct ServiceOptions {
     pub recognition: Arc<dyn Recognition>,
     /// The simulated kitchen's settings.
     pub sim: SimConfig,
+    /// Faults the simulated kitchen will show, at clock times (tests and drills).
+    pub faults: Vec<Fault>,
 }
 
 impl Default for ServiceOptions {
@@ -233,6 +235,7 @@ impl Default for ServiceOptions {
             clock: Arc::new(SystemClock::new()),
             recognition: Arc::new(NoRecognition),
             sim: SimConfig::default(),
+            faults: Vec::new(),
         }
     }
 }
@@ -316,6 +319,7 @@ impl KitchenServices {
             journal: self.journal.clone(),
             recognition: self.options.recognition.clone(),
             sim: self.options.sim.clone(),
+            faults: self.options.faults.clone(),
             session_dir: self.setup.dir.clone(),
             first_index,
         }

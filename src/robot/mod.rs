@@ -210,6 +210,20 @@ pub enum RobotError {
     Config(String),
 }
 
+/// A food state change as the simulator knows it happened: the ground truth that
+/// recognition is judged against.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrueChange {
+    /// The ingredient that changed (`butter`).
+    pub ingredient: String,
+    /// The vessel it is in (`frying-pan`).
+    pub vessel: String,
+    /// The state reached, as labels name it (`melted-butter`).
+    pub state: String,
+    /// The ROS stamp of the moment it happened.
+    pub stamp: Duration,
+}
+
 /// A cooking robot: one action at a time, stop at any time, and its camera views.
 pub trait Robot: Send {
     /// The camera views this robot films.
@@ -230,6 +244,10 @@ pub trait Robot: Send {
     fn stop(&mut self, now: Duration);
     /// What happened up to `now` since the previous poll.
     fn poll(&mut self, now: Duration) -> Vec<RobotEvent>;
+    /// The true state changes so far; only a simulator knows them (a real robot has none).
+    fn true_changes(&self) -> Vec<TrueChange> {
+        Vec::new()
+    }
 }
 
 /// A boxed robot is a robot, so drivers can choose the backend at run time.
@@ -256,6 +274,9 @@ impl<R: Robot + ?Sized> Robot for Box<R> {
     }
     fn poll(&mut self, now: Duration) -> Vec<RobotEvent> {
         (**self).poll(now)
+    }
+    fn true_changes(&self) -> Vec<TrueChange> {
+        (**self).true_changes()
     }
 }
 

@@ -444,6 +444,18 @@ impl Robot for SimKitchen {
         self.views.iter().map(|(info, _, _)| info.clone()).collect()
     }
 
+    fn true_changes(&self) -> Vec<super::TrueChange> {
+        self.crossings()
+            .iter()
+            .map(|c| super::TrueChange {
+                ingredient: c.ingredient.clone(),
+                vessel: c.vessel.name().to_string(),
+                state: timeline::label_state(c.change).to_string(),
+                stamp: self.stamp(c.at),
+            })
+            .collect()
+    }
+
     fn connection(&self) -> ConnectionState {
         if self.connected {
             ConnectionState::Connected
