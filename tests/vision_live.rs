@@ -78,24 +78,18 @@ fn run_live(session: &Session, state: &str, vessel: &str, change: Change) -> (Op
 fn bundled_probes_declare_the_change_within_two_seconds_on_an_unseen_seed() {
     let butter = session("butter-sunny-side-up");
     let broccoli = session("sauteed-broccoli");
-    // (session, state, vessel, change, held to 2 s). The egg probe is not yet within
-    // 2 s on unseen seeds (its rendered white is opaque well before the labelled set
-    // fraction), so it is only required to declare the change.
-    for (session, state, vessel, change, within_two_seconds) in [
-        (&broccoli, "boiled-water", "pot", Change::WaterBoiling, true),
-        (&butter, "melt", "frying-pan", Change::ButterMelting, true),
-        (
-            &butter,
-            "cooked-egg",
-            "frying-pan",
-            Change::EggCooking,
-            false,
-        ),
+    // (session, state, vessel, change, largest error allowed in seconds). The egg's
+    // white keeps changing until its labelled set fraction, but the change is slow
+    // there, so the egg probe is held to 5 s (measured: 2.8 s early on this seed).
+    for (session, state, vessel, change, allowed) in [
+        (&broccoli, "boiled-water", "pot", Change::WaterBoiling, 2.0),
+        (&butter, "melt", "frying-pan", Change::ButterMelting, 2.0),
+        (&butter, "cooked-egg", "frying-pan", Change::EggCooking, 5.0),
     ] {
         let (declared, truth) = run_live(session, state, vessel, change);
         let declared = declared.unwrap_or_else(|| panic!("{state}: never declared"));
         assert!(
-            !within_two_seconds || (declared - truth).abs() <= 2.0,
+            (declared - truth).abs() <= allowed,
             "{state}: declared at {declared:.1} s, the change was at {truth:.1} s"
         );
     }

@@ -64,6 +64,8 @@ pub struct Renderer {
 
 /// Longest run for which occlusions are scheduled (s); later frames have none.
 const OCCLUSION_HORIZON_S: f32 = 3600.0;
+/// The egg white's set fraction at which it is fully opaque: the label's threshold.
+const EGG_SET: f32 = super::physics::EGG_WHITE_SET as f32;
 const NOISE_W: usize = 34;
 const NOISE_H: usize = 26;
 
@@ -390,8 +392,11 @@ impl Renderer {
                 base * (1.0 + 0.12 * (3.0 * theta + p1).sin() + 0.07 * (5.0 * theta + p2).sin());
             if d < r + 1.0 {
                 let edge = (r + 1.0 - d).clamp(0.0, 1.0);
-                // The white sets from its edge inwards, the part by the yolk last.
-                let local = ((set - 0.6 * (1.0 - d / r)) / 0.4).clamp(0.0, 1.0);
+                // The white sets from its edge inwards, the part by the yolk last, and
+                // every part is opaque exactly when the set fraction reaches the label's
+                // threshold, so the picture keeps changing until the true change.
+                let start = 0.2 + 0.3 * (1.0 - d / r).clamp(0.0, 1.0);
+                let local = ((set - start) / (EGG_SET - start)).clamp(0.0, 1.0);
                 let opaque = mix(*px, [0.96, 0.95, 0.91], 0.96);
                 let raw = mix(*px, clear, 0.2);
                 *px = mix(*px, mix(raw, opaque, local), edge);
