@@ -99,7 +99,7 @@ impl Drop for Tmux {
 }
 
 #[test]
-fn the_console_starts_shows_help_stops_and_quits_in_a_real_terminal() {
+fn the_console_starts_plans_approves_stops_and_quits_in_a_real_terminal() {
     if !Tmux::available() {
         return;
     }
@@ -135,8 +135,22 @@ fn the_console_starts_shows_help_stops_and_quits_in_a_real_terminal() {
     tmux.keys(&["Escape"]);
     tmux.wait_for("the panes again", |s| s.contains("Recipe: butter"));
 
+    tmux.keys(&["p"]);
+    let screen = tmux.wait_for("the plan", |s| s.contains("filled in"));
+    assert!(screen.contains("+(hold "), "{screen}");
+
+    // Approving runs the first action in the simulated kitchen.
+    tmux.keys(&["a"]);
+    tmux.wait_for("the first action done", |s| s.contains("✓ +(hold "));
+
     tmux.keys(&["Space"]);
-    tmux.wait_for("the stopped mode", |s| s.contains("STOPPED"));
+    tmux.wait_for("the stopped mode and the safe-shutdown offer", |s| {
+        s.contains("STOPPED") && s.contains("safe shutdown")
+    });
+    tmux.keys(&["y"]);
+    tmux.wait_for("the safe-shutdown plan", |s| {
+        s.contains("safe shutdown: burners off")
+    });
 
     tmux.keys(&["q"]);
     tmux.wait_for("the unsaved-work question", |s| {
