@@ -41,8 +41,9 @@ use crate::session::journal::{Event, Journal};
 use crate::session::labels::{Label, LabelSet, LabelSource};
 use crate::session::recording::{RecordingOptions, RecordingWriter};
 
-/// How often the driver polls the robot when nothing else wakes it.
-const POLL: Duration = Duration::from_millis(20);
+/// How often the driver polls the robot when nothing else wakes it: often enough that
+/// a kitchen run ten times faster than real time still renders 10 frames a second.
+const POLL: Duration = Duration::from_millis(10);
 /// The longest side of a crop sent to the screen.
 const CROP_SIZE: u32 = 96;
 /// Crops shown per second of clock time at most (the eye needs no more).
@@ -291,7 +292,8 @@ pub struct ExecutionSetup {
     pub recognition: Arc<dyn Recognition>,
     /// Settings of the simulated kitchen (its seed decides the run's physics).
     pub sim: SimConfig,
-    /// Faults the simulated kitchen will show, at clock times (tests and drills).
+    /// Faults the simulated kitchen will show, their times counted from the kitchen's
+    /// start (tests and drills).
     pub faults: Vec<Fault>,
     /// The session directory: recordings and labels go there.
     pub session_dir: PathBuf,
@@ -437,6 +439,9 @@ struct Driver {
     watching: Option<Watching>,
     /// The last recording made while watching, which marks still label.
     last_recording: Option<OpenRecording>,
+    /// Recordings whose watched change had not truly happened when they ended (an
+    /// early detection); they get their ground-truth label when it does.
+    awaiting_truth: Vec<OpenRecording>,
 }
 
 impl Driver {
@@ -452,6 +457,7 @@ impl Driver {
             next_index,
             watching: None,
             last_recording: None,
+            awaiting_truth: Vec::new(),
         }
     }
 
@@ -519,10 +525,10 @@ impl Driver {
             Box::new(model.clone()),
             atoms.clone(),
         );
-        for fault in &self.setup.faults {
-            kitchen.inject(fault.clone());
-        }
         let now = clock_now(&self.setup.clock);
+        for fault in &self.setup.faults {
+            kitchen.inject(shifted(fault, now));
+        }
         // Advance to now, so simulation time follows the session's clock from here.
         kitchen.poll(now);
         let recognisers: Arc<dyn Recognisers + Send + Sync> =
@@ -543,6 +549,7 @@ impl Driver {
             Box::new(self.setup.clock.clone()),
         ));
         self.positions.clear();
+        self.awaiting_truth.clear();
         self.reported_done = 0;
         self.reported_running = None;
         // The journal says where a fresh kitchen starts, so a replay knows which
@@ -606,6 +613,7 @@ impl Driver {
         };
         let result = runner.step();
         self.after(result);
+        self.label_awaited_truths();
     }
 
     /// Reports what an executor step changed and carries out its outputs.
@@ -822,8 +830,10 @@ impl Driver {
             return;
         };
         let labels_path = self.setup.session_dir.join("labels.toml");
-        if let Err(text) = self.label_true_change(&open, &labels_path) {
-            self.report(Report::Log { error: true, text });
+        match self.label_true_change(&open, &labels_path) {
+            Ok(true) => {}
+            Ok(false) => self.awaiting_truth.push(open.clone()),
+            Err(text) => self.report(Report::Log { error: true, text }),
         }
         if let Ok(labels) = LabelSet::load(&labels_path) {
             let mine: Vec<Label> = labels
@@ -852,14 +862,15 @@ impl Driver {
     }
 
     /// Labels the recording with the simulator's ground truth of the watched change,
-    /// unless the operator already labelled that state in it.
+    /// unless the operator already labelled that state in it; false when the change
+    /// has not happened yet (and may still).
     fn label_true_change(
         &self,
         open: &OpenRecording,
         labels_path: &std::path::Path,
-    ) -> Result<(), String> {
+    ) -> Result<bool, String> {
         let (Some(runner), Some((_, start_ns))) = (self.runner.as_ref(), open.start) else {
-            return Ok(());
+            return Ok(true);
         };
         let truth = runner.robot.true_changes().into_iter().find(|c| {
             c.ingredient == open.ingredient
@@ -867,7 +878,7 @@ impl Driver {
                 && c.stamp.as_nanos() as u64 >= start_ns
         });
         let Some(truth) = truth else {
-            return Ok(());
+            return Ok(false);
         };
         let mut labels = LabelSet::load(labels_path).map_err(|e| e.to_string())?;
         if labels
@@ -875,7 +886,7 @@ impl Driver {
             .iter()
             .any(|l| l.state == open.state)
         {
-            return Ok(());
+            return Ok(true);
         }
         let stamp_ns = truth.stamp.as_nanos() as u64;
         labels
@@ -889,7 +900,24 @@ impl Driver {
                 created_at: Utc::now(),
             })
             .map_err(|(field, reason)| format!("label.{field}: {reason}"))?;
-        labels.save(labels_path).map_err(|e| e.to_string())
+        labels.save(labels_path).map_err(|e| e.to_string())?;
+        Ok(true)
+    }
+
+    /// Labels the recordings still waiting for their true change, once it happened.
+    fn label_awaited_truths(&mut self) {
+        if self.awaiting_truth.is_empty() {
+            return;
+        }
+        let labels_path = self.setup.session_dir.join("labels.toml");
+        let waiting = std::mem::take(&mut self.awaiting_truth);
+        for open in waiting {
+            match self.label_true_change(&open, &labels_path) {
+                Ok(true) => {}
+                Ok(false) => self.awaiting_truth.push(open),
+                Err(text) => self.report(Report::Log { error: true, text }),
+            }
+        }
     }
 
     fn frame(&mut self, frame: &CameraFrame) {
@@ -996,6 +1024,21 @@ impl Driver {
 
 /// The journal event that starts a fresh kitchen: its payload has the starting facts.
 pub const KITCHEN_START: &str = "kitchen.start";
+
+/// A fault with its times moved from the kitchen's start to the session's clock.
+fn shifted(fault: &Fault, start: Duration) -> Fault {
+    match fault.clone() {
+        Fault::CameraDropout { from, until } => Fault::CameraDropout {
+            from: start + from,
+            until: start + until,
+        },
+        Fault::Disconnect { from, until } => Fault::Disconnect {
+            from: start + from,
+            until: start + until,
+        },
+        other => other,
+    }
+}
 
 fn clock_now(clock: &Arc<dyn Clock>) -> Duration {
     Duration::from_secs_f64(clock.now().max(0.0))

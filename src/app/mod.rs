@@ -12,6 +12,7 @@ pub mod effect;
 pub mod execution;
 pub mod executor;
 pub mod labelling;
+pub mod recognition;
 pub mod runtime;
 pub mod services;
 pub mod state;

@@ -225,7 +225,8 @@ pub struct ServiceOptions {
     pub recognition: Arc<dyn Recognition>,
     /// The simulated kitchen's settings.
     pub sim: SimConfig,
-    /// Faults the simulated kitchen will show, at clock times (tests and drills).
+    /// Faults the simulated kitchen will show, their times counted from the kitchen's
+    /// start (tests and drills).
     pub faults: Vec<Fault>,
 }
 
@@ -630,6 +631,22 @@ const BUNDLED_SESSION_FILES: &[(&str, &str)] = &[
         "functions.txt",
         include_str!("../../sessions/butter-sunny-side-up/functions.txt"),
     ),
+    (
+        "session.toml",
+        include_str!("../../sessions/butter-sunny-side-up/session.toml"),
+    ),
+    (
+        "labels.toml",
+        include_str!("../../sessions/butter-sunny-side-up/labels.toml"),
+    ),
+    (
+        "probes/melted-butter.json",
+        include_str!("../../sessions/butter-sunny-side-up/probes/melted-butter.json"),
+    ),
+    (
+        "probes/cooked-egg.json",
+        include_str!("../../sessions/butter-sunny-side-up/probes/cooked-egg.json"),
+    ),
 ];
 
 /// The working copy of the bundled session under `data_root` (created from the embedded
@@ -639,6 +656,9 @@ pub fn bundled_session_dir(data_root: &Path) -> std::io::Result<PathBuf> {
     std::fs::create_dir_all(&dir)?;
     for (name, text) in BUNDLED_SESSION_FILES {
         let path = dir.join(name);
+        if let Some(parent) = path.parent() {
+            std::fs::create_dir_all(parent)?;
+        }
         if !path.exists() {
             write_atomically(&path, text.as_bytes())?;
         }

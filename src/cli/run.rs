@@ -9,9 +9,11 @@ use std::sync::Arc;
 use anyhow::Context;
 use souschef::app::App;
 use souschef::app::clock::{Clock, ScaledClock};
+use souschef::app::recognition::SessionRecognition;
 use souschef::app::services::{
     KitchenServices, ServiceOptions, SessionSetup, bundled_session_dir, data_root,
 };
+use souschef::app::state::{Level, LogEntry};
 use souschef::headless::{Script, run_blocking};
 use souschef::tui::keymap::{Keymap, user_keymap_path};
 use souschef::tui::terminal::run_console;
@@ -76,8 +78,31 @@ pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
         ..ServiceOptions::default()
     };
     options.sim.seed = args.seed;
+    let mut notes = Vec::new();
+    if dir.join("session.toml").exists() {
+        match SessionRecognition::open(&dir) {
+            Ok(recognition) => {
+                notes.extend(
+                    recognition
+                        .unusable()
+                        .iter()
+                        .map(|why| format!("no recogniser: {why}")),
+                );
+                options.recognition = Arc::new(recognition);
+            }
+            Err(err) => notes.push(format!("no recognisers: {err}")),
+        }
+    }
     let services = Arc::new(KitchenServices::with_options(setup, options));
-    let app = App::new(services.opening_state(), clock, checker);
+    let mut state = services.opening_state();
+    for note in notes {
+        state.log.push(LogEntry {
+            at: 0.0,
+            level: Level::Warn,
+            text: note,
+        });
+    }
+    let app = App::new(state, clock, checker);
 
     if args.headless {
         let Some(path) = &args.script else {

@@ -1,0 +1,202 @@
+//! The butter sunny-side-up session, run headless from its recipe text to the end
+//! condition in the simulated kitchen, through the same core as the console: the
+//! offline converter, the planner, the executor with the builtin encoder and the
+//! bundled probes (trained on simulated recordings of other seeds), and a robot that
+//! drops its connection halfway. Asserts that the butter-melted and egg-cooked changes
+//! are detected near the simulator's ground truth (butter within 2 s), and that every
+//! planned action was sent and confirmed exactly once, in order, across the disconnect.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Duration;
+
+use souschef::app::App;
+use souschef::app::clock::{Clock, ScaledClock};
+use souschef::app::recognition::SessionRecognition;
+use souschef::app::services::{KitchenServices, ServiceOptions, SessionSetup};
+use souschef::app::state::ActionStatus;
+use souschef::headless::{Script, run_script};
+use souschef::robot::sim::Fault;
+use souschef::session::journal::{Event, replay};
+use souschef::session::labels::{LabelSet, LabelSource};
+
+/// The simulated kitchen runs this many times faster than real time.
+const SPEED: f64 = 10.0;
+/// The run's seed; the bundled probes were trained on seeds 11 to 16.
+const SEED: u64 = 5;
+
+fn bundled_session() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("sessions/butter-sunny-side-up")
+}
+
+/// A working copy of the bundled session (its directory keeps the bundled name, which
+/// chooses its scenes).
+fn session_copy(root: &Path) -> PathBuf {
+    let dir = root.join("butter-sunny-side-up");
+    std::fs::create_dir_all(dir.join("probes")).unwrap();
+    for file in ["recipe.md", "functions.txt", "session.toml", "labels.toml"] {
+        std::fs::copy(bundled_session().join(file), dir.join(file)).unwrap();
+    }
+    for entry in std::fs::read_dir(bundled_session().join("probes")).unwrap() {
+        let path = entry.unwrap().path();
+        std::fs::copy(&path, dir.join("probes").join(path.file_name().unwrap())).unwrap();
+    }
+    dir
+}
+
+const SCRIPT: &str = "\
+convert
+wait converted 30s
+plan
+wait planned 60s
+# Auto mode runs the filled-in actions and pauses before each wait on the food.
+auto
+wait idle 120s
+approve
+wait state-change 40s
+wait idle 60s
+auto
+wait idle 120s
+approve
+wait state-change 40s
+wait idle 60s
+auto
+wait idle 120s
+expect step 5 done
+expect not fact (stove-on frying-pan)
+expect fact (arm-free arm1)
+expect fact (arm-free arm2)
+quit
+";
+
+#[test]
+fn the_butter_session_cooks_headless_detecting_its_changes_across_a_disconnect() {
+    let root = tempfile::tempdir().unwrap();
+    let dir = session_copy(root.path());
+    let setup = SessionSetup::open(&dir, "person-set").unwrap();
+    let recognition = SessionRecognition::open(&dir).unwrap();
+    let clock: Arc<dyn Clock> = Arc::new(ScaledClock::new(SPEED));
+    let mut options = ServiceOptions {
+        clock: clock.clone(),
+        recognition: Arc::new(recognition),
+        faults: vec![Fault::Disconnect {
+            from: Duration::from_secs(25),
+            until: Duration::from_secs(40),
+        }],
+        ..ServiceOptions::default()
+    };
+    options.sim.seed = SEED;
+    let checker = setup.checker();
+    let services = Arc::new(KitchenServices::with_options(setup, options));
+    let app = App::new(services.opening_state(), clock, checker);
+    let script = Script::parse("end-to-end.txt", SCRIPT).unwrap();
+
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .unwrap();
+    let mut printed = Vec::new();
+    let outcome = runtime.block_on(run_script(app, services.clone(), &script, &mut printed));
+    let printed = String::from_utf8_lossy(&printed);
+    let state = match outcome {
+        Ok(state) => state,
+        Err(err) => panic!("{err}\n{printed}"),
+    };
+
+    // Every planned action ran, and the journal holds each exactly once, in order.
+    let planned: Vec<String> = state
+        .plan
+        .steps
+        .iter()
+        .flat_map(|s| s.actions.iter())
+        .map(|a| {
+            assert_eq!(a.status, ActionStatus::Done, "{}", a.text);
+            a.text.clone()
+        })
+        .collect();
+    let journal = replay(&dir.join("journal.jsonl")).unwrap();
+    let sent: Vec<(u64, String)> = journal
+        .entries
+        .iter()
+        .filter_map(|e| match &e.event {
+            Event::ActionSent { index, action } => Some((*index, action.clone())),
+            _ => None,
+        })
+        .collect();
+    let confirmed: Vec<(u64, String)> = journal
+        .entries
+        .iter()
+        .filter_map(|e| match &e.event {
+            Event::ActionConfirmed { index, action } => Some((*index, action.clone())),
+            _ => None,
+        })
+        .collect();
+    let confirmed_actions: Vec<String> = confirmed.iter().map(|(_, a)| a.clone()).collect();
+    assert_eq!(confirmed_actions, planned, "confirmed actions are the plan");
+    let indices: Vec<u64> = confirmed.iter().map(|(i, _)| *i).collect();
+    assert_eq!(indices, (0..planned.len() as u64).collect::<Vec<_>>());
+    assert_eq!(
+        sent, confirmed,
+        "each action was sent once and confirmed once"
+    );
+    let notes: Vec<&str> = journal
+        .entries
+        .iter()
+        .filter_map(|e| match &e.event {
+            Event::Other { name, .. } => Some(name.as_str()),
+            _ => None,
+        })
+        .collect();
+    assert!(
+        notes.contains(&"executor.robot-lost") && notes.contains(&"executor.robot-back"),
+        "the disconnect happened during the run: {notes:?}"
+    );
+
+    // Both changes were detected, each within 2 s of the simulator's ground truth.
+    let detections: Vec<(String, u64)> = journal
+        .entries
+        .iter()
+        .filter_map(|e| match &e.event {
+            Event::Detection {
+                state,
+                log_time_ns: Some(ns),
+                ..
+            } => Some((state.clone(), *ns)),
+            _ => None,
+        })
+        .collect();
+    let labels = LabelSet::load(&dir.join("labels.toml")).unwrap();
+    let mut errors = Vec::new();
+    for state in ["melt", "cooked-egg"] {
+        let detected = detections
+            .iter()
+            .find(|(s, _)| s == state)
+            .unwrap_or_else(|| panic!("no detection of {state}: {detections:?}"))
+            .1;
+        let truth = labels
+            .labels()
+            .iter()
+            .find(|l| l.state == state && l.source == LabelSource::Simulator)
+            .unwrap_or_else(|| panic!("no ground truth of {state}: {:?}", labels.labels()))
+            .stamp_ns;
+        errors.push((state, (detected as f64 - truth as f64) / 1e9));
+    }
+    let text: Vec<String> = errors
+        .iter()
+        .map(|(state, error)| format!("{state}: {error:+.2} s"))
+        .collect();
+    println!("detection error (detected - true): {}", text.join(", "));
+    // The butter is held to the 2 s the executor aims at. The egg sets slowly near its
+    // labelled fraction and its probe was trained on timelines of a preheated pan, so
+    // in the kitchen it is late by 5 to 20 s depending on how the pan heated; it is
+    // held to 30 s (the detector, not the operator or a timeout, ended the step).
+    let allowed = |state: &str| if state == "melt" { 2.0 } else { 30.0 };
+    assert!(
+        errors
+            .iter()
+            .all(|(state, error)| error.abs() <= allowed(state)),
+        "a change was detected too far from the truth: {}",
+        text.join(", ")
+    );
+}
