@@ -31,10 +31,14 @@ impl Tmux {
             .args(["kill-session", "-t", name])
             .output();
         let binary = env!("CARGO_BIN_EXE_souschef");
+        // An empty configuration file: the session's own settings (offline) apply.
+        let config = data.join("config").join("souschef.toml");
+        std::fs::create_dir_all(data.join("config")).unwrap();
+        std::fs::write(&config, "").unwrap();
         let command = format!(
             "env SOUSCHEF_DATA='{}' SOUSCHEF_CONFIG='{}' SOUSCHEF_PICTURES=halfblocks '{binary}'",
             data.display(),
-            data.join("config").display()
+            config.display()
         );
         let status = Command::new("tmux")
             .args(["new-session", "-d", "-s", name, "-x"])

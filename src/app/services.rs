@@ -18,6 +18,7 @@ use super::runtime::{Reporter, Services};
 use super::state::{ActionStatus, PlanAction};
 use super::state::{LabellingView, Picture, PlanStep, RecipeView, SessionView};
 use super::update::{CallChecker, ShapeChecker};
+use crate::llm::conversion::Converter;
 use crate::recipe::goals::end_condition;
 use crate::recipe::plan::{Kitchen, PlanConfig, PlanError, PlannedStep};
 use crate::recipe::{self, Scene};
@@ -399,6 +400,41 @@ impl KitchenServices {
         }
     }
 
+    /// Converts with the rule-based converter, for sessions without a session.toml.
+    fn convert_offline(&self, recipe: &str) -> Result<Converted, String> {
+        let conversion = recipe::offline::convert(recipe, self.setup.scene.as_ref());
+        if conversion.calls.is_empty() {
+            let why: Vec<String> = conversion
+                .unmapped
+                .iter()
+                .map(ToString::to_string)
+                .collect();
+            return Err(format!("no cooking function found: {}", why.join("; ")));
+        }
+        let sections = section_of_lines(recipe);
+        Ok(Converted {
+            backend: "offline".to_string(),
+            model: recipe::offline::NAME.to_string(),
+            calls: conversion
+                .calls
+                .iter()
+                .map(|call| {
+                    let section = sections
+                        .get(call.span.line.wrapping_sub(1))
+                        .copied()
+                        .flatten();
+                    (call.to_string(), section)
+                })
+                .collect(),
+            attempts: vec![Vec::new()],
+            warnings: conversion
+                .unmapped
+                .iter()
+                .map(ToString::to_string)
+                .collect(),
+        })
+    }
+
     /// The running simulated kitchen, started (or restarted on a new task) as needed.
     fn with_sim<R>(
         &self,
@@ -433,36 +469,31 @@ impl KitchenServices {
 
 impl Services for KitchenServices {
     fn convert(&self, recipe: &str) -> Result<Converted, String> {
-        let conversion = recipe::offline::convert(recipe, self.setup.scene.as_ref());
-        if conversion.calls.is_empty() {
-            let why: Vec<String> = conversion
-                .unmapped
-                .iter()
-                .map(ToString::to_string)
-                .collect();
-            return Err(format!("no cooking function found: {}", why.join("; ")));
+        // A session directory with its session.toml converts with the backend it (or
+        // the configuration file) names; a bare directory with the offline converter.
+        if !self.setup.dir.join("session.toml").exists() {
+            return self.convert_offline(recipe);
         }
-        let sections = section_of_lines(recipe);
+        let converter = Converter::for_session_dir(&self.setup.dir)
+            .map_err(|e| e.to_string())?
+            .with_scene(self.setup.scene.clone());
+        let conversion = converter.convert(recipe).map_err(|e| e.to_string())?;
+        if conversion.calls.is_empty() {
+            return Err(format!(
+                "no cooking function found: {}",
+                conversion.errors().join("; ")
+            ));
+        }
+        let mut warnings = conversion.warnings.clone();
+        if !conversion.ok {
+            warnings.extend(conversion.errors().iter().cloned());
+        }
         Ok(Converted {
-            backend: "offline".to_string(),
-            model: recipe::offline::NAME.to_string(),
-            calls: conversion
-                .calls
-                .iter()
-                .map(|call| {
-                    let section = sections
-                        .get(call.span.line.wrapping_sub(1))
-                        .copied()
-                        .flatten();
-                    (call.to_string(), section)
-                })
-                .collect(),
-            attempts: vec![Vec::new()],
-            warnings: conversion
-                .unmapped
-                .iter()
-                .map(ToString::to_string)
-                .collect(),
+            backend: conversion.backend.clone(),
+            model: conversion.model.clone(),
+            calls: conversion.sectioned(),
+            attempts: conversion.attempt_errors(),
+            warnings,
         })
     }
 
@@ -757,6 +788,10 @@ mod tests {
             "{calls:?}"
         );
         assert!(calls[0].starts_with("pour(butter"), "{calls:?}");
+        // Each call points at the recipe section it came from: the egg is section 2.
+        let sections: Vec<Option<usize>> = converted.calls.iter().map(|(_, s)| *s).collect();
+        assert_eq!(sections.first(), Some(&Some(1)), "{:?}", converted.calls);
+        assert_eq!(sections.last(), Some(&Some(2)), "{:?}", converted.calls);
     }
 
     #[test]

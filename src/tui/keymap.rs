@@ -165,11 +165,14 @@ pub fn bundled_layers(base: &str) -> Result<Vec<Layer>, String> {
     }
 }
 
-/// The user's keymap file: `$SOUSCHEF_CONFIG/keymap.toml`, else
-/// `$XDG_CONFIG_HOME/souschef/keymap.toml` (or the platform's config directory).
+/// The user's keymap file: `keymap.toml` beside the configuration file that
+/// `$SOUSCHEF_CONFIG` names, else `$XDG_CONFIG_HOME/souschef/keymap.toml` (or the
+/// platform's config directory).
 pub fn user_keymap_path() -> Option<PathBuf> {
-    if let Some(dir) = std::env::var_os("SOUSCHEF_CONFIG").filter(|d| !d.is_empty()) {
-        return Some(PathBuf::from(dir).join("keymap.toml"));
+    if let Some(file) = std::env::var_os("SOUSCHEF_CONFIG").filter(|d| !d.is_empty()) {
+        let file = PathBuf::from(file);
+        let dir = file.parent().map(Path::to_path_buf).unwrap_or_default();
+        return Some(dir.join("keymap.toml"));
     }
     dirs::config_dir().map(|dir| dir.join("souschef").join("keymap.toml"))
 }
