@@ -18,7 +18,8 @@ use super::runtime::{Reporter, Services};
 use super::state::{ActionStatus, PlanAction};
 use super::state::{LabellingView, Picture, PlanStep, RecipeView, SessionView};
 use super::update::{CallChecker, ShapeChecker};
-use crate::llm::conversion::Converter;
+use crate::llm::config::LlmSection;
+use crate::llm::conversion::{Converter, Overrides};
 use crate::recipe::goals::end_condition;
 use crate::recipe::plan::{Kitchen, PlanConfig, PlanError, PlannedStep};
 use crate::recipe::{self, Scene};
@@ -145,15 +146,6 @@ impl CallChecker for SceneChecker {
         }
         results
     }
-}
-
-/// The recipe section (numbered non-blank line) of each line of a recipe text.
-fn section_of_lines(recipe: &str) -> Vec<Option<usize>> {
-    RecipeView::from_text("", recipe)
-        .lines
-        .iter()
-        .map(|l| l.section)
-        .collect()
 }
 
 /// The kitchen domain, parsed once.
@@ -400,41 +392,6 @@ impl KitchenServices {
         }
     }
 
-    /// Converts with the rule-based converter, for sessions without a session.toml.
-    fn convert_offline(&self, recipe: &str) -> Result<Converted, String> {
-        let conversion = recipe::offline::convert(recipe, self.setup.scene.as_ref());
-        if conversion.calls.is_empty() {
-            let why: Vec<String> = conversion
-                .unmapped
-                .iter()
-                .map(ToString::to_string)
-                .collect();
-            return Err(format!("no cooking function found: {}", why.join("; ")));
-        }
-        let sections = section_of_lines(recipe);
-        Ok(Converted {
-            backend: "offline".to_string(),
-            model: recipe::offline::NAME.to_string(),
-            calls: conversion
-                .calls
-                .iter()
-                .map(|call| {
-                    let section = sections
-                        .get(call.span.line.wrapping_sub(1))
-                        .copied()
-                        .flatten();
-                    (call.to_string(), section)
-                })
-                .collect(),
-            attempts: vec![Vec::new()],
-            warnings: conversion
-                .unmapped
-                .iter()
-                .map(ToString::to_string)
-                .collect(),
-        })
-    }
-
     /// The running simulated kitchen, started (or restarted on a new task) as needed.
     fn with_sim<R>(
         &self,
@@ -471,12 +428,13 @@ impl Services for KitchenServices {
     fn convert(&self, recipe: &str) -> Result<Converted, String> {
         // A session directory with its session.toml converts with the backend it (or
         // the configuration file) names; a bare directory with the offline converter.
-        if !self.setup.dir.join("session.toml").exists() {
-            return self.convert_offline(recipe);
+        let converter = if self.setup.dir.join("session.toml").exists() {
+            Converter::for_session_dir(&self.setup.dir)
+        } else {
+            Converter::from_config(&LlmSection::default(), "defaults", &Overrides::default())
         }
-        let converter = Converter::for_session_dir(&self.setup.dir)
-            .map_err(|e| e.to_string())?
-            .with_scene(self.setup.scene.clone());
+        .map_err(|e| e.to_string())?
+        .with_scene(self.setup.scene.clone());
         let conversion = converter.convert(recipe).map_err(|e| e.to_string())?;
         if conversion.calls.is_empty() {
             return Err(format!(
