@@ -934,14 +934,9 @@ impl Driver {
                 open.start = Some((now, stamp_ns));
             }
             open.end_ns = open.end_ns.max(stamp_ns);
-            if let Some(jpeg) = jpeg_bytes(&frame.image)
-                && let Err(e) = writer.write_image(
-                    &open.topic,
-                    stamp_ns as i64,
-                    &frame.view,
-                    CompressedFormat::Jpeg,
-                    &jpeg,
-                )
+            if let Some((format, bytes)) = compressed(&frame.image)
+                && let Err(e) =
+                    writer.write_image(&open.topic, stamp_ns as i64, &frame.view, format, &bytes)
             {
                 self.reports.report(Report::Log {
                     error: true,
@@ -1052,18 +1047,17 @@ fn connection_of(state: &ConnectionState) -> Connection {
     }
 }
 
-/// The JPEG bytes of a frame (encoded when the robot sent pixels).
-fn jpeg_bytes(image: &FrameImage) -> Option<Vec<u8>> {
+/// A frame as recorded: compressed images as the robot sent them, pixels as JPEG.
+fn compressed(image: &FrameImage) -> Option<(CompressedFormat, Vec<u8>)> {
     match image {
-        FrameImage::Jpeg(bytes) => Some(bytes.as_ref().clone()),
+        FrameImage::Jpeg(bytes) => Some((CompressedFormat::Jpeg, bytes.as_ref().clone())),
+        FrameImage::Png(bytes) => Some((CompressedFormat::Png, bytes.as_ref().clone())),
         FrameImage::Rgb(rgb) => {
             let mut out = Vec::with_capacity(16 * 1024);
             let mut encoder = image::codecs::jpeg::JpegEncoder::new_with_quality(&mut out, 85);
             encoder.encode_image(rgb.as_ref()).ok()?;
-            Some(out)
+            Some((CompressedFormat::Jpeg, out))
         }
-        // PNG frames are kept as the robot sent them only by the recorder of raw topics.
-        FrameImage::Png(_) => None,
     }
 }
 
