@@ -6,15 +6,13 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Context;
-use souschef::session::Session;
-use souschef::vision::cache::EmbeddingCache;
-use souschef::vision::dataset::{LabelledTimeline, TrainingSet};
 use souschef::vision::detector::{DecisionRule, DetectorConfig};
-use souschef::vision::encoder::{ClipOptions, Encoder, EncoderSpec};
+use souschef::vision::encoder::{ClipOptions, EncoderSpec};
 use souschef::vision::eval::{self, EvalRow};
 use souschef::vision::probe::{Probe, ProbeMeta, ProbeOptions};
-use souschef::vision::source::{RecordingArg, Source};
-use souschef::vision::{CropKind, GazingArea, VisionError, bench, embed, fetch};
+use souschef::vision::source::RecordingArg;
+use souschef::vision::training::{self, EmbedOptions, Embedded, Embedder, TrainRequest};
+use souschef::vision::{CropKind, GazingArea, VisionError, bench, fetch};
 
 /// Options shared by training and evaluation: how frames become embeddings.
 #[derive(clap::Args, Debug, Clone)]
@@ -175,144 +173,49 @@ fn failed(err: impl std::fmt::Display) -> ExitCode {
     ExitCode::from(1)
 }
 
-/// Opens encoders, the cache and progress bars for a command.
-struct Embedder {
-    encoder: Box<dyn Encoder>,
-    cache: Option<EmbeddingCache>,
-    session: Option<Session>,
-    args: EmbedArgs,
-}
-
-/// One recording embedded with one gazing area.
-struct Embedded {
-    name: String,
-    /// The vessel filmed, from the session's view or the recording's metadata.
-    vessel: Option<String>,
-    annotation: f64,
-    times: Vec<f64>,
-    embeddings: Vec<Vec<f32>>,
-}
-
-impl Embedder {
-    fn open(spec: &EncoderSpec, args: &EmbedArgs) -> Result<Self, VisionError> {
-        let options = ClipOptions {
-            intra_threads: args.threads,
-            max_batch: args.batch,
-            ..ClipOptions::default()
-        };
-        let encoder = spec.open(&options)?;
-        let cache = if args.no_cache {
-            None
-        } else {
-            EmbeddingCache::default_location()
-        };
-        let session = match &args.session {
-            Some(dir) => Some(Session::open(dir).map_err(|e| VisionError::Eval(e.to_string()))?),
-            None => None,
-        };
-        Ok(Embedder {
-            encoder,
-            cache,
-            session,
-            args: args.clone(),
-        })
-    }
-
-    /// The recording's path: as given, else inside the session's recordings directory.
-    fn locate(&self, arg: &RecordingArg) -> PathBuf {
-        if arg.path.exists() {
-            return arg.path.clone();
+impl EmbedArgs {
+    fn options(&self) -> EmbedOptions {
+        EmbedOptions {
+            gaze: self.gaze.clone(),
+            topic: self.topic.clone(),
+            session: self.session.clone(),
+            threads: self.threads,
+            batch: self.batch,
+            no_cache: self.no_cache,
         }
-        match &self.session {
-            Some(s) if s.recordings_dir().join(&arg.path).exists() => {
-                s.recordings_dir().join(&arg.path)
+    }
+}
+
+/// A progress callback that draws one bar per recording on a terminal.
+fn progress_bars() -> impl FnMut(&str, usize, usize) {
+    let mut bar: Option<indicatif::ProgressBar> = None;
+    move |name, done, total| {
+        if done == 0 || bar.is_none() {
+            if let Some(b) = bar.take() {
+                b.finish_and_clear();
             }
-            _ => arg.path.clone(),
+            bar = progress_bar(total as u64, &format!("embedding {name}"));
+        }
+        if let Some(b) = &bar {
+            b.set_position(done as u64);
+            if done >= total {
+                b.finish_and_clear();
+                bar = None;
+            }
         }
     }
+}
 
-    fn explicit_gaze(&self, kind: CropKind) -> Result<Option<GazingArea>, VisionError> {
-        self.args
-            .gaze
-            .as_deref()
-            .map(|g| GazingArea::parse_rect(kind, g))
-            .transpose()
-    }
-
-    /// Embeds a recording with the gazing area of `kind` and finds its annotation.
-    fn embed(
-        &mut self,
-        arg: &RecordingArg,
-        state: &str,
-        kind: CropKind,
-        gaze: Option<&GazingArea>,
-        topic: Option<&str>,
-    ) -> Result<Embedded, VisionError> {
-        let source = Source::open(&self.locate(arg))?;
-        let topic = source.topic(topic.or(self.args.topic.as_deref()))?;
-        let view = self
-            .session
-            .as_ref()
-            .and_then(|s| s.config.views.iter().find(|v| v.topic == topic));
-        let annotation = match arg.annotation {
-            Some(a) => a,
-            None => source.stored_annotation(state, &topic)?.ok_or_else(|| {
-                let states = source.labelled_states();
-                VisionError::Eval(format!(
-                    "{}: no label for `{state}` (labelled: {}); give the change time as {}@SECONDS",
-                    arg.name(),
-                    if states.is_empty() {
-                        "none".to_string()
-                    } else {
-                        states.join(", ")
-                    },
-                    arg.name()
-                ))
-            })?,
-        };
-        let area = match (gaze, view.and_then(|v| v.gazing_area(kind))) {
-            (Some(g), _) => g.clone(),
-            (None, Some(from_session)) => from_session,
-            (None, None) => source.declared_gaze(kind).ok_or_else(|| {
-                VisionError::Eval(format!(
-                    "{}: the recording declares no `{kind}` gazing area; give --gaze X0,Y0,X1,Y1",
-                    arg.name()
-                ))
-            })?,
-        };
-        let total = source.frame_count(&topic)?;
-        let bar = progress_bar(total as u64, &format!("embedding {}", arg.name()));
-        let result = embed::embed_source(
-            &source,
-            &topic,
-            Some(&area),
-            self.encoder.as_mut(),
-            self.cache.as_ref(),
-            &mut |done| {
-                if let Some(b) = &bar {
-                    b.set_position(done as u64);
-                }
-            },
-        )?;
-        if let Some(b) = bar {
-            b.finish_and_clear();
-        }
-        if result.times.is_empty() {
-            return Err(VisionError::Eval(format!(
-                "{}: no frames on `{topic}`",
-                arg.name()
-            )));
-        }
-        Ok(Embedded {
-            name: arg.name(),
-            vessel: view
-                .map(|v| v.vessel.clone())
-                .or_else(|| source.declared_vessel()),
-            annotation,
-            times: result.times,
-            embeddings: result.embeddings,
-        })
-    }
+/// Embeds a recording with a progress bar on the terminal.
+fn embed_with_bar(
+    embedder: &mut Embedder,
+    arg: &RecordingArg,
+    state: &str,
+    kind: CropKind,
+    gaze: Option<&GazingArea>,
+    topic: Option<&str>,
+) -> Result<Embedded, VisionError> {
+    embedder.embed(arg, state, kind, gaze, topic, &mut progress_bars())
 }
 
 fn progress_bar(total: u64, message: &str) -> Option<indicatif::ProgressBar> {
@@ -341,30 +244,6 @@ fn crop_kind(args: &EmbedArgs, default: CropKind) -> CropKind {
     }
 }
 
-/// Trains a probe from embedded timelines.
-fn train_probe(
-    timelines: &[Embedded],
-    meta: ProbeMeta,
-    options: &ProbeOptions,
-) -> Result<Probe, VisionError> {
-    let dim = timelines
-        .first()
-        .map_or(0, |t| t.embeddings.first().map_or(0, Vec::len));
-    let mut set = TrainingSet::new(dim);
-    for t in timelines {
-        set.add(
-            &LabelledTimeline {
-                name: t.name.clone(),
-                times: t.times.clone(),
-                embeddings: t.embeddings.clone(),
-                annotation: t.annotation,
-            },
-            meta.margin,
-        )?;
-    }
-    Probe::train(&set, meta, options)
-}
-
 pub fn run_train(args: TrainArgs) -> anyhow::Result<ExitCode> {
     let spec: EncoderSpec = match args.encoder.parse() {
         Ok(s) => s,
@@ -383,35 +262,13 @@ pub fn run_train(args: TrainArgs) -> anyhow::Result<ExitCode> {
         return Ok(bad_input("--c must be a positive number"));
     }
     let kind = crop_kind(&args.embed, CropKind::Content);
-    let mut embedder = match Embedder::open(&spec, &args.embed) {
+    let mut embedder = match Embedder::open(&spec, &args.embed.options()) {
         Ok(e) => e,
         Err(e) => return Ok(bad_input(e)),
     };
-    let gaze = match embedder.explicit_gaze(kind) {
-        Ok(g) => g,
-        Err(e) => return Ok(bad_input(e)),
-    };
-    let mut timelines = Vec::new();
-    for r in &recordings {
-        match embedder.embed(r, &args.state, kind, gaze.as_ref(), None) {
-            Ok(t) => timelines.push(t),
-            Err(e) => return Ok(bad_input(e)),
-        }
+    if let Err(e) = embedder.explicit_gaze(kind) {
+        return Ok(bad_input(e));
     }
-    let meta = ProbeMeta {
-        state: args.state.clone(),
-        encoder: embedder.encoder.identity().to_string(),
-        encoder_spec: spec.to_string(),
-        crop: kind,
-        topic: args.embed.topic.clone(),
-        gaze,
-        margin: args.margin,
-    };
-    let options = ProbeOptions {
-        c: args.c,
-        balanced: !args.no_balance,
-        ..ProbeOptions::default()
-    };
     let detector = match decision_rule(args.k_of_n.as_deref()).and_then(|rule| {
         let config = DetectorConfig {
             threshold: args.threshold,
@@ -423,32 +280,34 @@ pub fn run_train(args: TrainArgs) -> anyhow::Result<ExitCode> {
         Ok(d) => d,
         Err(e) => return Ok(bad_input(e)),
     };
-    let started = std::time::Instant::now();
-    let mut probe = match train_probe(&timelines, meta, &options) {
-        Ok(p) => p,
+    let request = TrainRequest {
+        state: args.state.clone(),
+        recordings,
+        crop: kind,
+        margin: args.margin,
+        options: ProbeOptions {
+            c: args.c,
+            balanced: !args.no_balance,
+            ..ProbeOptions::default()
+        },
+        detector,
+        ingredient: args.ingredient.clone(),
+    };
+    let trained = match training::train(&mut embedder, &spec, &request, &mut progress_bars()) {
+        Ok(t) => t,
+        Err(e) if e.is_bad_input() => return Ok(bad_input(e)),
         Err(e) => return Ok(failed(e)),
     };
-    probe.detector = detector;
-    probe.ingredient = args.ingredient.clone();
-    let vessels: std::collections::BTreeSet<&str> = timelines
-        .iter()
-        .filter_map(|t| t.vessel.as_deref())
-        .collect();
-    if vessels.len() == 1 {
-        probe.vessel = vessels.first().map(|v| v.to_string());
-    }
-    let took = started.elapsed();
-    probe
-        .save(&args.out)
-        .with_context(|| format!("writing {}", args.out.display()))?;
+    let probe = &trained.probe;
+    training::save(probe, &args.out)?;
     let m = &probe.metrics;
     println!(
         "trained {} on {} timelines ({} frames, {} after the change) in {:.2} s",
         probe.state,
-        timelines.len(),
+        trained.recordings,
         m.samples,
         m.positives,
-        took.as_secs_f64()
+        trained.took.as_secs_f64()
     );
     println!(
         "encoder {}, crop {}, C = {:.3e}, train accuracy {:.3}{}",
@@ -512,7 +371,7 @@ pub fn run_eval(args: EvalRecognizeArgs) -> anyhow::Result<ExitCode> {
         Ok(s) => s,
         Err(e) => return Ok(bad_input(format!("{}: {e}", args.probe.display()))),
     };
-    let mut embedder = match Embedder::open(&spec, &args.embed) {
+    let mut embedder = match Embedder::open(&spec, &args.embed.options()) {
         Ok(e) => e,
         Err(e) => return Ok(bad_input(e)),
     };
@@ -533,7 +392,14 @@ pub fn run_eval(args: EvalRecognizeArgs) -> anyhow::Result<ExitCode> {
         Err(e) => return Ok(bad_input(e)),
     };
     for r in &recordings {
-        let t = match embedder.embed(r, &probe.state, kind, main_gaze.as_ref(), topic.as_deref()) {
+        let t = match embed_with_bar(
+            &mut embedder,
+            r,
+            &probe.state,
+            kind,
+            main_gaze.as_ref(),
+            topic.as_deref(),
+        ) {
             Ok(t) => t,
             Err(e) => return Ok(bad_input(e)),
         };
@@ -629,7 +495,14 @@ fn compare(
         let mut train_set = Vec::new();
         let mut skipped = None;
         for r in &training {
-            match embedder.embed(r, &probe.state, kind, gaze.as_ref(), probe.topic.as_deref()) {
+            match embed_with_bar(
+                embedder,
+                r,
+                &probe.state,
+                kind,
+                gaze.as_ref(),
+                probe.topic.as_deref(),
+            ) {
                 Ok(t) => train_set.push(t),
                 Err(e) => {
                     skipped = Some(e);
@@ -643,7 +516,8 @@ fn compare(
         }
         let mut evals = Vec::new();
         for r in recordings {
-            evals.push(embedder.embed(
+            evals.push(embed_with_bar(
+                embedder,
                 r,
                 &probe.state,
                 kind,
@@ -665,7 +539,7 @@ fn compare(
                 gaze: gaze.clone(),
                 margin: probe.margin,
             };
-            let variant_probe = train_probe(&train_set[..n], meta, &options)?;
+            let variant_probe = training::fit_probe(&train_set[..n], meta, &options)?;
             let variant = format!("{kind}/{n}");
             for t in &evals {
                 let emb = souschef::vision::cache::CachedEmbeddings {

@@ -21,6 +21,7 @@ pub mod gaze;
 pub mod live;
 pub mod probe;
 pub mod source;
+pub mod training;
 
 pub use dataset::{LabelledTimeline, TrainingSet};
 pub use detector::{DecisionRule, Detection, Detector, DetectorConfig};
