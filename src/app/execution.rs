@@ -32,10 +32,12 @@ use crate::pddl::{ground::ground, parse_domain, parse_problem};
 use crate::recipe::compile::problem_text;
 use crate::recipe::goals::end_condition;
 use crate::recipe::{Atom, Scene};
+use crate::robot::rosbridge::{RosbridgeConfig, RosbridgeRobot, RosbridgeView};
 use crate::robot::sim::world::{ActionModel, TaskModel};
 use crate::robot::sim::{Fault, SimConfig, SimKitchen};
 use crate::robot::{ActionId, ViewInfo};
 use crate::robot::{CameraFrame, ConnectionState, FrameImage, GroundAction, Robot, RobotEvent};
+use crate::session::directory::{RobotConfig, ViewConfig};
 use crate::session::image::CompressedFormat;
 use crate::session::journal::{Event, Journal};
 use crate::session::labels::{Label, LabelSet, LabelSource};
@@ -283,6 +285,62 @@ impl Recognisers for RecognisersOf {
     }
 }
 
+/// The robot that runs approved actions.
+#[derive(Debug, Clone, Default)]
+pub enum RobotBackend {
+    /// The simulated kitchen, rebuilt from each new plan's task and state.
+    #[default]
+    Simulated,
+    /// A real robot behind a rosbridge server; one connection for the whole session.
+    Rosbridge(RosbridgeConfig),
+}
+
+impl RobotBackend {
+    /// The robot a session names: its `[robot]` section, with `url` (when given)
+    /// choosing a rosbridge robot there instead. The session's camera views become
+    /// the rosbridge client's image subscriptions.
+    pub fn for_session(
+        robot: Option<&RobotConfig>,
+        views: &[ViewConfig],
+        url: Option<&str>,
+    ) -> Result<Self, String> {
+        let section = robot.cloned().unwrap_or_default();
+        let url = match url {
+            Some(url) => Some(url.to_string()),
+            None if section.backend == "rosbridge" => section.url.clone(),
+            None => None,
+        };
+        let Some(url) = url else {
+            return Ok(RobotBackend::Simulated);
+        };
+        if !(url.starts_with("ws://") || url.starts_with("wss://")) {
+            return Err(format!(
+                "robot url `{url}` is not a ws:// or wss:// address"
+            ));
+        }
+        let views = views
+            .iter()
+            .map(|view| RosbridgeView {
+                name: view.name.clone(),
+                vessel: view.vessel.clone(),
+                topic: view.topic.clone(),
+            })
+            .collect();
+        let command = section.command.unwrap_or_default();
+        Ok(RobotBackend::Rosbridge(RosbridgeConfig::new(
+            &url, command, views,
+        )))
+    }
+
+    /// The name the status bar shows.
+    pub fn name(&self) -> &'static str {
+        match self {
+            RobotBackend::Simulated => "sim",
+            RobotBackend::Rosbridge(_) => "rosbridge",
+        }
+    }
+}
+
 /// What the driver runs on.
 #[derive(Clone)]
 pub struct ExecutionSetup {
@@ -290,6 +348,8 @@ pub struct ExecutionSetup {
     pub clock: Arc<dyn Clock>,
     pub journal: Arc<SharedJournal>,
     pub recognition: Arc<dyn Recognition>,
+    /// Which robot runs the actions.
+    pub robot: RobotBackend,
     /// Settings of the simulated kitchen (its seed decides the run's physics).
     pub sim: SimConfig,
     /// Faults the simulated kitchen will show, their times counted from the kitchen's
@@ -442,6 +502,10 @@ struct Driver {
     /// Recordings whose watched change had not truly happened when they ended (an
     /// early detection); they get their ground-truth label when it does.
     awaiting_truth: Vec<OpenRecording>,
+    /// The network runtime of a rosbridge robot, made when it first connects.
+    network: Option<tokio::runtime::Runtime>,
+    /// Why the robot could not be reached, for the actions sent to it.
+    robot_error: Option<String>,
 }
 
 impl Driver {
@@ -458,6 +522,8 @@ impl Driver {
             watching: None,
             last_recording: None,
             awaiting_truth: Vec::new(),
+            network: None,
+            robot_error: None,
         }
     }
 
@@ -520,17 +586,29 @@ impl Driver {
         self.close_recording();
         let model = TaskModel::new(kitchen.task.clone());
         let problem = kitchen.problem;
-        let mut kitchen = SimKitchen::new(
-            self.setup.sim.clone(),
-            Box::new(model.clone()),
-            atoms.clone(),
-        );
-        let now = clock_now(&self.setup.clock);
-        for fault in &self.setup.faults {
-            kitchen.inject(shifted(fault, now));
-        }
-        // Advance to now, so simulation time follows the session's clock from here.
-        kitchen.poll(now);
+        // A new kitchen ends what the old one was doing: the simulated kitchen is
+        // dropped, a real robot is stopped before the new executor takes it over.
+        let previous = self.runner.take().map(|mut runner| {
+            if matches!(runner.executor.phase(), Phase::Running { .. }) {
+                let now = runner.now();
+                runner.robot.stop(now);
+            }
+            runner.robot
+        });
+        let robot = match self.robot(&model, &atoms, previous) {
+            Ok(robot) => robot,
+            Err(reason) => {
+                self.report(Report::Log {
+                    error: true,
+                    text: format!("the robot cannot be reached: {reason}"),
+                });
+                self.report(Report::Connection(Connection::Disconnected));
+                self.robot_error = Some(reason);
+                return;
+            }
+        };
+        self.robot_error = None;
+        let connection = connection_of(&robot.connection());
         let recognisers: Arc<dyn Recognisers + Send + Sync> =
             Arc::new(RecognisersOf(self.setup.recognition.clone()));
         let executor = Executor::new(
@@ -542,7 +620,6 @@ impl Driver {
         )
         .starting_at(self.next_index)
         .with_recognisers(recognisers);
-        let robot: Box<dyn Robot> = Box::new(kitchen);
         self.runner = Some(Runner::new(
             executor,
             robot,
@@ -565,7 +642,54 @@ impl Driver {
         if let Err(text) = self.setup.journal.append(start) {
             self.report(Report::Log { error: true, text });
         }
-        self.report(Report::Connection(Connection::Connected));
+        self.report(Report::Connection(connection));
+    }
+
+    /// The robot for a fresh kitchen: a new simulated kitchen in `atoms`, or the
+    /// session's rosbridge robot (connected once, then kept across plans: the real
+    /// kitchen does not restart when the plan changes).
+    fn robot(
+        &mut self,
+        model: &TaskModel,
+        atoms: &BTreeSet<String>,
+        previous: Option<Box<dyn Robot>>,
+    ) -> Result<Box<dyn Robot>, String> {
+        match &self.setup.robot {
+            RobotBackend::Simulated => {
+                let mut kitchen = SimKitchen::new(
+                    self.setup.sim.clone(),
+                    Box::new(model.clone()),
+                    atoms.clone(),
+                );
+                let now = clock_now(&self.setup.clock);
+                for fault in &self.setup.faults {
+                    kitchen.inject(shifted(fault, now));
+                }
+                // Advance to now, so simulation time follows the session's clock.
+                kitchen.poll(now);
+                Ok(Box::new(kitchen))
+            }
+            RobotBackend::Rosbridge(config) => {
+                if let Some(robot) = previous {
+                    return Ok(robot);
+                }
+                if self.network.is_none() {
+                    let runtime = tokio::runtime::Builder::new_multi_thread()
+                        .worker_threads(1)
+                        .thread_name("rosbridge")
+                        .enable_all()
+                        .build()
+                        .map_err(|err| format!("cannot start the network runtime: {err}"))?;
+                    self.network = Some(runtime);
+                }
+                let Some(network) = self.network.as_ref() else {
+                    return Err("no network runtime".into());
+                };
+                let robot = RosbridgeRobot::connect(config.clone(), network.handle())
+                    .map_err(|err| err.to_string())?;
+                Ok(Box::new(robot))
+            }
+        }
     }
 
     fn execute(&mut self, step: usize, action: usize, text: &str, filled_in: bool) {
@@ -580,7 +704,11 @@ impl Driver {
             return fail(format!("`{text}` is not an action"));
         };
         let Some(runner) = self.runner.as_ref() else {
-            return fail("the kitchen has not started (plan first)".into());
+            let reason = match &self.robot_error {
+                Some(why) => format!("the robot cannot be reached: {why}"),
+                None => "the kitchen has not started (plan first)".into(),
+            };
+            return fail(reason);
         };
         // The executor drops what a stop or failure left incomplete; so do we.
         let kept = runner.executor.confirmed_count();
@@ -1089,6 +1217,7 @@ mod tests {
     use crate::app::clock::ScaledClock;
     use crate::app::effect::Message;
     use crate::app::runtime::channel;
+    use crate::robot::rosbridge::CommandChannel;
     use crate::session::journal::replay;
 
     fn bundled_scene() -> (Scene, BTreeSet<Atom>) {
@@ -1118,11 +1247,101 @@ mod tests {
             clock: Arc::new(ScaledClock::new(20.0)),
             journal: Arc::new(SharedJournal::new(dir.join("journal.jsonl"))),
             recognition: Arc::new(NoRecognition),
+            robot: RobotBackend::Simulated,
             sim: SimConfig::default(),
             faults: Vec::new(),
             session_dir: dir.to_path_buf(),
             first_index: 7,
         }
+    }
+
+    #[test]
+    fn a_session_names_its_robot_and_a_url_overrides_it() {
+        let views = vec![ViewConfig {
+            name: "pan".into(),
+            vessel: "frying-pan".into(),
+            topic: "/kitchen/pan/image/compressed".into(),
+            width: 320,
+            height: 240,
+            content: None,
+            entire: None,
+        }];
+        let backend = RobotBackend::for_session(None, &views, None).unwrap();
+        assert!(matches!(backend, RobotBackend::Simulated));
+
+        let section = RobotConfig {
+            backend: "rosbridge".into(),
+            url: Some("ws://robot:9090".into()),
+            command: Some(CommandChannel::Service {
+                name: "/cook".into(),
+            }),
+        };
+        let Ok(RobotBackend::Rosbridge(config)) =
+            RobotBackend::for_session(Some(&section), &views, None)
+        else {
+            panic!("the session names a rosbridge robot");
+        };
+        assert_eq!(config.url, "ws://robot:9090");
+        assert_eq!(
+            config.command,
+            CommandChannel::Service {
+                name: "/cook".into()
+            }
+        );
+        assert_eq!(config.views[0].topic, "/kitchen/pan/image/compressed");
+        assert_eq!(config.views[0].vessel, "frying-pan");
+
+        // A url on the command line reaches a rosbridge robot with the default action.
+        let Ok(RobotBackend::Rosbridge(config)) =
+            RobotBackend::for_session(None, &views, Some("ws://127.0.0.1:9"))
+        else {
+            panic!("a url chooses rosbridge");
+        };
+        assert_eq!(config.url, "ws://127.0.0.1:9");
+        assert_eq!(config.command, CommandChannel::default());
+
+        let err = RobotBackend::for_session(None, &views, Some("http://robot")).unwrap_err();
+        assert!(err.contains("http://robot"), "{err}");
+    }
+
+    #[test]
+    fn an_unreachable_robot_runs_nothing_and_still_stops() {
+        let dir = tempfile::tempdir().unwrap();
+        let (scene, init) = bundled_scene();
+        let task = kitchen_task(&scene, &init).unwrap();
+        let atoms: BTreeSet<String> = init.iter().map(ToString::to_string).collect();
+        let (reporter, mut inbox) = channel();
+        let mut setup = setup(dir.path());
+        // Nothing listens on port 9 of the loopback: the client keeps retrying.
+        let config = RosbridgeConfig::new("ws://127.0.0.1:9", CommandChannel::default(), vec![]);
+        setup.robot = RobotBackend::Rosbridge(config);
+        let port = ExecutionPort::spawn(setup, reporter.clone());
+        port.start(task, atoms);
+        assert_eq!(
+            next_report(&mut inbox),
+            Report::Connection(Connection::Connecting)
+        );
+        // The approved action waits for the robot instead of being marked done.
+        port.execute(0, 0, "(move-to stove kitchen)", true, &reporter);
+        let until = Instant::now() + Duration::from_millis(400);
+        while Instant::now() < until {
+            if let Ok(Message::Report(report)) = inbox.try_recv() {
+                assert!(
+                    !matches!(report, Report::ActionDone { .. }),
+                    "nothing is done that the robot did not confirm"
+                );
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        port.stop(&reporter);
+        while !matches!(next_report(&mut inbox), Report::Stopped) {}
+        let journal = replay(&dir.path().join("journal.jsonl")).unwrap();
+        assert!(
+            !journal
+                .entries
+                .iter()
+                .any(|e| matches!(e.event, Event::ActionConfirmed { .. }))
+        );
     }
 
     #[test]

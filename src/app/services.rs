@@ -10,8 +10,8 @@ use super::clock::{Clock, SystemClock};
 use super::command::PlanMode;
 use super::effect::{Converted, Event, PlanRequest, Planned, Report};
 use super::execution::{
-    ExecutionPort, ExecutionSetup, KitchenTask, NoRecognition, Recognition, Resumed, SharedJournal,
-    kitchen_task, resume_from_journal,
+    ExecutionPort, ExecutionSetup, KitchenTask, NoRecognition, Recognition, Resumed, RobotBackend,
+    SharedJournal, kitchen_task, resume_from_journal,
 };
 use super::labelling::LabellingDesk;
 use super::runtime::{Reporter, Services};
@@ -216,6 +216,8 @@ pub struct ServiceOptions {
     pub clock: Arc<dyn Clock>,
     /// The trained recognisers that end visual waits.
     pub recognition: Arc<dyn Recognition>,
+    /// The robot that runs approved actions (the simulated kitchen by default).
+    pub robot: RobotBackend,
     /// The simulated kitchen's settings.
     pub sim: SimConfig,
     /// Faults the simulated kitchen will show, their times counted from the kitchen's
@@ -228,6 +230,7 @@ impl Default for ServiceOptions {
         ServiceOptions {
             clock: Arc::new(SystemClock::new()),
             recognition: Arc::new(NoRecognition),
+            robot: RobotBackend::Simulated,
             sim: SimConfig::default(),
             faults: Vec::new(),
         }
@@ -277,6 +280,7 @@ impl KitchenServices {
     pub fn opening_state(&self) -> super::state::AppState {
         use super::state::Level;
         let mut state = initial_state(&self.setup);
+        state.robot.backend = self.options.robot.name().to_string();
         match &self.resumed {
             Ok(Some(resumed)) => {
                 state.world.advance(resumed.facts.iter().cloned());
@@ -312,6 +316,7 @@ impl KitchenServices {
             clock: self.options.clock.clone(),
             journal: self.journal.clone(),
             recognition: self.options.recognition.clone(),
+            robot: self.options.robot.clone(),
             sim: self.options.sim.clone(),
             faults: self.options.faults.clone(),
             session_dir: self.setup.dir.clone(),

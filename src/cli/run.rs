@@ -9,12 +9,14 @@ use std::sync::Arc;
 use anyhow::Context;
 use souschef::app::App;
 use souschef::app::clock::{Clock, ScaledClock};
+use souschef::app::execution::RobotBackend;
 use souschef::app::recognition::SessionRecognition;
 use souschef::app::services::{
     KitchenServices, ServiceOptions, SessionSetup, bundled_session_dir, data_root,
 };
 use souschef::app::state::{Level, LogEntry};
 use souschef::headless::{Script, run_blocking};
+use souschef::session::directory::Session;
 use souschef::tui::keymap::{Keymap, user_keymap_path};
 use souschef::tui::terminal::run_console;
 use souschef::tui::{Theme, Ui};
@@ -46,6 +48,10 @@ pub struct RunArgs {
     /// Seed of the simulated kitchen's physics and camera noise.
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    /// The robot: `sim` (the simulated kitchen) or a rosbridge server `ws://HOST:PORT`
+    /// (default: the session's `[robot]` section, else the simulated kitchen).
+    #[arg(long, value_name = "sim|URL")]
+    robot: Option<String>,
 }
 
 fn parse_speed(text: &str) -> Result<f64, String> {
@@ -78,8 +84,39 @@ pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
         ..ServiceOptions::default()
     };
     options.sim.seed = args.seed;
+    let session = if dir.join("session.toml").exists() {
+        match Session::open(&dir) {
+            Ok(session) => Some(session),
+            Err(err) => {
+                eprintln!("error: {err}");
+                return Ok(ExitCode::from(super::EXIT_BAD_INPUT));
+            }
+        }
+    } else {
+        None
+    };
+    let config = session.as_ref().map(|s| &s.config);
+    let section = config.and_then(|c| c.robot.as_ref());
+    let views = config.map_or(&[][..], |c| c.views.as_slice());
+    let robot = match args.robot.as_deref() {
+        // `--robot sim` wins over the session's robot.
+        Some("sim") => Ok(RobotBackend::Simulated),
+        url => RobotBackend::for_session(section, views, url),
+    };
+    options.robot = match robot {
+        Ok(robot) => robot,
+        Err(err) => {
+            eprintln!("error: --robot: {err}");
+            return Ok(ExitCode::from(super::EXIT_BAD_INPUT));
+        }
+    };
+    if !matches!(options.robot, RobotBackend::Simulated) && args.speed != 1.0 {
+        // A real kitchen's timers run in real time: a faster clock would cut them short.
+        eprintln!("error: --speed applies to the simulated kitchen only, not to a real robot");
+        return Ok(ExitCode::from(super::EXIT_BAD_INPUT));
+    }
     let mut notes = Vec::new();
-    if dir.join("session.toml").exists() {
+    if session.is_some() {
         match SessionRecognition::open(&dir) {
             Ok(recognition) => {
                 notes.extend(

@@ -46,6 +46,17 @@ pub enum CommandChannel {
     },
 }
 
+impl Default for CommandChannel {
+    /// The `/souschef/execute` action server, the channel a robot integration is
+    /// expected to offer unless its configuration names another.
+    fn default() -> Self {
+        CommandChannel::Action {
+            name: "/souschef/execute".into(),
+            action_type: "souschef_msgs/action/Execute".into(),
+        }
+    }
+}
+
 /// A camera view served on a `sensor_msgs/CompressedImage` topic.
 #[derive(Debug, Clone, PartialEq, serde::Deserialize, serde::Serialize)]
 pub struct RosbridgeView {

@@ -22,6 +22,7 @@ use serde::{Deserialize, Serialize};
 use super::journal::{self, Journal, JournalError, Replay};
 use super::labels::{LabelError, LabelSet};
 use super::recording::RecordingReader;
+use crate::robot::rosbridge::CommandChannel;
 use crate::vision::encoder::EncoderSpec;
 use crate::vision::gaze::{CropKind, GazingArea};
 
@@ -66,6 +67,39 @@ impl Default for ConversionConfig {
 
 fn default_backend() -> String {
     "offline".into()
+}
+
+/// Robot backends souschef knows.
+pub const ROBOT_BACKENDS: &[&str] = &["sim", "rosbridge"];
+
+/// Which robot runs the approved actions: the simulated kitchen, or a real robot
+/// reached through its rosbridge server.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotConfig {
+    /// `sim` (the simulated kitchen) or `rosbridge`.
+    #[serde(default = "default_robot_backend")]
+    pub backend: String,
+    /// The rosbridge server, `ws://host:9090`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub url: Option<String>,
+    /// How actions reach a rosbridge robot (default: the `/souschef/execute` action).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub command: Option<CommandChannel>,
+}
+
+impl Default for RobotConfig {
+    fn default() -> Self {
+        Self {
+            backend: default_robot_backend(),
+            url: None,
+            command: None,
+        }
+    }
+}
+
+fn default_robot_backend() -> String {
+    "sim".into()
 }
 
 /// A rectangle in image pixels (`[x0, y0, x1, y1]`, end exclusive) with an optional
@@ -145,6 +179,9 @@ pub struct SessionConfig {
     /// Trained probe per food state (`melt = "probes/melt.json"`), relative paths.
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub probes: BTreeMap<String, PathBuf>,
+    /// The robot (default: the simulated kitchen).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robot: Option<RobotConfig>,
 }
 
 fn default_recipe() -> PathBuf {
@@ -659,6 +696,7 @@ impl SessionConfig {
             conversion: ConversionConfig::default(),
             views: Vec::new(),
             probes: BTreeMap::new(),
+            robot: None,
         }
     }
 
@@ -710,6 +748,9 @@ impl SessionConfig {
                 ),
             ));
         }
+        if let Some(robot) = &self.robot {
+            check_robot(robot).map_err(|(what, reason)| field(format!("robot.{what}"), reason))?;
+        }
         let mut names = BTreeSet::new();
         for (i, view) in self.views.iter().enumerate() {
             let at = |what: &str| format!("view[{i}].{what}");
@@ -752,6 +793,29 @@ impl SessionConfig {
             }
         }
         Ok(())
+    }
+}
+
+fn check_robot(robot: &RobotConfig) -> Result<(), (&'static str, String)> {
+    if !ROBOT_BACKENDS.contains(&robot.backend.as_str()) {
+        return Err((
+            "backend",
+            format!(
+                "`{}` is not one of {}",
+                robot.backend,
+                ROBOT_BACKENDS.join(", ")
+            ),
+        ));
+    }
+    match (&robot.url, robot.backend.as_str()) {
+        (None, "rosbridge") => Err((
+            "url",
+            "a rosbridge robot needs `url = \"ws://host:9090\"`".into(),
+        )),
+        (Some(url), _) if !(url.starts_with("ws://") || url.starts_with("wss://")) => {
+            Err(("url", format!("`{url}` is not a ws:// or wss:// address")))
+        }
+        _ => Ok(()),
     }
 }
 
@@ -862,6 +926,50 @@ melt = "probes/melt.json"
         let err =
             SessionConfig::parse("encoder = \"builtin\"\n", Path::new("session.toml")).unwrap_err();
         assert!(err.to_string().contains("scene"), "{err}");
+    }
+
+    #[test]
+    fn a_robot_section_names_its_backend_and_server() {
+        let with = |section: &str| format!("{GOOD}\n[robot]\n{section}\n");
+        let config = SessionConfig::parse(
+            &with("backend = \"rosbridge\"\nurl = \"ws://robot:9090\"\ncommand = { kind = \"service\", name = \"/cook\" }"),
+            Path::new("session.toml"),
+        )
+        .unwrap();
+        let robot = config.robot.clone().unwrap();
+        assert_eq!(robot.url.as_deref(), Some("ws://robot:9090"));
+        assert_eq!(
+            robot.command,
+            Some(CommandChannel::Service {
+                name: "/cook".into()
+            })
+        );
+        let back = SessionConfig::parse(&config.to_toml(), Path::new("session.toml")).unwrap();
+        assert_eq!(back, config);
+
+        let err = SessionConfig::parse(&with("backend = \"rosbridge\""), Path::new("session.toml"))
+            .unwrap_err();
+        assert!(
+            err.to_string()
+                .contains("robot.url: a rosbridge robot needs"),
+            "{err}"
+        );
+        let err = SessionConfig::parse(&with("backend = \"telnet\""), Path::new("session.toml"))
+            .unwrap_err();
+        assert!(
+            err.to_string()
+                .contains("robot.backend: `telnet` is not one of sim, rosbridge"),
+            "{err}"
+        );
+        let err = SessionConfig::parse(
+            &with("backend = \"rosbridge\"\nurl = \"http://robot\""),
+            Path::new("session.toml"),
+        )
+        .unwrap_err();
+        assert!(
+            err.to_string().contains("robot.url: `http://robot`"),
+            "{err}"
+        );
     }
 
     #[test]
