@@ -726,14 +726,139 @@ fn search_narrowed_within(
     time_limit: Option<Duration>,
     bound: Option<u64>,
 ) -> Result<Vec<OpId>, Outcome> {
-    let (narrow, original) = task.narrowed(initial, goal);
+    let (mut narrow, mut original) = narrowed_for_search(task, initial, goal);
+    project_to_relevant(&mut narrow, &mut original);
     let mut search = SearchConfig::new(algorithm);
     search.time_limit = time_limit;
     search.cost_bound = bound;
-    match solve(&narrow, &search).outcome {
+
+    let r = solve(&narrow, &search);
+    match r.outcome {
         Outcome::Plan { ops, .. } => Ok(ops.iter().map(|&o| original[o as usize]).collect()),
         other => Err(other),
     }
+}
+
+/// What operators must share for one to make another redundant: preconditions,
+/// deletes, cost and whether they are auxiliary.
+type GroupKey<'a> = (&'a [FactId], &'a [FactId], u32, bool);
+
+/// [`Task::narrowed`] for a search only: the operators that can matter from `initial`
+/// to `goal`, with the original id of each, but without the names of operators and
+/// facts, which search never reads (the plan is read back through the original ids).
+/// Copying the names made up a good part of a short search's time.
+fn narrowed_for_search(task: &Task, initial: &State, goal: &[FactId]) -> (Task, Vec<OpId>) {
+    use crate::pddl::task::{Fact, Operator};
+    let reachable = task.reachable_operators(initial);
+    let kept = task.relevant_operators(goal, &reachable);
+    let original: Vec<OpId> = (0..task.operators.len() as OpId)
+        .filter(|&o| kept[o as usize])
+        .collect();
+    let operators = original
+        .iter()
+        .map(|&o| {
+            let op = &task.operators[o as usize];
+            Operator {
+                name: String::new(),
+                args: Vec::new(),
+                precondition: op.precondition.clone(),
+                add: op.add.clone(),
+                delete: op.delete.clone(),
+                conditional: op.conditional.clone(),
+                cost: op.cost,
+                auxiliary: op.auxiliary,
+            }
+        })
+        .collect();
+    let facts = task
+        .facts
+        .iter()
+        .map(|f| Fact {
+            predicate: String::new(),
+            args: Vec::new(),
+            kind: f.kind.clone(),
+        })
+        .collect();
+    let narrow = Task {
+        facts,
+        operators,
+        initial: initial.clone(),
+        goal: goal.to_vec(),
+        has_cost_metric: task.has_cost_metric,
+    };
+    (narrow, original)
+}
+
+/// Restricts `task` to the facts its search can observe, without losing any plan or any
+/// optimal cost: a fact that is neither a precondition nor a goal never decides
+/// anything, so effects on it are dropped (states that differ only there become one).
+/// An operator then left without an add effect can only hurt and is dropped, and of
+/// operators with the same preconditions, deletes, cost and kind, one whose adds are a
+/// subset of another's is dropped (the other reaches a superset state, in which every
+/// later precondition and the goal still hold; of equal ones the first stays).
+/// `original` maps the kept operators back to ids of the task `task` was narrowed from.
+/// Tasks with conditional effects are left as they are.
+fn project_to_relevant(task: &mut Task, original: &mut Vec<OpId>) {
+    if task.operators.iter().any(|o| !o.conditional.is_empty()) {
+        return;
+    }
+    let mut relevant = vec![false; task.num_facts()];
+    for &g in &task.goal {
+        relevant[g as usize] = true;
+    }
+    for o in &task.operators {
+        for &f in &o.precondition {
+            relevant[f as usize] = true;
+        }
+    }
+    for o in &mut task.operators {
+        o.add.retain(|&f| relevant[f as usize]);
+        o.delete.retain(|&f| relevant[f as usize]);
+        o.add.sort_unstable();
+        o.add.dedup();
+        o.delete.sort_unstable();
+        o.delete.dedup();
+    }
+    // Operators grouped by what they need, delete and cost; within a group the kept
+    // ones have adds of which none contains another's.
+    let mut groups: HashMap<GroupKey, Vec<usize>> = HashMap::new();
+    let mut keep = vec![false; task.operators.len()];
+    let is_subset =
+        |small: &[FactId], large: &[FactId]| small.iter().all(|f| large.binary_search(f).is_ok());
+    for (i, o) in task.operators.iter().enumerate() {
+        if o.add.is_empty() {
+            continue;
+        }
+        let kept = groups
+            .entry((&o.precondition, &o.delete, o.cost, o.auxiliary))
+            .or_default();
+        if kept
+            .iter()
+            .any(|&k| is_subset(&o.add, &task.operators[k].add))
+        {
+            continue;
+        }
+        kept.retain(|&k| {
+            let dominated = is_subset(&task.operators[k].add, &o.add);
+            if dominated {
+                keep[k] = false;
+            }
+            !dominated
+        });
+        kept.push(i);
+        keep[i] = true;
+    }
+    drop(groups);
+    let mut index = 0;
+    task.operators.retain(|_| {
+        index += 1;
+        keep[index - 1]
+    });
+    let mut index = 0;
+    original.retain(|_| {
+        index += 1;
+        keep[index - 1]
+    });
 }
 
 /// Breaks the symmetry of the two arms: an action that needs arm2 free and does not
@@ -1133,4 +1258,73 @@ fn improve_by_windows(
         }
     }
     plan
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::pddl::task::{Fact, FactKind, Operator};
+
+    fn op(name: &str, pre: &[FactId], add: &[FactId], del: &[FactId]) -> Operator {
+        Operator {
+            name: name.to_string(),
+            args: vec![],
+            precondition: pre.to_vec(),
+            add: add.to_vec(),
+            delete: del.to_vec(),
+            conditional: vec![],
+            cost: 1,
+            auxiliary: false,
+        }
+    }
+
+    /// Facts: 0 start, 1 goal, 2 a precondition of `finish`, 3 a fact nothing needs.
+    fn task() -> Task {
+        Task {
+            facts: (0..4)
+                .map(|i| Fact {
+                    predicate: format!("f{i}"),
+                    args: vec![],
+                    kind: FactKind::Atom,
+                })
+                .collect(),
+            operators: vec![
+                op("note", &[0], &[3], &[]),
+                op("prepare", &[0], &[2, 3], &[]),
+                op("prepare-again", &[0], &[2], &[]),
+                op("half", &[0], &[2], &[0]),
+                op("finish", &[2], &[1], &[3]),
+            ],
+            initial: State::from_facts(4, [0]),
+            goal: vec![1],
+            has_cost_metric: false,
+        }
+    }
+
+    #[test]
+    fn projection_drops_what_nothing_observes_and_keeps_the_optimal_plan() {
+        let full = task();
+        let (mut narrow, mut original) = narrowed_for_search(&full, &full.initial, &full.goal);
+        project_to_relevant(&mut narrow, &mut original);
+        // `note` only adds an unobserved fact; `prepare-again` equals `prepare` once
+        // fact 3 is dropped; `half` deletes more and stays; `finish` stays.
+        assert_eq!(original, vec![1, 3, 4]);
+        assert!(narrow.operators.iter().all(|o| !o.add.contains(&3)));
+        assert!(narrow.operators.iter().all(|o| !o.delete.contains(&3)));
+        let ops = search_narrowed_within(
+            &full,
+            &full.initial,
+            &full.goal,
+            Algorithm::AstarLmcut,
+            None,
+            None,
+        )
+        .expect("a plan");
+        let names: Vec<&str> = ops
+            .iter()
+            .map(|&o| full.operators[o as usize].name.as_str())
+            .collect();
+        assert_eq!(names.len(), 2, "{names:?}");
+        assert_eq!(names[1], "finish");
+    }
 }
