@@ -50,6 +50,9 @@ const POLL: Duration = Duration::from_millis(10);
 const CROP_SIZE: u32 = 96;
 /// Crops shown per second of clock time at most (the eye needs no more).
 const CROPS_PER_SECOND: f64 = 5.0;
+/// Seconds of clock time a watched view is still recorded after its watch ends, so
+/// that the recording holds frames after the change to retrain from.
+const RECORDING_TAIL_S: f64 = 3.0;
 
 /// A grounded kitchen with the PDDL problem it was grounded from (the journal keeps
 /// the text, so that a replay can apply the confirmed actions again).
@@ -259,6 +262,12 @@ pub trait Watch: Send {
 pub trait Recognition: Recognisers + Send + Sync {
     /// Starts watching `view` with `probe`.
     fn watch(&self, probe: &str, view: &ViewInfo) -> Result<Box<dyn Watch>, String>;
+
+    /// The session's probes changed on disk (one was retrained): read them again, and
+    /// let running watches go on with the new probe.
+    fn reload(&self) -> Result<(), String> {
+        Ok(())
+    }
 }
 
 /// No trained recogniser: the operator confirms every visual state.
@@ -485,6 +494,14 @@ struct Watching {
     last_crop: f64,
 }
 
+/// A recording that goes on after its watch ended, until `until` (clock seconds).
+struct Tail {
+    view: String,
+    writer: RecordingWriter,
+    open: OpenRecording,
+    until: f64,
+}
+
 struct Driver {
     setup: ExecutionSetup,
     reports: Reporter,
@@ -497,6 +514,8 @@ struct Driver {
     reported_running: Option<(usize, ActionId)>,
     next_index: u64,
     watching: Option<Watching>,
+    /// The recording of a watch that ended, still filming its view for a moment.
+    tail: Option<Tail>,
     /// The last recording made while watching, which marks still label.
     last_recording: Option<OpenRecording>,
     /// Recordings whose watched change had not truly happened when they ended (an
@@ -520,6 +539,7 @@ impl Driver {
             reported_running: None,
             next_index,
             watching: None,
+            tail: None,
             last_recording: None,
             awaiting_truth: Vec::new(),
             network: None,
@@ -741,6 +761,13 @@ impl Driver {
         };
         let result = runner.step();
         self.after(result);
+        if self
+            .tail
+            .as_ref()
+            .is_some_and(|t| clock_now(&self.setup.clock).as_secs_f64() >= t.until)
+        {
+            self.finish_tail();
+        }
         self.label_awaited_truths();
     }
 
@@ -819,7 +846,7 @@ impl Driver {
             Output::Watch { id, probe } => self.watch(id, &probe),
             Output::Unwatch { id } => {
                 if self.watching.as_ref().is_some_and(|w| w.id == id) {
-                    self.close_recording();
+                    self.end_watch();
                 }
             }
             Output::Ask { question, .. } => {
@@ -949,14 +976,42 @@ impl Driver {
         }
     }
 
-    /// Ends the watch and completes its recording, with the labels marked in it.
-    fn close_recording(&mut self) {
+    /// Ends the watch; its recording goes on for [`RECORDING_TAIL_S`] seconds.
+    fn end_watch(&mut self) {
+        self.finish_tail();
         let Some(watching) = self.watching.take() else {
             return;
         };
-        let Some((mut writer, open)) = watching.recording else {
+        if let Some((writer, open)) = watching.recording {
+            self.tail = Some(Tail {
+                view: watching.view,
+                writer,
+                open,
+                until: clock_now(&self.setup.clock).as_secs_f64() + RECORDING_TAIL_S,
+            });
+        }
+    }
+
+    /// Completes the recording of an ended watch.
+    fn finish_tail(&mut self) {
+        if let Some(tail) = self.tail.take() {
+            self.finish_recording(tail.writer, tail.open);
+        }
+    }
+
+    /// Ends the watch and completes its recording (and an ended watch's) now.
+    fn close_recording(&mut self) {
+        self.finish_tail();
+        let Some(watching) = self.watching.take() else {
             return;
         };
+        if let Some((writer, open)) = watching.recording {
+            self.finish_recording(writer, open);
+        }
+    }
+
+    /// Completes a recording with the labels marked in it.
+    fn finish_recording(&mut self, mut writer: RecordingWriter, open: OpenRecording) {
         let labels_path = self.setup.session_dir.join("labels.toml");
         match self.label_true_change(&open, &labels_path) {
             Ok(true) => {}
@@ -1048,8 +1103,39 @@ impl Driver {
         }
     }
 
+    /// Films an ended watch's view until its tail is over.
+    fn tail_frame(&mut self, frame: &CameraFrame, now: f64) {
+        let Some(tail) = self.tail.as_mut() else {
+            return;
+        };
+        if now >= tail.until {
+            return self.finish_tail();
+        }
+        if frame.view != tail.view {
+            return;
+        }
+        let stamp_ns = frame.stamp.as_nanos() as u64;
+        tail.open.end_ns = tail.open.end_ns.max(stamp_ns);
+        if let Some((format, bytes)) = compressed(&frame.image)
+            && let Err(e) = tail.writer.write_image(
+                &tail.open.topic,
+                stamp_ns as i64,
+                &frame.view,
+                format,
+                &bytes,
+            )
+        {
+            self.report(Report::Log {
+                error: true,
+                text: format!("recording stopped: {e}"),
+            });
+            self.finish_tail();
+        }
+    }
+
     fn frame(&mut self, frame: &CameraFrame) {
         let now = clock_now(&self.setup.clock).as_secs_f64();
+        self.tail_frame(frame, now);
         let Some(watching) = self.watching.as_mut() else {
             return;
         };
@@ -1118,12 +1204,16 @@ impl Driver {
             .watching
             .as_ref()
             .and_then(|w| w.recording.as_ref().map(|(_, open)| open))
+            .or(self.tail.as_ref().map(|t| &t.open))
             .or(self.last_recording.as_ref())
             .ok_or("no recording to label: marks label the recording of a watched step")?;
         let (start_t, start_ns) = open
             .start
             .ok_or("the recording has no frame yet: mark again in a moment")?;
-        let at_s = (at - start_t).max(0.0);
+        // The operator sees the latest frame: when recognition lags the clock, the
+        // change is at that frame, not later.
+        let latest_s = open.end_ns.saturating_sub(start_ns) as f64 / 1e9;
+        let at_s = (at - start_t).clamp(0.0, latest_s.max(0.0));
         let labels_path = self.setup.session_dir.join("labels.toml");
         let mut labels = LabelSet::load(&labels_path).map_err(|e| e.to_string())?;
         labels

@@ -193,10 +193,6 @@ fn plan_step_view(step: &PlannedStep) -> PlanStep {
     }
 }
 
-fn missing(what: &str) -> String {
-    format!("{what} is not available in this build yet")
-}
-
 /// The simulated kitchen's link and the task it should run on.
 #[derive(Default)]
 struct SimLink {
@@ -560,8 +556,15 @@ impl Services for KitchenServices {
         }
     }
 
-    fn retrain(&self, _state: &str) -> Result<String, String> {
-        Err(missing("probe training"))
+    fn retrain(&self, state: &str) -> Result<String, String> {
+        let retrained = super::retrain::retrain_probe(&self.setup.dir, state, true)
+            .map_err(|e| super::retrain::error_chain(&e))?;
+        let mut text = retrained.summary();
+        match self.options.recognition.reload() {
+            Ok(()) => text.push_str("; recognition uses it from the next frame"),
+            Err(e) => text.push_str(&format!("; the live recognition could not read it: {e}")),
+        }
+        Ok(text)
     }
 
     fn save(&self, calls: &[String], _facts: &[String]) -> Result<String, String> {

@@ -415,6 +415,10 @@ pub struct RecognitionView {
     pub change_at: Option<f64>,
     pub fps: f64,
     pub crop: Option<Arc<Picture>>,
+    /// The state whose probe is being retrained, while it is.
+    pub retraining: Option<String>,
+    /// The target watched before, once its step is done.
+    pub last_target: Option<String>,
 }
 
 impl RecognitionView {

@@ -261,8 +261,14 @@ impl App {
                 self.say(format!("change marked at {at:.1} s"));
             }
             Command::Retrain => match self.retrain_state() {
+                Some(_) if self.state.recognition.retraining.is_some() => {
+                    self.warn("a probe is already being retrained: wait for it to finish");
+                }
                 Some(state) => {
-                    self.say(format!("retraining the probe of `{state}`"));
+                    self.say(format!(
+                        "retraining the probe of `{state}` from its labelled recordings"
+                    ));
+                    self.state.recognition.retraining = Some(state.clone());
                     out.push(Effect::Retrain { state });
                 }
                 None => self.warn("no food state to retrain: select a heat/boil/cook/stir step"),
@@ -638,16 +644,21 @@ impl App {
         })
     }
 
+    /// The state to retrain: the watched one, else the selected step's, else the one
+    /// watched last (whose recording the operator just marked).
     fn retrain_state(&self) -> Option<String> {
-        if let Some(target) = &self.state.recognition.target {
-            return target_state(target);
+        let r = &self.state.recognition;
+        if let Some(state) = r.target.as_deref().and_then(watched_state) {
+            return Some(state);
         }
-        let step = self.state.plan.steps.get(self.state.selected_step)?;
-        if waits_on_food(&step.function) {
-            target_state(&step.function)
-        } else {
-            None
-        }
+        let selected = self
+            .state
+            .plan
+            .steps
+            .get(self.state.selected_step)
+            .filter(|step| waits_on_food(&step.function))
+            .and_then(|step| target_state(&step.function));
+        selected.or_else(|| r.last_target.as_deref().and_then(watched_state))
     }
 
     fn approve_next(&mut self, out: &mut Vec<Effect>) {
@@ -843,7 +854,7 @@ impl App {
                 self.state.world.advance(facts);
                 self.state.world.edited = false;
                 if self.state.recognition.target.is_some() && waits_on_food(&text) {
-                    self.state.recognition.target = None;
+                    self.state.recognition.last_target = self.state.recognition.target.take();
                 }
                 self.log(Level::Info, format!("done: {text}"));
                 if self.state.exec != ExecMode::Stopped {
@@ -935,10 +946,17 @@ impl App {
                 }
                 self.say(text);
             }
-            Report::Retrained(Ok(text)) => self.say(text),
-            Report::LabelWritten(Err(error))
-            | Report::Saved(Err(error))
-            | Report::Retrained(Err(error)) => self.log(Level::Error, error),
+            Report::Retrained(Ok(text)) => {
+                self.state.recognition.retraining = None;
+                self.say(text);
+            }
+            Report::LabelWritten(Err(error)) | Report::Saved(Err(error)) => {
+                self.log(Level::Error, error)
+            }
+            Report::Retrained(Err(error)) => {
+                self.state.recognition.retraining = None;
+                self.log(Level::Error, format!("retrain: {error}"));
+            }
             Report::Log { error, text } => {
                 self.log(if error { Level::Error } else { Level::Info }, text);
             }
@@ -1097,6 +1115,16 @@ impl App {
         if view.cursor != before {
             out.push(Effect::LoadFrame { at: view.cursor });
         }
+    }
+}
+
+/// The food state a watched target waits for: a ground action `(heat butter
+/// frying-pan melt)` or a function call `heat(butter, melt)`.
+pub fn watched_state(target: &str) -> Option<String> {
+    if target.trim_start().starts_with('(') {
+        crate::robot::GroundAction::parse(target).and_then(|a| a.target_state().map(str::to_string))
+    } else {
+        target_state(target)
     }
 }
 

@@ -282,7 +282,7 @@ pub fn run_train(args: TrainArgs) -> anyhow::Result<ExitCode> {
     };
     let request = TrainRequest {
         state: args.state.clone(),
-        recordings,
+        recordings: recordings.into_iter().map(Into::into).collect(),
         crop: kind,
         margin: args.margin,
         options: ProbeOptions {

@@ -429,6 +429,9 @@ fn draw_recognition(frame: &mut Frame, state: &AppState, ui: &mut Ui, area: Rect
     if r.fps > 0.0 {
         extra.push(Span::styled(format!("{:.1} fps", r.fps), t.dim));
     }
+    if let Some(state) = &r.retraining {
+        extra.push(Span::styled(format!("retraining {state}"), t.warn));
+    }
     let block = pane_block(
         state,
         ui,

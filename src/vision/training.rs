@@ -254,13 +254,32 @@ pub fn fit_probe(
     Probe::train(&set, meta, options)
 }
 
+/// One recording to train from, with the camera topic to read (`None`: the embedder's
+/// topic, or the recording's only image topic).
+#[derive(Debug, Clone)]
+pub struct TrainingRecording {
+    /// The recording and, optionally, its change time.
+    pub recording: RecordingArg,
+    /// The camera topic its label is on.
+    pub topic: Option<String>,
+}
+
+impl From<RecordingArg> for TrainingRecording {
+    fn from(recording: RecordingArg) -> Self {
+        TrainingRecording {
+            recording,
+            topic: None,
+        }
+    }
+}
+
 /// What to train: the state, its recordings, and the settings stored in the probe.
 #[derive(Debug, Clone)]
 pub struct TrainRequest {
     /// The state whose change the probe detects, as labelled.
     pub state: String,
     /// The labelled recordings.
-    pub recordings: Vec<RecordingArg>,
+    pub recordings: Vec<TrainingRecording>,
     /// The gazing area's kind.
     pub crop: CropKind,
     /// Seconds around each change left out of training.
@@ -299,11 +318,11 @@ pub fn train(
     for r in &request.recordings {
         let t = embedder
             .embed(
-                r,
+                &r.recording,
                 &request.state,
                 request.crop,
                 gaze.as_ref(),
-                None,
+                r.topic.as_deref(),
                 progress,
             )
             .map_err(TrainingError::Input)?;
@@ -314,7 +333,11 @@ pub fn train(
         encoder: embedder.encoder.identity().to_string(),
         encoder_spec: spec.to_string(),
         crop: request.crop,
-        topic: embedder.options.topic.clone(),
+        topic: embedder
+            .options
+            .topic
+            .clone()
+            .or_else(|| common_topic(request)),
         gaze,
         margin: request.margin,
     };
@@ -334,6 +357,16 @@ pub fn train(
         recordings: timelines.len(),
         took: started.elapsed(),
     })
+}
+
+/// The topic every recording of `request` names, when they all name the same one.
+fn common_topic(request: &TrainRequest) -> Option<String> {
+    let first = request.recordings.first()?.topic.clone()?;
+    request
+        .recordings
+        .iter()
+        .all(|r| r.topic.as_deref() == Some(first.as_str()))
+        .then_some(first)
 }
 
 /// Writes a probe atomically (temporary file, fsync, rename) as JSON.
