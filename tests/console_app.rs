@@ -399,3 +399,49 @@ fn a_failed_action_asks_to_replan_from_the_observed_state() {
     let effects = without_records(run(&mut app, "yes"));
     assert!(matches!(&effects[..], [Effect::Plan(r)] if r.start.is_some()));
 }
+
+#[test]
+fn save_carries_the_sequence_mode_and_edited_world_and_quit_asks_until_saved() {
+    let mut app = planned_app();
+    // A freshly planned session is unsaved (the conversion is new): save it first.
+    let effects = without_records(run(&mut app, "save"));
+    assert!(
+        matches!(effects.as_slice(), [Effect::Save(_)]),
+        "{effects:?}"
+    );
+    app.update(Message::Report(Report::Saved(Ok(
+        "saved 2 functions".into()
+    ))));
+    assert_eq!(without_records(run(&mut app, "quit")), [Effect::Quit]);
+
+    let mut app = planned_app();
+    app.update(Message::Report(Report::Saved(Ok(
+        "saved 2 functions".into()
+    ))));
+    // Switching the planning mode alone is a change worth asking about.
+    run(&mut app, "switch-mode whole");
+    assert!(without_records(run(&mut app, "quit")).is_empty());
+    assert!(matches!(
+        &app.state().overlay,
+        Overlay::Confirm(Question::Quit { reason }) if reason.contains("unsaved")
+    ));
+    run(&mut app, "no");
+    assert!(!app.state().quit);
+    run(&mut app, "toggle-fact (at egg stove)");
+    let effects = without_records(run(&mut app, "save"));
+    let [Effect::Save(saved)] = effects.as_slice() else {
+        panic!("{effects:?}");
+    };
+    assert_eq!(saved.mode, PlanMode::Whole);
+    assert_eq!(saved.calls.len(), app.state().sequence.len());
+    let world = saved
+        .world
+        .as_ref()
+        .expect("the edited world state is saved");
+    assert!(world.contains(&"(at egg stove)".to_string()), "{world:?}");
+    // A failed save leaves the session unsaved.
+    app.update(Message::Report(Report::Saved(Err(
+        "cannot save: disk full".into(),
+    ))));
+    assert!(without_records(run(&mut app, "quit")).is_empty());
+}

@@ -8,7 +8,7 @@ use std::process::Command as Process;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-use souschef::app::effect::{Converted, Event, PlanRequest, Planned, Report};
+use souschef::app::effect::{Converted, Event, PlanRequest, Planned, Report, SavedSession};
 use souschef::app::runtime::{Reporter, Services};
 use souschef::app::state::{AppState, LabellingView, Picture, PlanStep, RecipeView};
 use souschef::app::update::{App, ShapeChecker, new_labelling_view, waiting_step};
@@ -117,8 +117,8 @@ impl Services for TestKitchen {
         Ok(format!("retrained {state}"))
     }
 
-    fn save(&self, calls: &[String], _facts: &[String]) -> Result<String, String> {
-        Ok(format!("saved {} functions", calls.len()))
+    fn save(&self, saved: &SavedSession) -> Result<String, String> {
+        Ok(format!("saved {} functions", saved.calls.len()))
     }
 
     fn open_recording(&self, name: Option<&str>) -> Result<LabellingView, String> {

@@ -68,11 +68,8 @@ pub enum Effect {
     MarkChange { at: f64 },
     /// Retrain the probe of this state from its labelled recordings.
     Retrain { state: String },
-    /// Save the sequence and the world state in the session.
-    Save {
-        calls: Vec<String>,
-        facts: Vec<String>,
-    },
+    /// Save the sequence, the planning mode and an edited world state in the session.
+    Save(SavedSession),
     /// Open a recording on the labelling screen (`None`: the latest).
     OpenRecording { name: Option<String> },
     /// Decode the recording's frame at this time.
@@ -87,6 +84,22 @@ pub enum Effect {
     Record(Event),
     /// End the application.
     Quit,
+}
+
+/// What the console saves in a session, and reads back when it opens.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct SavedSession {
+    /// The function calls of the sequence, in text form.
+    pub calls: Vec<String>,
+    /// The recipe section of each call, when known.
+    pub sections: Vec<Option<usize>>,
+    /// The planning mode.
+    pub mode: PlanMode,
+    /// The world state, when the operator edited it.
+    pub world: Option<Vec<String>>,
+    /// The backend and model that converted the recipe.
+    pub backend: String,
+    pub model: String,
 }
 
 /// A line of the application's journal.

@@ -15,6 +15,7 @@ pub mod labelling;
 pub mod recognition;
 pub mod retrain;
 pub mod runtime;
+pub mod saved;
 pub mod services;
 pub mod state;
 pub mod update;

@@ -8,7 +8,9 @@ use std::sync::atomic::{AtomicU64, Ordering};
 
 use tokio::sync::mpsc::{UnboundedReceiver, UnboundedSender, unbounded_channel};
 
-use super::effect::{Converted, Effect, Event, Message, PlanRequest, Planned, Report};
+use super::effect::{
+    Converted, Effect, Event, Message, PlanRequest, Planned, Report, SavedSession,
+};
 use super::state::{LabellingView, Picture, PlanStep};
 
 /// The sending end of the application channel, for background work to report back.
@@ -55,8 +57,8 @@ pub trait Services: Send + Sync + 'static {
     fn mark_change(&self, at: f64) -> Result<String, String>;
     /// Retrains a probe from its labelled recordings.
     fn retrain(&self, state: &str) -> Result<String, String>;
-    /// Saves the sequence and the world state.
-    fn save(&self, calls: &[String], facts: &[String]) -> Result<String, String>;
+    /// Saves the sequence, the planning mode and an edited world state, durably.
+    fn save(&self, saved: &SavedSession) -> Result<String, String>;
     /// Opens a recording for labelling (`None`: the latest).
     fn open_recording(&self, name: Option<&str>) -> Result<LabellingView, String>;
     /// Decodes the open recording's frame at a time.
@@ -123,8 +125,8 @@ impl Runtime {
             Effect::Retrain { state } => {
                 self.blocking(move |s| Report::Retrained(s.retrain(&state)));
             }
-            Effect::Save { calls, facts } => {
-                self.blocking(move |s| Report::Saved(s.save(&calls, &facts)));
+            Effect::Save(saved) => {
+                self.blocking(move |s| Report::Saved(s.save(&saved)));
             }
             Effect::OpenRecording { name } => {
                 self.blocking(move |s| Report::RecordingOpened(s.open_recording(name.as_deref())));

@@ -8,7 +8,7 @@ use std::sync::{Arc, Mutex, OnceLock};
 
 use super::clock::{Clock, SystemClock};
 use super::command::PlanMode;
-use super::effect::{Converted, Event, PlanRequest, Planned, Report};
+use super::effect::{Converted, Event, PlanRequest, Planned, Report, SavedSession};
 use super::execution::{
     ExecutionPort, ExecutionSetup, KitchenTask, NoRecognition, Recognition, Resumed, RobotBackend,
     SharedJournal, kitchen_task, resume_from_journal,
@@ -300,6 +300,8 @@ impl KitchenServices {
                 ));
             }
         }
+        let loaded = super::saved::load(&self.setup.dir, self.setup.scene.as_ref());
+        super::saved::apply(loaded, &mut state, self.resumed().is_some());
         state
     }
 
@@ -567,12 +569,9 @@ impl Services for KitchenServices {
         Ok(text)
     }
 
-    fn save(&self, calls: &[String], _facts: &[String]) -> Result<String, String> {
-        let text: String = calls.iter().map(|c| format!("{c}\n")).collect();
-        let path = self.setup.dir.join("sequence.txt");
-        write_atomically(&path, text.as_bytes())
-            .map(|()| format!("saved {} functions to {}", calls.len(), path.display()))
-            .map_err(|e| format!("cannot save {}: {e}", path.display()))
+    fn save(&self, saved: &SavedSession) -> Result<String, String> {
+        super::saved::save(&self.setup.dir, saved, self.setup.scene.as_ref())
+            .map_err(|e| format!("cannot save: {e}"))
     }
 
     fn open_recording(&self, name: Option<&str>) -> Result<LabellingView, String> {

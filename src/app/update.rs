@@ -7,7 +7,9 @@ use serde_json::json;
 
 use super::clock::Clock;
 use super::command::{Command, Pane};
-use super::effect::{Converted, Effect, Event, Message, PlanRequest, Planned, Report};
+use super::effect::{
+    Converted, Effect, Event, Message, PlanRequest, Planned, Report, SavedSession,
+};
 use super::state::{
     ActionStatus, AppState, Attempt, ExecMode, LabellingView, Level, LineInput, LogEntry, Overlay,
     PlanStep, PromptPurpose, Question, Screen, SequenceStep, TextEdit, TimelineLabel, WorkStatus,
@@ -225,6 +227,7 @@ impl App {
                 let mode = mode.unwrap_or(self.state.plan.mode.toggled());
                 if mode != self.state.plan.mode {
                     self.state.plan.mode = mode;
+                    self.state.session.unsaved = true;
                     self.mark_plan_stale();
                 }
                 self.say(format!("planning mode: {}", mode.name()));
@@ -385,10 +388,15 @@ impl App {
     }
 
     fn save(&mut self, out: &mut Vec<Effect>) {
-        out.push(Effect::Save {
+        let world = &self.state.world;
+        out.push(Effect::Save(SavedSession {
             calls: self.state.sequence.iter().map(|s| s.call.clone()).collect(),
-            facts: self.state.world.facts.iter().cloned().collect(),
-        });
+            sections: self.state.sequence.iter().map(|s| s.section).collect(),
+            mode: self.state.plan.mode,
+            world: world.edited.then(|| world.facts.iter().cloned().collect()),
+            backend: self.state.conversion.backend.clone(),
+            model: self.state.conversion.model.clone(),
+        }));
     }
 
     fn convert(&mut self, out: &mut Vec<Effect>) {
