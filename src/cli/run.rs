@@ -204,3 +204,85 @@ pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
     }
     Ok(ExitCode::SUCCESS)
 }
+
+/// `souschef bench console`.
+#[derive(clap::Args, Debug)]
+pub struct BenchConsoleArgs {
+    /// The session directory (default: a fresh copy of the bundled example session).
+    #[arg(long)]
+    session: Option<PathBuf>,
+    /// The kitchen's speed relative to real time (1: the camera's 10 frames a second).
+    #[arg(long, default_value_t = 1.0, value_parser = parse_speed)]
+    speed: f64,
+    /// Scroll keys per second (a key repeat sends 30 to 60); 0 sends them flat out.
+    #[arg(long, default_value_t = 60.0)]
+    key_rate: f64,
+    /// Seconds of scrolling to measure.
+    #[arg(long, default_value_t = 20.0)]
+    seconds: f64,
+    /// The terminal's size, WxH.
+    #[arg(long, default_value = "200x60")]
+    size: String,
+    /// Seed of the simulated kitchen.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+}
+
+pub fn run_bench_console(args: BenchConsoleArgs) -> anyhow::Result<ExitCode> {
+    let size = args
+        .size
+        .split_once('x')
+        .and_then(|(w, h)| Some((w.parse::<u16>().ok()?, h.parse::<u16>().ok()?)))
+        .filter(|(w, h)| *w >= 20 && *h >= 10);
+    let Some((width, height)) = size else {
+        eprintln!(
+            "error: --size `{}`: expected WxH, at least 20x10",
+            args.size
+        );
+        return Ok(ExitCode::from(super::EXIT_BAD_INPUT));
+    };
+    let valid = args.seconds.is_finite()
+        && args.seconds > 0.0
+        && args.key_rate.is_finite()
+        && args.key_rate >= 0.0;
+    if !valid {
+        eprintln!("error: --seconds must be positive and --key-rate 0 or more");
+        return Ok(ExitCode::from(super::EXIT_BAD_INPUT));
+    }
+    // Without a session, a fresh copy of the bundled one, so the run starts from the
+    // scene and not from an earlier journal; it is removed afterwards.
+    let (session, scratch) = match args.session {
+        Some(dir) => (dir, None),
+        None => {
+            let root = std::env::temp_dir().join(format!("souschef-bench-{}", std::process::id()));
+            let dir =
+                bundled_session_dir(&root).context("cannot prepare the bundled example session")?;
+            (dir, Some(root))
+        }
+    };
+    let options = souschef::tui::bench::BenchOptions {
+        session,
+        speed: args.speed,
+        key_rate: (args.key_rate > 0.0).then_some(args.key_rate),
+        seconds: args.seconds,
+        width,
+        height,
+        seed: args.seed,
+    };
+    let mut ui = Ui::new(Keymap::default_keymap(), Theme::color());
+    eprintln!("cooking up to the first watched step...");
+    let outcome = souschef::tui::bench::run(&options, &mut ui);
+    if let Some(root) = &scratch {
+        let _ = std::fs::remove_dir_all(root);
+    }
+    match outcome {
+        Ok(report) => {
+            println!("{}", report.describe(&options));
+            Ok(ExitCode::SUCCESS)
+        }
+        Err(err) => {
+            eprintln!("error: {err}");
+            Ok(ExitCode::from(1))
+        }
+    }
+}

@@ -115,6 +115,8 @@ pub struct EvalRecognizeArgs {
 pub enum BenchCommand {
     /// Frames per second of an image encoder, end to end from JPEG bytes to p(post-change).
     Encoder(BenchEncoderArgs),
+    /// Recognition frames per second and key-to-screen latency while the operator scrolls.
+    Console(super::run::BenchConsoleArgs),
 }
 
 /// `souschef bench encoder`.
@@ -567,7 +569,10 @@ fn parse_size(text: &str) -> Option<(u32, u32)> {
 }
 
 pub fn run_bench(command: BenchCommand) -> anyhow::Result<ExitCode> {
-    let BenchCommand::Encoder(args) = command;
+    let args = match command {
+        BenchCommand::Encoder(args) => args,
+        BenchCommand::Console(args) => return super::run::run_bench_console(args),
+    };
     let spec: EncoderSpec = match args.encoder.parse() {
         Ok(s) => s,
         Err(e) => return Ok(bad_input(e)),

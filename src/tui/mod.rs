@@ -2,6 +2,7 @@
 //! terminal event loop. It only draws the state and turns keys and clicks into
 //! commands; everything else happens in the application core.
 
+pub mod bench;
 pub mod draw;
 pub mod input;
 
