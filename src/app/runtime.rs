@@ -74,15 +74,55 @@ pub struct Runtime {
     services: Arc<dyn Services>,
     reporter: Reporter,
     latest_frame: Arc<AtomicU64>,
+    /// The journal writer: events are appended (and fsynced) in order on their own
+    /// thread, so that a key press never waits for the disk.
+    journal: Option<JournalWriter>,
+}
+
+struct JournalWriter {
+    events: std::sync::mpsc::Sender<Event>,
+    thread: std::thread::JoinHandle<()>,
+}
+
+fn journal_writer(services: &Arc<dyn Services>, reporter: &Reporter) -> Option<JournalWriter> {
+    let (events, inbox) = std::sync::mpsc::channel::<Event>();
+    let services = Arc::clone(services);
+    let reporter = reporter.clone();
+    let thread = std::thread::Builder::new()
+        .name("journal".into())
+        .spawn(move || {
+            for event in inbox {
+                if let Err(error) = services.journal(&event) {
+                    reporter.report(Report::Log {
+                        error: true,
+                        text: format!("journal: {error}"),
+                    });
+                }
+            }
+        })
+        .ok()?;
+    Some(JournalWriter { events, thread })
+}
+
+impl Drop for Runtime {
+    /// Waits until every event sent is in the journal.
+    fn drop(&mut self) {
+        if let Some(writer) = self.journal.take() {
+            drop(writer.events);
+            let _ = writer.thread.join();
+        }
+    }
 }
 
 impl Runtime {
     /// A runtime reporting through `reporter`.
     pub fn new(services: Arc<dyn Services>, reporter: Reporter) -> Self {
+        let journal = journal_writer(&services, &reporter);
         Runtime {
             services,
             reporter,
             latest_frame: Arc::new(AtomicU64::new(0)),
+            journal,
         }
     }
 
@@ -157,6 +197,13 @@ impl Runtime {
                 self.blocking(move |s| Report::LabelWritten(s.write_label(&state, at, present)));
             }
             Effect::Record(event) => {
+                let event = match &self.journal {
+                    Some(writer) => match writer.events.send(event) {
+                        Ok(()) => return true,
+                        Err(unsent) => unsent.0,
+                    },
+                    None => event,
+                };
                 if let Err(error) = self.services.journal(&event) {
                     self.reporter.report(Report::Log {
                         error: true,
