@@ -154,9 +154,11 @@ impl LmCutHeuristic {
                 op.unsatisfied -= 1;
                 if op.unsatisfied == 0 {
                     // Facts come out in cost order, so the last precondition to be
-                    // reached has the largest h_max value.
+                    // reached has the largest h_max value; among those that tie, the
+                    // choice function takes the highest fact id.
                     op.chosen_cost = cost;
-                    link(ops, chooser, u, fact);
+                    let chosen = choose(rt.pre(u), hmax).0;
+                    link(ops, chooser, u, chosen);
                     let reached = cost.saturating_add(remaining[cost_slot[u as usize] as usize]);
                     relax_effects(rt.eff(u), reached, hmax, queue);
                 }
@@ -193,14 +195,7 @@ impl LmCutHeuristic {
                 if old <= cost {
                     continue;
                 }
-                let (mut best, mut best_cost) = (fact, cost);
-                for &p in rt.pre(current) {
-                    let c = hmax[p as usize];
-                    if c > best_cost {
-                        best = p;
-                        best_cost = c;
-                    }
-                }
+                let (best, best_cost) = choose(rt.pre(current), hmax);
                 if best != fact {
                     unlink(ops, chooser, current);
                     link(ops, chooser, current, best);
@@ -216,20 +211,45 @@ impl LmCutHeuristic {
 
     fn mark_goal_zone(&mut self) {
         let rt = &self.relaxed;
-        let zone = &mut self.zone;
+        let (ops, chooser, zone, stack) = (
+            &mut self.ops,
+            &mut self.chooser,
+            &mut self.zone,
+            &mut self.stack,
+        );
+        let (remaining, cost_slot, hmax) = (&self.remaining, &self.cost_slot, &self.hmax);
+        let free = |a: u32| remaining[cost_slot[a as usize] as usize] == 0;
         zone.fill(ZONE_UNKNOWN);
-        self.stack.clear();
+        stack.clear();
         zone[rt.goal_fact as usize] = ZONE_GOAL;
-        self.stack.push(rt.goal_fact);
-        while let Some(fact) = self.stack.pop() {
+        stack.push(rt.goal_fact);
+        while let Some(fact) = stack.pop() {
             for &u in rt.achievers(fact) {
-                let op = &self.ops[u as usize];
-                if op.chosen != NONE
-                    && self.remaining[self.cost_slot[u as usize] as usize] == 0
-                    && zone[op.chosen as usize] == ZONE_UNKNOWN
+                if ops[u as usize].chosen == NONE || !free(u) {
+                    continue;
+                }
+                // Among the preconditions tied at the largest h_max, prefer one on the
+                // border (no zero-cost achiever, so a cut can be placed right before
+                // it), else one already in the goal zone, which keeps the zone small.
+                // Without this, zero-cost operators keep pulling facts that earlier
+                // cuts already paid for into the zone, and later cuts then share
+                // operators and lose value (visit-all is the extreme case).
+                let level = ops[u as usize].chosen_cost;
+                let pick = rt.pre(u).iter().copied().find(|&p| {
+                    hmax[p as usize] == level
+                        && (zone[p as usize] == ZONE_GOAL
+                            || !rt.achievers(p).iter().any(|&a| free(a)))
+                });
+                if let Some(p) = pick
+                    && p != ops[u as usize].chosen
                 {
-                    zone[op.chosen as usize] = ZONE_GOAL;
-                    self.stack.push(op.chosen);
+                    unlink(ops, chooser, u);
+                    link(ops, chooser, u, p);
+                }
+                let chosen = ops[u as usize].chosen;
+                if zone[chosen as usize] == ZONE_UNKNOWN {
+                    zone[chosen as usize] = ZONE_GOAL;
+                    stack.push(chosen);
                 }
             }
         }
@@ -265,6 +285,23 @@ impl LmCutHeuristic {
             }
         }
     }
+}
+
+/// The precondition choice: the fact of `pre` with the largest `h_max`, ties going to
+/// the highest fact id, with its value. A fixed tie rule matters: LM-cut's estimate
+/// depends on which of several equally expensive preconditions a cut goes through, and
+/// taking the same one whether `h_max` is computed afresh or updated after a cut keeps
+/// the incremental computation equal to the textbook one. (Preconditions are sorted, so
+/// the last maximum is the highest id.)
+fn choose(pre: &[FactId], hmax: &[u64]) -> (FactId, u64) {
+    let mut best = (pre[0], hmax[pre[0] as usize]);
+    for &p in &pre[1..] {
+        let c = hmax[p as usize];
+        if c >= best.1 {
+            best = (p, c);
+        }
+    }
+    best
 }
 
 /// Puts operator `u` at the head of the list of operators that chose `fact`.

@@ -471,3 +471,55 @@ proptest! {
         }
     }
 }
+
+/// Visit-all on a `width` x `height` grid, robot in the corner: facts `at(c)` are
+/// `0..n`, `visited(c)` are `n..2n`; the goal is every cell visited.
+fn visit_all(width: usize, height: usize) -> Task {
+    let n = width * height;
+    let visited = |c: usize| (n + c) as FactId;
+    let mut ops = Vec::new();
+    for c in 0..n {
+        let (x, y) = (c % width, c / width);
+        let mut next = vec![];
+        if x + 1 < width {
+            next.push(c + 1);
+        }
+        if x > 0 {
+            next.push(c - 1);
+        }
+        if y + 1 < height {
+            next.push(c + width);
+        }
+        if y > 0 {
+            next.push(c - width);
+        }
+        for d in next {
+            let name = format!("move-{c}-{d}");
+            ops.push(op(
+                &name,
+                &[c as FactId],
+                &[d as FactId, visited(d)],
+                &[c as FactId],
+                1,
+            ));
+        }
+    }
+    let goal: Vec<FactId> = (0..n).map(visited).collect();
+    task(2 * n, ops, &[0, visited(0)], &goal)
+}
+
+#[test]
+fn lmcut_counts_every_unvisited_cell_in_visit_all() {
+    // Every unvisited cell needs its own move into it, and LM-cut finds one cut per
+    // cell only when ties in the goal zone go to facts no earlier cut paid for; a
+    // careless choice drops to about two thirds of this on such grids.
+    for (width, height) in [(4, 4), (7, 7), (5, 9)] {
+        let t = visit_all(width, height);
+        let unvisited = (width * height - 1) as u64;
+        assert_eq!(
+            LmCutHeuristic::new(&t).evaluate(t.initial.words()),
+            Estimate::Value(unvisited),
+            "{width}x{height}"
+        );
+    }
+}
