@@ -20,7 +20,7 @@ const H_LARGEST: u64 = (u32::MAX - 2) as u64;
 /// Parent of the initial state.
 pub const NO_PARENT: StateId = StateId::MAX;
 
-/// Limits are checked once per this many calls of [`Space::limit_reached`].
+/// Limits are checked once per this many expansions and evaluations.
 const CHECK_EVERY: u32 = 128;
 
 /// The search node of one registered state.
@@ -120,6 +120,9 @@ impl<'t> Space<'t> {
         child: bool,
     ) -> Option<u32> {
         self.stats.evaluated += 1;
+        // Evaluations count towards the next limit check too: one expansion can
+        // evaluate many successors, each costly on large tasks.
+        self.countdown = self.countdown.saturating_sub(1);
         let words = if child { &self.child } else { &self.parent };
         let h = match heuristic.evaluate(words) {
             Estimate::Value(v) => v.min(H_LARGEST) as u32,
