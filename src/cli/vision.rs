@@ -140,6 +140,10 @@ pub struct BenchEncoderArgs {
     /// Gazing area X0,Y0,X1,Y1 (default: the middle 270x180 pixels).
     #[arg(long)]
     gaze: Option<String>,
+    /// Let ONNX Runtime's idle pool threads spin between operators (its own default,
+    /// which the Python package uses): faster on an idle machine, wasteful on a busy one.
+    #[arg(long)]
+    spin: bool,
 }
 
 /// `souschef model ...`.
@@ -601,6 +605,7 @@ pub fn run_bench(command: BenchCommand) -> anyhow::Result<ExitCode> {
     let options = ClipOptions {
         intra_threads: args.threads,
         max_batch: args.batch,
+        spinning: args.spin,
         ..ClipOptions::default()
     };
     let mut encoder = match spec.open(&options) {
@@ -627,8 +632,13 @@ pub fn run_bench(command: BenchCommand) -> anyhow::Result<ExitCode> {
         Err(e) => return Ok(failed(e)),
     };
     println!(
-        "{}x{} JPEG frames, gazing area {}, batch {}, {} thread(s)",
-        w, h, gaze, args.batch, args.threads
+        "{}x{} JPEG frames, gazing area {}, batch {}, {} thread(s){}",
+        w,
+        h,
+        gaze,
+        args.batch,
+        args.threads,
+        if args.spin { ", spinning" } else { "" }
     );
     println!("{}", report.describe(encoder.identity()));
     Ok(ExitCode::SUCCESS)

@@ -22,6 +22,8 @@ pub struct BenchReport {
     pub decode: Duration,
     /// Time spent in `Encoder::encode` (preprocessing and model).
     pub encode: Duration,
+    /// Time spent inside the model itself, for encoders that run one.
+    pub model: Option<Duration>,
     /// Time spent in the probe and the detector.
     pub decide: Duration,
 }
@@ -37,19 +39,40 @@ impl BenchReport {
         self.frames as f64 / self.encode.as_secs_f64().max(1e-12)
     }
 
+    /// Frames per second of the model alone (no preprocessing), for encoders that run
+    /// one: the figure to hold against the runtime's own timing of the same model.
+    pub fn model_fps(&self) -> Option<f64> {
+        self.model
+            .map(|m| self.frames as f64 / m.as_secs_f64().max(1e-12))
+    }
+
     /// A few lines for a terminal.
     pub fn describe(&self, encoder: &str) -> String {
         let per = |d: Duration| d.as_secs_f64() * 1e3 / self.frames.max(1) as f64;
-        format!(
-            "encoder {encoder}: {} frames in {:.2} s\n  end to end (JPEG bytes -> p(post-change) -> decision): {:.1} frames/s\n  encoder alone: {:.1} frames/s\n  per frame: decode {:.2} ms, encode {:.2} ms, probe+detector {:.3} ms",
+        let mut text = format!(
+            "encoder {encoder}: {} frames in {:.2} s\n  end to end (JPEG bytes -> p(post-change) -> decision): {:.1} frames/s\n  encoder alone: {:.1} frames/s",
             self.frames,
             self.total.as_secs_f64(),
             self.fps(),
             self.encoder_fps(),
-            per(self.decode),
-            per(self.encode),
-            per(self.decide)
-        )
+        );
+        if let (Some(model), Some(fps)) = (self.model, self.model_fps()) {
+            text.push_str(&format!(
+                "\n  model alone (the runtime's run, inputs ready): {fps:.1} frames/s\n  per frame: decode {:.2} ms, preprocess {:.2} ms, model {:.2} ms, probe+detector {:.3} ms",
+                per(self.decode),
+                per(self.encode.saturating_sub(model)),
+                per(model),
+                per(self.decide)
+            ));
+        } else {
+            text.push_str(&format!(
+                "\n  per frame: decode {:.2} ms, encode {:.2} ms, probe+detector {:.3} ms",
+                per(self.decode),
+                per(self.encode),
+                per(self.decide)
+            ));
+        }
+        text
     }
 }
 
@@ -139,6 +162,7 @@ pub fn run(
         ..DetectorConfig::default()
     })?;
     let batch = batch.max(1);
+    let model_before = encoder.model_time();
     let (mut decode, mut encode, mut decide) = (Duration::ZERO, Duration::ZERO, Duration::ZERO);
     let start = Instant::now();
     let mut done = 0;
@@ -175,6 +199,10 @@ pub fn run(
         total: start.elapsed(),
         decode,
         encode,
+        model: encoder
+            .model_time()
+            .zip(model_before)
+            .map(|(after, before)| after.saturating_sub(before)),
         decide,
     })
 }

@@ -136,6 +136,8 @@ pub struct ClipEncoder {
     max_batch: usize,
     identity: String,
     pixels: Vec<f32>,
+    /// Time spent in `Session::run` so far.
+    model_time: std::time::Duration,
 }
 
 fn ort_err(e: impl std::fmt::Display) -> VisionError {
@@ -245,6 +247,7 @@ impl ClipEncoder {
             identity,
             session,
             pixels: Vec::new(),
+            model_time: std::time::Duration::ZERO,
         })
     }
 
@@ -266,10 +269,12 @@ impl ClipEncoder {
     ) -> Result<Vec<Vec<f32>>, VisionError> {
         let shape = [n, 3, self.height as usize, self.width as usize];
         let tensor = TensorRef::from_array_view((shape, pixels)).map_err(ort_err)?;
+        let started = std::time::Instant::now();
         let outputs = self
             .session
             .run(ort::inputs![self.input.as_str() => tensor])
             .map_err(ort_err)?;
+        self.model_time += started.elapsed();
         let value = outputs
             .get(&self.output)
             .ok_or_else(|| VisionError::Runtime(format!("model gave no `{}`", self.output)))?;
@@ -310,6 +315,9 @@ impl Encoder for ClipEncoder {
     }
     fn max_batch(&self) -> usize {
         self.max_batch
+    }
+    fn model_time(&self) -> Option<std::time::Duration> {
+        Some(self.model_time)
     }
     fn encode(&mut self, crops: &[CropView<'_>]) -> Result<Vec<Vec<f32>>, VisionError> {
         let mut out = Vec::with_capacity(crops.len());

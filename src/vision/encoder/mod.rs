@@ -25,6 +25,11 @@ pub trait Encoder: Send {
     fn max_batch(&self) -> usize;
     /// Embeds each crop; the result has one vector of `dim()` values per crop.
     fn encode(&mut self, crops: &[CropView<'_>]) -> Result<Vec<Vec<f32>>, VisionError>;
+    /// Total time spent inside the model itself (not preprocessing) since the encoder
+    /// was opened, for encoders that run one; `None` for the others.
+    fn model_time(&self) -> Option<std::time::Duration> {
+        None
+    }
 }
 
 /// Which encoder to use, as written on the command line and in `session.toml`.
