@@ -3,33 +3,13 @@
 //! change in the watched recording, and retrains the butter's probe from it. The probe
 //! file is replaced (the old one kept aside) and names the new recording.
 
-use std::path::{Path, PathBuf};
+mod bundled_session;
+
 use std::process::Command;
 
+use bundled_session::{bundled_session, session_copy};
 use souschef::session::labels::{LabelSet, LabelSource};
 use souschef::vision::probe::Probe;
-
-fn bundled_session() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("sessions/butter-sunny-side-up")
-}
-
-/// A working copy of the bundled session; the directory keeps its name, which chooses
-/// its scenes.
-fn session_copy(root: &Path) -> PathBuf {
-    let dir = root.join("butter-sunny-side-up");
-    std::fs::create_dir_all(dir.join("probes")).unwrap();
-    for file in ["recipe.md", "functions.txt", "session.toml", "labels.toml"] {
-        std::fs::copy(bundled_session().join(file), dir.join(file)).unwrap();
-    }
-    for probe in ["melted-butter.json", "cooked-egg.json"] {
-        std::fs::copy(
-            bundled_session().join("probes").join(probe),
-            dir.join("probes").join(probe),
-        )
-        .unwrap();
-    }
-    dir
-}
 
 const SCRIPT: &str = "\
 convert

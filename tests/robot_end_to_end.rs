@@ -6,10 +6,12 @@
 //! are detected near the simulator's ground truth (butter within 2 s), and that every
 //! planned action was sent and confirmed exactly once, in order, across the disconnect.
 
-use std::path::{Path, PathBuf};
+mod bundled_session;
+
 use std::sync::Arc;
 use std::time::Duration;
 
+use bundled_session::session_copy;
 use souschef::app::App;
 use souschef::app::clock::{Clock, ScaledClock};
 use souschef::app::recognition::SessionRecognition;
@@ -24,25 +26,6 @@ use souschef::session::labels::{LabelSet, LabelSource};
 const SPEED: f64 = 10.0;
 /// The run's seed; the bundled probes were trained on seeds 11 to 16.
 const SEED: u64 = 5;
-
-fn bundled_session() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("sessions/butter-sunny-side-up")
-}
-
-/// A working copy of the bundled session (its directory keeps the bundled name, which
-/// chooses its scenes).
-fn session_copy(root: &Path) -> PathBuf {
-    let dir = root.join("butter-sunny-side-up");
-    std::fs::create_dir_all(dir.join("probes")).unwrap();
-    for file in ["recipe.md", "functions.txt", "session.toml", "labels.toml"] {
-        std::fs::copy(bundled_session().join(file), dir.join(file)).unwrap();
-    }
-    for entry in std::fs::read_dir(bundled_session().join("probes")).unwrap() {
-        let path = entry.unwrap().path();
-        std::fs::copy(&path, dir.join("probes").join(path.file_name().unwrap())).unwrap();
-    }
-    dir
-}
 
 const SCRIPT: &str = "\
 convert

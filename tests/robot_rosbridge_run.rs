@@ -2,17 +2,20 @@
 //! on a robot behind a local rosbridge server (127.0.0.1, rosbridge v2 over WebSocket).
 //! The server plays a robot that confirms every action goal, streams JPEG frames of its
 //! pan camera, and finishes open-ended heating when it is cancelled. Asserts that every
-//! action went over the wire exactly once, in the order the journal sent it, that only
+//! action went over the wire exactly once, in the order the journal sent it (a send
+//! refused before the link was up is journalled as not sent, and sent again), that only
 //! what the robot confirmed is journalled as done, and that the run reaches the end
 //! condition.
 
+mod bundled_session;
+
 use std::io::Cursor;
-use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use base64::Engine;
+use bundled_session::session_copy;
 use futures::{SinkExt, StreamExt};
 use serde_json::{Value, json};
 use souschef::session::journal::{Event, replay};
@@ -119,23 +122,6 @@ async fn serve(stream: tokio::net::TcpStream, goals: Goals) {
     }
 }
 
-fn bundled_session() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("sessions/butter-sunny-side-up")
-}
-
-fn session_copy(root: &Path) -> PathBuf {
-    let dir = root.join("butter-sunny-side-up");
-    std::fs::create_dir_all(dir.join("probes")).unwrap();
-    for file in ["recipe.md", "functions.txt", "session.toml", "labels.toml"] {
-        std::fs::copy(bundled_session().join(file), dir.join(file)).unwrap();
-    }
-    for entry in std::fs::read_dir(bundled_session().join("probes")).unwrap() {
-        let path = entry.unwrap().path();
-        std::fs::copy(&path, dir.join("probes").join(path.file_name().unwrap())).unwrap();
-    }
-    dir
-}
-
 /// The operator confirms each food state: the robot's frames show an empty pan, so
 /// no probe decides the change by itself.
 const SCRIPT: &str = "\
@@ -200,6 +186,13 @@ async fn the_butter_session_runs_on_a_rosbridge_robot_with_every_action_sent_onc
     for entry in &journal.entries {
         match &entry.event {
             Event::ActionSent { index, action } => sent.push((*index, action.clone())),
+            // A send the client refused (the link was not up yet) reached no robot; the
+            // executor sends the same action again once it is.
+            Event::Other { name, payload } if name == "executor.not-sent" => {
+                let refused = payload["index"].as_u64();
+                assert_eq!(sent.last().map(|(i, _)| Some(*i)), Some(refused));
+                sent.pop();
+            }
             Event::ActionConfirmed { index, action } => confirmed.push((*index, action.clone())),
             Event::ActionFailed { action, reason, .. } => panic!("{action} failed: {reason}"),
             _ => {}
