@@ -289,6 +289,16 @@ struct Seen {
     changes: usize,
 }
 
+/// True when `condition` waits for a conversion or a plan that has failed: nothing
+/// but a new command can change that, and a script's wait issues none.
+fn failed_for_good(condition: &Condition, state: &AppState) -> bool {
+    match condition {
+        Condition::Converted => matches!(state.conversion.status, WorkStatus::Failed(_)),
+        Condition::Planned => matches!(state.plan.status, WorkStatus::Failed(_)),
+        _ => false,
+    }
+}
+
 /// Whether the condition holds, and if not, what was found instead.
 fn check(condition: &Condition, state: &AppState, seen: Seen, mark: Seen) -> Result<(), String> {
     let ok = |holds: bool, found: String| if holds { Ok(()) } else { Err(found) };
@@ -491,6 +501,17 @@ pub async fn run_script<W: Write>(
                     runner.drain();
                     match check(condition, runner.app.state(), runner.seen, mark) {
                         Ok(()) => break,
+                        // Waiting longer cannot help once the work it waits for failed.
+                        Err(found) if failed_for_good(condition, runner.app.state()) => {
+                            runner.print(json!({"event": "wait-failed", "line": line,
+                                "condition": condition.to_string(), "found": found}))?;
+                            return Err(HeadlessError::Expectation {
+                                file,
+                                line,
+                                condition: condition.to_string(),
+                                found,
+                            });
+                        }
                         Err(found) if Instant::now() >= deadline => {
                             runner.print(json!({"event": "wait-timeout", "line": line,
                                 "condition": condition.to_string(), "found": found}))?;

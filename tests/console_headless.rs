@@ -235,6 +235,29 @@ async fn a_wait_that_never_holds_times_out() {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_wait_on_a_failed_conversion_ends_at_once_with_the_reason() {
+    let state = AppState {
+        recipe: RecipeView::from_text("r", "Boil the water.\n"),
+        ..AppState::default()
+    };
+    let app = App::new(state, Arc::new(SystemClock::new()), Arc::new(ShapeChecker));
+    let script = Script::parse("test.script", "convert\nwait converted 60s\nquit\n").unwrap();
+    let mut out = Vec::new();
+    let result = run_script(app, Arc::new(TestKitchen::default()), &script, &mut out).await;
+    // A timeout would come after 60 s as `Timeout`; the failure ends the wait first.
+    match result {
+        Err(HeadlessError::Expectation { line, found, .. }) => {
+            assert_eq!(line, 2);
+            assert!(found.contains("nothing to convert"), "{found}");
+        }
+        other => panic!("{other:?}"),
+    }
+    let last: serde_json::Value =
+        serde_json::from_str(String::from_utf8(out).unwrap().lines().last().unwrap()).unwrap();
+    assert_eq!(last["event"], "wait-failed");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_labelling_script_writes_labels_through_the_services() {
     let (result, _, kitchen) = run(
         "open-labelling rec.mcap\nwait screen labelling 2s\nseek 7.5\ntoggle-label\n\
