@@ -32,7 +32,7 @@ use crate::pddl::{ground::ground, parse_domain, parse_problem};
 use crate::recipe::compile::problem_text;
 use crate::recipe::goals::end_condition;
 use crate::recipe::{Atom, Scene};
-use crate::robot::rosbridge::{RosbridgeConfig, RosbridgeRobot, RosbridgeView};
+use crate::robot::rosbridge::{RosbridgeConfig, RosbridgeRobot, RosbridgeView, is_websocket_url};
 use crate::robot::sim::world::{ActionModel, TaskModel};
 use crate::robot::sim::{Fault, SimConfig, SimKitchen};
 use crate::robot::{ActionId, ViewInfo};
@@ -322,7 +322,7 @@ impl RobotBackend {
         let Some(url) = url else {
             return Ok(RobotBackend::Simulated);
         };
-        if !(url.starts_with("ws://") || url.starts_with("wss://")) {
+        if !is_websocket_url(&url) {
             return Err(format!(
                 "robot url `{url}` is not a ws:// or wss:// address"
             ));

@@ -96,6 +96,11 @@ impl RosbridgeConfig {
     }
 }
 
+/// True for an address the client can connect to (`ws://` or `wss://`).
+pub fn is_websocket_url(url: &str) -> bool {
+    url.starts_with("ws://") || url.starts_with("wss://")
+}
+
 /// A request from the handle to the network task.
 #[derive(Debug)]
 enum Request {
@@ -120,7 +125,7 @@ impl RosbridgeRobot {
         config: RosbridgeConfig,
         runtime: &tokio::runtime::Handle,
     ) -> Result<Self, RobotError> {
-        if !(config.url.starts_with("ws://") || config.url.starts_with("wss://")) {
+        if !is_websocket_url(&config.url) {
             return Err(RobotError::Config(format!(
                 "url: expected ws://host:port, got `{}`",
                 config.url

@@ -22,7 +22,7 @@ use serde::{Deserialize, Serialize};
 use super::journal::{self, Journal, JournalError, Replay};
 use super::labels::{LabelError, LabelSet};
 use super::recording::RecordingReader;
-use crate::robot::rosbridge::CommandChannel;
+use crate::robot::rosbridge::{CommandChannel, is_websocket_url};
 use crate::vision::encoder::EncoderSpec;
 use crate::vision::gaze::{CropKind, GazingArea};
 
@@ -812,7 +812,7 @@ fn check_robot(robot: &RobotConfig) -> Result<(), (&'static str, String)> {
             "url",
             "a rosbridge robot needs `url = \"ws://host:9090\"`".into(),
         )),
-        (Some(url), _) if !(url.starts_with("ws://") || url.starts_with("wss://")) => {
+        (Some(url), _) if !is_websocket_url(url) => {
             Err(("url", format!("`{url}` is not a ws:// or wss:// address")))
         }
         _ => Ok(()),
