@@ -12,7 +12,8 @@
 //! since the previous instruction), `state-change` (one more change detected),
 //! `question` (a question waits for yes/no), `step N done|running|waiting|failed|unplanned`,
 //! `fact (pred args)`, `not fact (pred args)`, `mode manual|step|auto|stopped`,
-//! `screen main|labelling`, `label STATE [SECONDS]`, `actions N`, `message TEXT`.
+//! `screen main|labelling`, `label STATE [SECONDS]`, `frame` (the labelling desk shows
+//! the decoded frame at its cursor), `actions N`, `message TEXT`.
 //! The journal is printed as JSON lines; a failed expectation or a timeout ends the run
 //! with an error.
 
@@ -85,6 +86,8 @@ pub enum Condition {
     Label(String, Option<f64>),
     Actions(usize),
     Message(String),
+    /// The labelling desk shows the decoded frame at its cursor.
+    Frame,
 }
 
 impl fmt::Display for Condition {
@@ -107,6 +110,7 @@ impl fmt::Display for Condition {
             Condition::Label(state, None) => write!(f, "label {state}"),
             Condition::Actions(n) => write!(f, "actions {n}"),
             Condition::Message(text) => write!(f, "message {text}"),
+            Condition::Frame => write!(f, "frame"),
         }
     }
 }
@@ -140,6 +144,7 @@ fn parse_condition(text: &str) -> Result<Condition, String> {
         "action-done" => no_rest(Condition::ActionDone),
         "state-change" => no_rest(Condition::StateChange),
         "question" => no_rest(Condition::Question),
+        "frame" => no_rest(Condition::Frame),
         "step" => {
             let words: Vec<&str> = rest.split_whitespace().collect();
             let [n, status] = words[..] else {
@@ -368,6 +373,21 @@ fn check(condition: &Condition, state: &AppState, seen: Seen, mark: Seen) -> Res
                 .map(|l| format!("{} @ {:.2}", l.state, l.at))
                 .collect();
             ok(found, format!("labels: [{}]", labels.join(", ")))
+        }
+        Condition::Frame => {
+            let Some(view) = &state.labelling else {
+                return Err("no recording is open".to_string());
+            };
+            ok(
+                view.frame.is_some() && view.frame_at == Some(view.cursor),
+                match view.frame_at {
+                    Some(at) => format!(
+                        "the frame shown is at {at:.2} s, the cursor at {:.2} s",
+                        view.cursor
+                    ),
+                    None => "no frame is decoded yet".to_string(),
+                },
+            )
         }
         Condition::Actions(n) => ok(
             state.plan.total_actions() == *n,
@@ -612,5 +632,27 @@ mod tests {
         assert!(err.is_bad_input());
         let err = Script::parse("s.txt", "expect fact in butter pan\n").unwrap_err();
         assert!(err.to_string().contains("not a fact"), "{err}");
+    }
+
+    #[test]
+    fn the_frame_condition_holds_only_once_the_frame_at_the_cursor_arrived() {
+        let seen = Seen::default();
+        let mut state = AppState::default();
+        let err = check(&Condition::Frame, &state, seen, seen).unwrap_err();
+        assert_eq!(err, "no recording is open");
+        let mut view = crate::app::update::new_labelling_view("take.mcap", 3.0, 10.0, vec![]);
+        view.cursor = 2.0;
+        view.frame = Some(Arc::new(crate::app::state::Picture {
+            width: 1,
+            height: 1,
+            rgb: vec![0; 3],
+            generation: 0,
+        }));
+        view.frame_at = Some(0.0);
+        state.labelling = Some(view);
+        let err = check(&Condition::Frame, &state, seen, seen).unwrap_err();
+        assert!(err.contains("at 0.00 s, the cursor at 2.00 s"), "{err}");
+        state.labelling.as_mut().unwrap().frame_at = Some(2.0);
+        assert_eq!(check(&Condition::Frame, &state, seen, seen), Ok(()));
     }
 }

@@ -324,7 +324,8 @@ async fn labelling_a_real_recording_writes_labels_toml_when_marked() {
     let script = Script::parse(
         "label.script",
         "open-labelling\nwait screen labelling 5s\nseek 2.0\ntoggle-label\n\
-         wait message labelled 5s\nexpect label state-change 2.0\n",
+         wait message labelled 5s\nexpect label state-change 2.0\n\
+         wait frame 5s\n",
     )
     .unwrap();
     let mut out = Vec::new();

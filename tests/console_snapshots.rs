@@ -166,6 +166,7 @@ fn labelling_screen() {
             })
             .collect(),
         frame: Some(Arc::new(gradient(64, 48, 7))),
+        frame_at: Some(21.5),
     });
     insta::assert_snapshot!(render(&state, 80, 24, Theme::color()).backend());
 }

@@ -186,7 +186,11 @@ pub enum Report {
         t: f64,
     },
     RecordingOpened(Result<LabellingView, String>),
-    Frame(Picture),
+    /// The recording's frame at `at` seconds, decoded for the labelling desk.
+    Frame {
+        at: f64,
+        picture: Picture,
+    },
     /// A label was written (or removed) on disk.
     LabelWritten(Result<String, String>),
     Saved(Result<String, String>),

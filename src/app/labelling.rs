@@ -152,6 +152,7 @@ impl LabellingDesk {
             labels,
             confidence: Vec::new(),
             frame: None,
+            frame_at: None,
         };
         let mut open = self
             .open

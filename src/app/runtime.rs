@@ -183,7 +183,7 @@ impl Runtime {
                     }
                     match services.load_frame(at) {
                         Ok(picture) if latest.load(Ordering::SeqCst) == ticket => {
-                            reporter.report(Report::Frame(picture));
+                            reporter.report(Report::Frame { at, picture });
                         }
                         Ok(_) => {}
                         Err(error) => reporter.report(Report::Log {

@@ -520,6 +520,9 @@ pub struct LabellingView {
     /// (seconds, p) of a probe over the recording, when one exists.
     pub confidence: Vec<(f64, f64)>,
     pub frame: Option<Arc<Picture>>,
+    /// The time (seconds into the recording) of `frame`; it trails `cursor` while
+    /// the frame at the cursor is being decoded.
+    pub frame_at: Option<f64>,
 }
 
 impl LabellingView {

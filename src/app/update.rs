@@ -943,9 +943,10 @@ impl App {
             Report::RecordingOpened(Err(error)) => {
                 self.log(Level::Error, format!("cannot open the recording: {error}"));
             }
-            Report::Frame(picture) => {
+            Report::Frame { at, picture } => {
                 if let Some(view) = &mut self.state.labelling {
                     view.frame = Some(Arc::new(picture));
+                    view.frame_at = Some(at);
                 }
             }
             Report::LabelWritten(Ok(text)) | Report::Saved(Ok(text)) => {
