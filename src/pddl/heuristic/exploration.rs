@@ -15,13 +15,23 @@ enum Combine {
     Sum,
 }
 
+/// Per-evaluation record of one relaxed operator. Both fields are touched together
+/// each time one of its preconditions is reached, so they share a cache line.
+#[derive(Debug, Clone, Copy)]
+struct OpState {
+    /// Combined cost of the preconditions reached so far (sum or max).
+    cost: u64,
+    /// Preconditions not reached yet.
+    unsatisfied: u32,
+}
+
 /// Buffers of one exploration, kept between calls.
 #[derive(Debug, Clone)]
 struct Exploration {
     relaxed: RelaxedTask,
-    pre_counts: Vec<u32>,
-    unsatisfied: Vec<u32>,
-    op_cost: Vec<u64>,
+    /// The state of every relaxed operator before an exploration, copied in at once.
+    fresh: Vec<OpState>,
+    ops: Vec<OpState>,
     fact_cost: Vec<u64>,
     supporter: Vec<u32>,
     queue: MonotoneQueue,
@@ -30,28 +40,51 @@ struct Exploration {
 impl Exploration {
     fn new(task: &Task, costs: CostModel) -> Self {
         let relaxed = RelaxedTask::new(task, costs);
-        let pre_counts = relaxed.pre_counts();
+        let fresh: Vec<OpState> = relaxed
+            .pre_counts()
+            .into_iter()
+            .map(|unsatisfied| OpState {
+                cost: 0,
+                unsatisfied,
+            })
+            .collect();
         Exploration {
-            unsatisfied: pre_counts.clone(),
-            op_cost: vec![0; relaxed.num_ops()],
+            ops: fresh.clone(),
+            fresh,
             fact_cost: vec![UNREACHED; relaxed.num_facts],
             supporter: vec![NO_SUPPORTER; relaxed.num_facts],
             queue: MonotoneQueue::default(),
-            pre_counts,
             relaxed,
         }
+    }
+
+    /// True when relaxed operator `u` is applicable in `state`, the state last
+    /// explored: its preconditions were all reached at cost 0 (cheap to test first;
+    /// zero-cost operators can reach facts at cost 0 too) and all hold in `state`.
+    fn applicable(&self, u: u32, state: &[u64]) -> bool {
+        let op = self.ops[u as usize];
+        let rt = &self.relaxed;
+        op.unsatisfied == 0
+            && op.cost == 0
+            && rt
+                .pre(u)
+                .iter()
+                .all(|&p| p == rt.true_fact || fact_in(state, p))
     }
 
     /// Runs the exploration from `state` until the goal fact is reached; returns its
     /// cost or [`UNREACHED`].
     fn run(&mut self, state: &[u64], combine: Combine) -> u64 {
         let rt = &self.relaxed;
-        self.unsatisfied.copy_from_slice(&self.pre_counts);
-        self.op_cost.fill(0);
+        self.ops.copy_from_slice(&self.fresh);
         self.fact_cost.fill(UNREACHED);
         self.queue.clear();
-        let (fact_cost, supporter, queue) =
-            (&mut self.fact_cost, &mut self.supporter, &mut self.queue);
+        let (ops, fact_cost, supporter, queue) = (
+            &mut self.ops,
+            &mut self.fact_cost,
+            &mut self.supporter,
+            &mut self.queue,
+        );
         for_each_fact(state, rt.num_task_facts, |f| {
             fact_cost[f as usize] = 0;
             supporter[f as usize] = NO_SUPPORTER;
@@ -69,13 +102,14 @@ impl Exploration {
             }
             for &u in rt.pre_of(fact) {
                 let ui = u as usize;
-                match combine {
-                    Combine::Sum => self.op_cost[ui] = self.op_cost[ui].saturating_add(cost),
-                    Combine::Max => self.op_cost[ui] = self.op_cost[ui].max(cost),
-                }
-                self.unsatisfied[ui] -= 1;
-                if self.unsatisfied[ui] == 0 {
-                    let reached = self.op_cost[ui].saturating_add(rt.cost[ui]);
+                let op = &mut ops[ui];
+                op.cost = match combine {
+                    Combine::Sum => op.cost.saturating_add(cost),
+                    Combine::Max => op.cost.max(cost),
+                };
+                op.unsatisfied -= 1;
+                if op.unsatisfied == 0 {
+                    let reached = op.cost.saturating_add(rt.cost[ui]);
                     for &e in rt.eff(u) {
                         if reached < fact_cost[e as usize] {
                             fact_cost[e as usize] = reached;
@@ -213,8 +247,7 @@ impl Heuristic for FfHeuristic {
                 total = total.saturating_add(self.op_cost[origin as usize]);
                 // Preferred when the whole precondition (effect condition included)
                 // holds in the state, so the operator is applicable there.
-                let holds = |p: FactId| p == rt.true_fact || fact_in(state, p);
-                if ex.op_cost[u as usize] == 0 && rt.pre(u).iter().all(|&p| holds(p)) {
+                if ex.applicable(u, state) {
                     self.preferred.push(origin);
                 }
             }
