@@ -182,8 +182,12 @@ impl Heuristic for AdditiveHeuristic {
 }
 
 /// `h_FF` (Hoffmann and Nebel): the cost of a relaxed plan read off the `h_add`
-/// supporters, each original operator counted once. Its preferred operators are the
-/// relaxed plan's operators that are applicable in the evaluated state.
+/// supporters, each original operator counted once. Its preferred operators are FF's
+/// helpful actions: the operators applicable in the evaluated state that add a fact
+/// the relaxed plan achieves in its first step. That is wider than the relaxed plan's
+/// own applicable operators (Fast Downward's choice): among equally cheap supporters
+/// the plan keeps one arbitrarily, and on tasks with many interchangeable means
+/// (trucks, hoists) the ones it drops are often the way off a plateau.
 #[derive(Debug, Clone)]
 pub struct FfHeuristic {
     exploration: Exploration,
@@ -191,6 +195,8 @@ pub struct FfHeuristic {
     fact_marked: Vec<bool>,
     op_marked: Vec<bool>,
     marked_ops: Vec<OpId>,
+    /// Operators already listed in `preferred` by the current evaluation.
+    helpful_marked: Vec<bool>,
     stack: Vec<FactId>,
     touched: Vec<FactId>,
     preferred: Vec<OpId>,
@@ -211,6 +217,7 @@ impl FfHeuristic {
         FfHeuristic {
             fact_marked: vec![false; exploration.relaxed.num_facts],
             op_marked: vec![false; task.operators.len()],
+            helpful_marked: vec![false; task.operators.len()],
             exploration,
             op_cost,
             marked_ops: Vec::new(),
@@ -245,11 +252,6 @@ impl Heuristic for FfHeuristic {
                 self.op_marked[origin as usize] = true;
                 self.marked_ops.push(origin);
                 total = total.saturating_add(self.op_cost[origin as usize]);
-                // Preferred when the whole precondition (effect condition included)
-                // holds in the state, so the operator is applicable there.
-                if ex.applicable(u, state) {
-                    self.preferred.push(origin);
-                }
             }
             for &p in rt.pre(u) {
                 if !self.fact_marked[p as usize] {
@@ -258,6 +260,27 @@ impl Heuristic for FfHeuristic {
                     self.stack.push(p);
                 }
             }
+        }
+        // Helpful actions: every applicable operator that adds a fact the relaxed plan
+        // achieves in its first step, not only the supporter the plan happened to pick.
+        for &f in &self.touched {
+            let u = ex.supporter[f as usize];
+            if u == NO_SUPPORTER || !ex.applicable(u, state) {
+                continue;
+            }
+            for &a in rt.achievers(f) {
+                let origin = rt.origin[a as usize];
+                if origin != NO_OPERATOR
+                    && !self.helpful_marked[origin as usize]
+                    && ex.applicable(a, state)
+                {
+                    self.helpful_marked[origin as usize] = true;
+                    self.preferred.push(origin);
+                }
+            }
+        }
+        for &o in &self.preferred {
+            self.helpful_marked[o as usize] = false;
         }
         for &f in &self.touched {
             self.fact_marked[f as usize] = false;

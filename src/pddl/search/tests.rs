@@ -523,3 +523,31 @@ fn lmcut_counts_every_unvisited_cell_in_visit_all() {
         );
     }
 }
+
+#[test]
+fn ff_prefers_every_applicable_achiever_of_a_first_step_fact() {
+    // Facts: 0 at-depot, 1 crate-loaded, 2 crate-delivered, 3 noise. Two trucks can
+    // load the crate; the relaxed plan keeps one of them as the supporter, yet both
+    // are helpful. Delivering is not applicable yet, and the noise operator adds
+    // nothing the plan needs.
+    let t = task(
+        4,
+        vec![
+            op("load-truck-1", &[0], &[1], &[], 1),
+            op("load-truck-2", &[0], &[1], &[], 1),
+            op("deliver", &[1], &[2], &[1], 1),
+            op("noise", &[0], &[3], &[], 1),
+        ],
+        &[0],
+        &[2],
+    );
+    let mut hff = FfHeuristic::new(&t, CostModel::Unit);
+    assert_eq!(hff.evaluate(t.initial.words()), Estimate::Value(2));
+    let mut preferred = hff.preferred_operators().to_vec();
+    preferred.sort_unstable();
+    assert_eq!(preferred, vec![0, 1]);
+    // Buffers are reset between evaluations: in the loaded state only delivering is.
+    let loaded = State::from_facts(4, [0, 1]);
+    assert_eq!(hff.evaluate(loaded.words()), Estimate::Value(1));
+    assert_eq!(hff.preferred_operators(), &[2]);
+}
