@@ -1,7 +1,7 @@
 //! Eager greedy best-first search with preferred operators.
 
 use super::Outcome;
-use super::open_list::Alternation;
+use super::open_list::{Alternation, Ties};
 use super::registry::StateId;
 use super::space::Space;
 use crate::pddl::heuristic::Heuristic;
@@ -29,7 +29,9 @@ pub fn eager_greedy(space: &mut Space, heuristic: &mut dyn Heuristic) -> Outcome
         init,
         heuristic.preferred_operators(),
     );
-    let mut open: Alternation<StateId> = Alternation::default();
+    // First in, first out among equals: newest-first measured worse here, since
+    // eager search already evaluates every sibling before choosing.
+    let mut open: Alternation<StateId> = Alternation::new(Ties::Fifo);
     open.push(h0, init, false);
     let mut best = h0;
     while let Some(id) = open.pop() {

@@ -1,7 +1,7 @@
 //! Lazy greedy best-first search with preferred operators and deferred evaluation.
 
 use super::Outcome;
-use super::open_list::Alternation;
+use super::open_list::{Alternation, Ties};
 use super::registry::StateId;
 use super::space::Space;
 use crate::pddl::heuristic::Heuristic;
@@ -11,7 +11,8 @@ use crate::pddl::task::OpId;
 /// as (parent, operator) under its parent's h, and is only built and evaluated when it
 /// comes out. Successors by preferred operators are queued first and also go to a
 /// preferred open list that alternates with the full one and is boosted on progress,
-/// as in Fast Downward's `lazy_greedy`. States reached before are skipped.
+/// as in Fast Downward's `lazy_greedy`; unlike there, ties come out newest first.
+/// States reached before are skipped.
 pub fn lazy_greedy(space: &mut Space, heuristic: &mut dyn Heuristic) -> Outcome {
     let mut current = space.register_initial();
     space.load(current);
@@ -20,7 +21,10 @@ pub fn lazy_greedy(space: &mut Space, heuristic: &mut dyn Heuristic) -> Outcome 
     };
     let mut best = h;
     let mut is_preferred = vec![false; space.task.operators.len()];
-    let mut open: Alternation<(StateId, OpId)> = Alternation::default();
+    // Entries wait under their parent's h, so a plateau puts whole families under
+    // one key; newest first carries on from the state just evaluated (depth first
+    // across the plateau) instead of going back to the oldest entries.
+    let mut open: Alternation<(StateId, OpId)> = Alternation::new(Ties::Lifo);
     loop {
         if let Some(limit) = space.limit_reached() {
             return Outcome::LimitReached(limit);

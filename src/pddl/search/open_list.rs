@@ -1,25 +1,35 @@
-//! Open lists of the greedy searches: FIFO buckets by heuristic value, and two of them
-//! alternating (all successors / successors by preferred operators), with boosting.
+//! Open lists of the greedy searches: buckets by heuristic value, ties taken first in,
+//! first out or last in, first out, and two of them alternating (all successors /
+//! successors by preferred operators), with boosting.
 
 use std::collections::{BTreeMap, VecDeque};
 
-/// Entries grouped by key; the smallest key comes out first, ties first in, first out.
+/// Which of the entries with the same key comes out first.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Ties {
+    /// The oldest: the search widens evenly across a plateau.
+    Fifo,
+    /// The newest: the search follows its latest line across a plateau, depth first.
+    Lifo,
+}
+
+/// Entries grouped by key; the smallest key comes out first, ties as [`Ties`] says.
 #[derive(Debug)]
 pub struct BucketQueue<T> {
     buckets: BTreeMap<u32, VecDeque<T>>,
     len: usize,
-}
-
-impl<T> Default for BucketQueue<T> {
-    fn default() -> Self {
-        BucketQueue {
-            buckets: BTreeMap::new(),
-            len: 0,
-        }
-    }
+    ties: Ties,
 }
 
 impl<T> BucketQueue<T> {
+    pub fn new(ties: Ties) -> Self {
+        BucketQueue {
+            buckets: BTreeMap::new(),
+            len: 0,
+            ties,
+        }
+    }
+
     pub fn push(&mut self, key: u32, item: T) {
         self.buckets.entry(key).or_default().push_back(item);
         self.len += 1;
@@ -27,7 +37,10 @@ impl<T> BucketQueue<T> {
 
     pub fn pop(&mut self) -> Option<T> {
         let mut entry = self.buckets.first_entry()?;
-        let item = entry.get_mut().pop_front();
+        let item = match self.ties {
+            Ties::Fifo => entry.get_mut().pop_front(),
+            Ties::Lifo => entry.get_mut().pop_back(),
+        };
         if entry.get().is_empty() {
             entry.remove();
         }
@@ -59,17 +72,16 @@ pub struct Alternation<T> {
     turns: [i64; 2],
 }
 
-impl<T> Default for Alternation<T> {
-    fn default() -> Self {
+impl<T: Copy> Alternation<T> {
+    /// Two empty queues that break ties as `ties` says.
+    pub fn new(ties: Ties) -> Self {
         Alternation {
-            all: BucketQueue::default(),
-            preferred: BucketQueue::default(),
+            all: BucketQueue::new(ties),
+            preferred: BucketQueue::new(ties),
             turns: [0, 0],
         }
     }
-}
 
-impl<T: Copy> Alternation<T> {
     /// Adds an entry to the all-successors queue, and to the preferred one too when
     /// `preferred`.
     pub fn push(&mut self, key: u32, item: T, preferred: bool) {
@@ -108,19 +120,24 @@ mod tests {
     use super::*;
 
     #[test]
-    fn bucket_queue_is_ordered_by_key_then_fifo() {
-        let mut q = BucketQueue::default();
-        for (key, item) in [(3, 'a'), (1, 'b'), (3, 'c'), (1, 'd')] {
-            q.push(key, item);
+    fn bucket_queue_is_ordered_by_key_then_by_its_tie_rule() {
+        for (ties, expected) in [
+            (Ties::Fifo, vec!['b', 'd', 'a', 'c']),
+            (Ties::Lifo, vec!['d', 'b', 'c', 'a']),
+        ] {
+            let mut q = BucketQueue::new(ties);
+            for (key, item) in [(3, 'a'), (1, 'b'), (3, 'c'), (1, 'd')] {
+                q.push(key, item);
+            }
+            let order: Vec<char> = std::iter::from_fn(|| q.pop()).collect();
+            assert_eq!(order, expected, "{ties:?}");
+            assert!(q.is_empty());
         }
-        let order: Vec<char> = std::iter::from_fn(|| q.pop()).collect();
-        assert_eq!(order, vec!['b', 'd', 'a', 'c']);
-        assert!(q.is_empty());
     }
 
     #[test]
     fn alternation_takes_turns_and_boost_favours_preferred() {
-        let mut q = Alternation::default();
+        let mut q = Alternation::new(Ties::Fifo);
         for i in 0..4 {
             q.push(i, i, i % 2 == 1);
         }
