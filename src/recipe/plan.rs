@@ -714,10 +714,21 @@ fn search_narrowed(
     algorithm: Algorithm,
     config: &PlanConfig,
 ) -> Result<Vec<OpId>, Outcome> {
-    search_narrowed_within(task, initial, goal, algorithm, config.time_limit, None)
+    search_narrowed_within(
+        task,
+        initial,
+        goal,
+        algorithm,
+        config.time_limit,
+        None,
+        false,
+    )
 }
 
 /// [`search_narrowed`] with a cost bound: only plans cheaper than `bound` are sought.
+/// With `renumber`, the narrowed task's facts are renumbered by [`renumber_facts`]
+/// (which the whole-recipe searches gain from; step searches do not, so they keep the
+/// grounder's numbering and with it their plans).
 fn search_narrowed_within(
     task: &Task,
     initial: &State,
@@ -725,9 +736,13 @@ fn search_narrowed_within(
     algorithm: Algorithm,
     time_limit: Option<Duration>,
     bound: Option<u64>,
+    renumber: bool,
 ) -> Result<Vec<OpId>, Outcome> {
     let (mut narrow, mut original) = narrowed_for_search(task, initial, goal);
     project_to_relevant(&mut narrow, &mut original);
+    if renumber {
+        renumber_facts(&mut narrow);
+    }
     let mut search = SearchConfig::new(algorithm);
     search.time_limit = time_limit;
     search.cost_bound = bound;
@@ -737,6 +752,81 @@ fn search_narrowed_within(
         Outcome::Plan { ops, .. } => Ok(ops.iter().map(|&o| original[o as usize]).collect()),
         other => Err(other),
     }
+}
+
+/// Drops the facts that no operator reads or changes and that the goal does not name,
+/// and numbers the rest so that the facts with the fewest achievers get the highest ids
+/// (among equals, the earlier-grounded fact the higher id). Search does not care how
+/// facts are numbered, but LM-cut does: of a relaxed operator's preconditions tied at
+/// the largest `h_max`, it chooses the one with the highest id, and its estimate depends
+/// on that choice. Choosing the precondition with fewer achievers makes the cuts run
+/// through the facts only a few actions give (what a hand holds, where a vessel is)
+/// rather than the ones many actions give (a free arm, the robot's spot); on the
+/// whole-recipe tasks of the bundled recipes this lets A* evaluate about a quarter
+/// fewer states, with plans of the same length. Plans are unaffected otherwise: every
+/// operator keeps its place, and states map one to one. Tasks with conditional effects
+/// are left as they are (their effect conditions would need renumbering too, and the
+/// kitchen has none).
+fn renumber_facts(task: &mut Task) {
+    use crate::pddl::task::FactKind;
+    if task.operators.iter().any(|o| !o.conditional.is_empty()) {
+        return;
+    }
+    let n = task.num_facts();
+    let mut used = vec![false; n];
+    let mut achievers = vec![0usize; n];
+    for &g in &task.goal {
+        used[g as usize] = true;
+    }
+    for o in &task.operators {
+        for &f in o.precondition.iter().chain(&o.delete) {
+            used[f as usize] = true;
+        }
+        for &f in &o.add {
+            used[f as usize] = true;
+            achievers[f as usize] += 1;
+        }
+    }
+    // Old ids from the new id 0 upwards: most achievers first, ties latest-grounded first.
+    let mut order: Vec<usize> = (0..n).rev().filter(|&f| used[f]).collect();
+    order.sort_by_key(|&f| std::cmp::Reverse(achievers[f]));
+    let mut new_id = vec![FactId::MAX; n];
+    for (new, &old) in order.iter().enumerate() {
+        new_id[old] = new as FactId;
+    }
+    let renumber = |facts: &mut Vec<FactId>| {
+        for f in facts.iter_mut() {
+            *f = new_id[*f as usize];
+        }
+        facts.sort_unstable();
+    };
+    for o in &mut task.operators {
+        renumber(&mut o.precondition);
+        renumber(&mut o.add);
+        renumber(&mut o.delete);
+    }
+    renumber(&mut task.goal);
+    task.initial = State::from_facts(
+        order.len(),
+        task.initial
+            .iter()
+            .map(|f| new_id[f as usize])
+            .filter(|&f| f != FactId::MAX),
+    );
+    task.facts = order
+        .iter()
+        .map(|&old| {
+            let mut fact = task.facts[old].clone();
+            if let FactKind::Complement(of) = fact.kind {
+                // A complement whose atom was dropped stands for nothing in this task.
+                fact.kind = match new_id[of as usize] {
+                    FactId::MAX => FactKind::Auxiliary,
+                    id => FactKind::Complement(id),
+                };
+            }
+            fact
+        })
+        .collect();
 }
 
 /// What operators must share for one to make another redundant: preconditions,
@@ -1131,7 +1221,16 @@ fn stagewise(grounded: &Grounded, functions: usize, config: &PlanConfig) -> Opti
         } else {
             vec![counter(target)?]
         };
-        let ops = search_narrowed(task, &state, &goal, Algorithm::AstarLmcut, config).ok()?;
+        let ops = search_narrowed_within(
+            task,
+            &state,
+            &goal,
+            Algorithm::AstarLmcut,
+            config.time_limit,
+            None,
+            true,
+        )
+        .ok()?;
         // Keep the plan up to the action realising function k (all of it at the end).
         let keep = if target >= functions {
             ops.len()
@@ -1190,6 +1289,7 @@ impl WindowMemo {
             Algorithm::AstarLmcut,
             time_limit,
             Some(bound),
+            true,
         )
         .ok();
         self.searched.insert(key, (bound, found.clone()));
@@ -1318,6 +1418,7 @@ mod tests {
             Algorithm::AstarLmcut,
             None,
             None,
+            false,
         )
         .expect("a plan");
         let names: Vec<&str> = ops
@@ -1326,5 +1427,44 @@ mod tests {
             .collect();
         assert_eq!(names.len(), 2, "{names:?}");
         assert_eq!(names[1], "finish");
+    }
+
+    #[test]
+    fn renumbering_drops_unused_facts_orders_by_achievers_and_keeps_the_plans() {
+        let full = task();
+        let (mut narrow, mut original) = narrowed_for_search(&full, &full.initial, &full.goal);
+        project_to_relevant(&mut narrow, &mut original);
+        renumber_facts(&mut narrow);
+        // Fact 3 is no longer read or changed and goes; fact 2 has two achievers, the
+        // goal fact 1 one and the start fact 0 none: 2, 1, 0 become 0, 1, 2.
+        assert_eq!(narrow.num_facts(), 3);
+        assert_eq!(narrow.goal, vec![1]);
+        assert!(narrow.initial.contains(2));
+        assert!(!narrow.initial.contains(0) && !narrow.initial.contains(1));
+        let names: Vec<&str> = original
+            .iter()
+            .map(|&o| full.operators[o as usize].name.as_str())
+            .collect();
+        assert_eq!(names, ["prepare", "half", "finish"]);
+        assert_eq!(narrow.operators[0].precondition, vec![2]);
+        assert_eq!(narrow.operators[0].add, vec![0]);
+        assert_eq!(narrow.operators[1].delete, vec![2]);
+        assert_eq!(narrow.operators[2].precondition, vec![0]);
+        assert_eq!(narrow.operators[2].add, vec![1]);
+        for renumber in [false, true] {
+            let ops = search_narrowed_within(
+                &full,
+                &full.initial,
+                &full.goal,
+                Algorithm::AstarLmcut,
+                None,
+                None,
+                renumber,
+            )
+            .expect("a plan");
+            let last = states_along(&full, &full.initial, &ops).expect("applicable");
+            assert!(full.is_goal(last.last().expect("a state")), "{ops:?}");
+            assert_eq!(ops.len(), 2);
+        }
     }
 }
