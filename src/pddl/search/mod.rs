@@ -8,6 +8,7 @@
 //! rather than a scan of all operators.
 
 mod astar;
+mod elimination;
 mod gbfs;
 mod lazy;
 mod open_list;
@@ -19,10 +20,11 @@ use std::fmt;
 use std::str::FromStr;
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use super::heuristic::{CostModel, FfHeuristic, Heuristic, LmCutHeuristic, MaxHeuristic};
 use super::task::{OpId, Task};
+pub use elimination::eliminate_redundant_actions;
 use space::Space;
 
 /// A search algorithm together with its heuristic.
@@ -192,8 +194,9 @@ pub struct SearchResult {
 /// on a worker thread when the caller must stay responsive, and stop it through
 /// [`SearchConfig::cancel`].
 pub fn solve(task: &Task, config: &SearchConfig) -> SearchResult {
+    let started = Instant::now();
     let mut space = Space::new(task, config);
-    let outcome = match config.algorithm {
+    let mut outcome = match config.algorithm {
         Algorithm::AstarLmcut => {
             let mut h = LmCutHeuristic::new(task);
             astar::astar(&mut space, &mut h)
@@ -211,6 +214,15 @@ pub fn solve(task: &Task, config: &SearchConfig) -> SearchResult {
             lazy::lazy_greedy(&mut space, &mut h)
         }
     };
+    // Greedy plans often carry detours; what is left of the time limit goes to removing
+    // them. Optimal plans have none to remove.
+    if !config.algorithm.is_optimal()
+        && let Outcome::Plan { ops, cost } = &mut outcome
+    {
+        let deadline = config.time_limit.map(|limit| started + limit);
+        *ops = eliminate_redundant_actions(task, std::mem::take(ops), deadline);
+        *cost = task.plan_cost(ops);
+    }
     SearchResult {
         outcome,
         stats: space.finish(),
