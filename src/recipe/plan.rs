@@ -9,7 +9,7 @@ use std::fmt;
 use std::time::Duration;
 
 use crate::pddl::ground::{GroundAtom, GroundedTask, ground};
-use crate::pddl::search::{Algorithm, Outcome, SearchConfig, solve};
+use crate::pddl::search::{Algorithm, Outcome, SearchConfig, eliminate_redundant_actions, solve};
 use crate::pddl::syntax::Effect;
 use crate::pddl::task::{FactId, OpId, State, Task};
 use crate::pddl::{Domain, PlanStep, Problem, parse_domain, parse_problem, validate};
@@ -423,7 +423,12 @@ impl Kitchen {
             for &algorithm in &config.whole_algorithms {
                 match search(&grounded, algorithm, config.time_limit) {
                     Ok(ops) => {
-                        let ops = eliminate_redundant(&grounded.task.task, &grounded.initial, ops);
+                        let ops = eliminate_redundant_actions(
+                            &grounded.task.task,
+                            &grounded.initial,
+                            ops,
+                            None,
+                        );
                         if first
                             .as_ref()
                             .is_none_or(|b: &Vec<OpId>| ops.len() < b.len())
@@ -1107,36 +1112,6 @@ fn label_actions(
         actions[i].filled_in = false;
     }
     Ok((state, actions))
-}
-
-/// Greedy action elimination: drops each action (and what then becomes inapplicable)
-/// when the rest still reaches the goal, until no action can be dropped.
-pub fn eliminate_redundant(task: &Task, initial: &State, mut plan: Vec<OpId>) -> Vec<OpId> {
-    let reaches = |candidate: &[OpId]| -> Option<Vec<OpId>> {
-        let mut state = initial.clone();
-        let mut kept = Vec::new();
-        for &op in candidate {
-            let o = &task.operators[op as usize];
-            if o.is_applicable(&state) {
-                state = o.apply(&state);
-                kept.push(op);
-            }
-        }
-        task.is_goal(&state).then_some(kept)
-    };
-    let mut i = 0;
-    while i < plan.len() {
-        let mut candidate = plan.clone();
-        candidate.remove(i);
-        match reaches(&candidate) {
-            Some(shorter) if shorter.len() < plan.len() => {
-                plan = shorter;
-                i = 0;
-            }
-            _ => i += 1,
-        }
-    }
-    plan
 }
 
 /// The facts a plan suffix needs from the state it starts in: preconditions (and goal

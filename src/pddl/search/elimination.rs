@@ -9,18 +9,19 @@ use std::time::Instant;
 
 use crate::pddl::task::{OpId, State, Task};
 
-/// `plan` (valid from the task's initial state) with redundant actions removed, pass
-/// after pass until a pass removes nothing or `deadline` passes. Each pass tries every
-/// action once, so it costs one replay of the rest of the plan per action.
+/// `plan` (valid from `initial`) with redundant actions removed, pass after pass until
+/// a pass removes nothing or `deadline` passes. Each pass tries every action once, so it
+/// costs one replay of the rest of the plan per action.
 pub fn eliminate_redundant_actions(
     task: &Task,
+    initial: &State,
     mut plan: Vec<OpId>,
     deadline: Option<Instant>,
 ) -> Vec<OpId> {
     let out_of_time = || deadline.is_some_and(|d| Instant::now() >= d);
     loop {
         let mut removed_any = false;
-        let mut state = task.initial.clone();
+        let mut state = initial.clone();
         let mut i = 0;
         while i < plan.len() {
             if out_of_time() {
@@ -108,7 +109,7 @@ mod tests {
         let task = rooms();
         // There and back again before taking the key.
         let plan = vec![0, 1, 0, 3, 2];
-        let short = eliminate_redundant_actions(&task, plan, None);
+        let short = eliminate_redundant_actions(&task, &task.initial, plan, None);
         assert_eq!(short, vec![0, 3, 2]);
         let mut state = task.initial.clone();
         for &o in &short {
@@ -122,13 +123,13 @@ mod tests {
     fn a_plan_without_redundancy_is_kept_as_it_is() {
         let task = rooms();
         assert_eq!(
-            eliminate_redundant_actions(&task, vec![0, 3, 2], None),
+            eliminate_redundant_actions(&task, &task.initial, vec![0, 3, 2], None),
             vec![0, 3, 2]
         );
         // A deadline already passed leaves the plan untouched.
         let past = Some(Instant::now());
         assert_eq!(
-            eliminate_redundant_actions(&task, vec![0, 1, 0, 3, 2], past),
+            eliminate_redundant_actions(&task, &task.initial, vec![0, 1, 0, 3, 2], past),
             vec![0, 1, 0, 3, 2]
         );
     }

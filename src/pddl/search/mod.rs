@@ -220,7 +220,7 @@ pub fn solve(task: &Task, config: &SearchConfig) -> SearchResult {
         && let Outcome::Plan { ops, cost } = &mut outcome
     {
         let deadline = config.time_limit.map(|limit| started + limit);
-        *ops = eliminate_redundant_actions(task, std::mem::take(ops), deadline);
+        *ops = eliminate_redundant_actions(task, &task.initial, std::mem::take(ops), deadline);
         *cost = task.plan_cost(ops);
     }
     SearchResult {
