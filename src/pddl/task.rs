@@ -84,6 +84,23 @@ pub struct Operator {
     pub auxiliary: bool,
 }
 
+#[cfg(test)]
+impl Operator {
+    /// A unit-cost operator without arguments or conditional effects, for tests.
+    pub(crate) fn unit(name: &str, pre: &[FactId], add: &[FactId], del: &[FactId]) -> Operator {
+        Operator {
+            name: name.to_string(),
+            args: vec![],
+            precondition: pre.to_vec(),
+            add: add.to_vec(),
+            delete: del.to_vec(),
+            conditional: vec![],
+            cost: 1,
+            auxiliary: false,
+        }
+    }
+}
+
 impl Operator {
     /// The plan line in IPC format: `(name arg ...)`.
     pub fn ipc_line(&self) -> String {

@@ -1340,19 +1340,6 @@ mod tests {
     use super::*;
     use crate::pddl::task::{Fact, FactKind, Operator};
 
-    fn op(name: &str, pre: &[FactId], add: &[FactId], del: &[FactId]) -> Operator {
-        Operator {
-            name: name.to_string(),
-            args: vec![],
-            precondition: pre.to_vec(),
-            add: add.to_vec(),
-            delete: del.to_vec(),
-            conditional: vec![],
-            cost: 1,
-            auxiliary: false,
-        }
-    }
-
     /// Facts: 0 start, 1 goal, 2 a precondition of `finish`, 3 a fact nothing needs.
     fn task() -> Task {
         Task {
@@ -1364,11 +1351,11 @@ mod tests {
                 })
                 .collect(),
             operators: vec![
-                op("note", &[0], &[3], &[]),
-                op("prepare", &[0], &[2, 3], &[]),
-                op("prepare-again", &[0], &[2], &[]),
-                op("half", &[0], &[2], &[0]),
-                op("finish", &[2], &[1], &[3]),
+                Operator::unit("note", &[0], &[3], &[]),
+                Operator::unit("prepare", &[0], &[2, 3], &[]),
+                Operator::unit("prepare-again", &[0], &[2], &[]),
+                Operator::unit("half", &[0], &[2], &[0]),
+                Operator::unit("finish", &[2], &[1], &[3]),
             ],
             initial: State::from_facts(4, [0]),
             goal: vec![1],

@@ -65,19 +65,6 @@ mod tests {
     use super::*;
     use crate::pddl::task::{Fact, FactKind, Operator};
 
-    fn op(name: &str, pre: &[u32], add: &[u32], del: &[u32]) -> Operator {
-        Operator {
-            name: name.into(),
-            args: vec![],
-            precondition: pre.to_vec(),
-            add: add.to_vec(),
-            delete: del.to_vec(),
-            conditional: vec![],
-            cost: 1,
-            auxiliary: false,
-        }
-    }
-
     /// A robot between rooms 0, 1 and 2 (facts at-0, at-1, at-2) that must end in room
     /// 2 holding the key (fact 3), which lies in room 1.
     fn rooms() -> Task {
@@ -93,10 +80,10 @@ mod tests {
         Task {
             facts,
             operators: vec![
-                op("go-0-1", &[0], &[1], &[0]),
-                op("go-1-0", &[1], &[0], &[1]),
-                op("go-1-2", &[1], &[2], &[1]),
-                op("take-key", &[1], &[3], &[]),
+                Operator::unit("go-0-1", &[0], &[1], &[0]),
+                Operator::unit("go-1-0", &[1], &[0], &[1]),
+                Operator::unit("go-1-2", &[1], &[2], &[1]),
+                Operator::unit("take-key", &[1], &[3], &[]),
             ],
             initial,
             goal: vec![2, 3],
