@@ -363,14 +363,8 @@ mod tests {
 
     fn op(pre: &[FactId], add: &[FactId], del: &[FactId]) -> Operator {
         Operator {
-            name: "a".into(),
             args: vec!["x".into()],
-            precondition: pre.to_vec(),
-            add: add.to_vec(),
-            delete: del.to_vec(),
-            conditional: vec![],
-            cost: 1,
-            auxiliary: false,
+            ..Operator::unit("a", pre, add, del)
         }
     }
 
