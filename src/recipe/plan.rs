@@ -427,7 +427,7 @@ impl Kitchen {
                             &grounded.task.task,
                             &grounded.initial,
                             ops,
-                            None,
+                            || false,
                         );
                         if first
                             .as_ref()

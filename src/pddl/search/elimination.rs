@@ -5,26 +5,24 @@
 //! that a replay exposes at once. The plan stays valid at every step and never costs
 //! more, since action costs are not negative.
 
-use std::time::Instant;
-
 use crate::pddl::task::{OpId, State, Task};
 
 /// `plan` (valid from `initial`) with redundant actions removed, pass after pass until
-/// a pass removes nothing or `deadline` passes. Each pass tries every action once, so it
-/// costs one replay of the rest of the plan per action.
+/// a pass removes nothing or `stop` says to (a time limit, a cancelled search): the
+/// plan as shortened so far is valid at any point. Each pass tries every action once,
+/// so it costs one replay of the rest of the plan per action.
 pub fn eliminate_redundant_actions(
     task: &Task,
     initial: &State,
     mut plan: Vec<OpId>,
-    deadline: Option<Instant>,
+    stop: impl Fn() -> bool,
 ) -> Vec<OpId> {
-    let out_of_time = || deadline.is_some_and(|d| Instant::now() >= d);
     loop {
         let mut removed_any = false;
         let mut state = initial.clone();
         let mut i = 0;
         while i < plan.len() {
-            if out_of_time() {
+            if stop() {
                 return plan;
             }
             match replay_without(task, &state, &plan[i + 1..]) {
@@ -96,7 +94,7 @@ mod tests {
         let task = rooms();
         // There and back again before taking the key.
         let plan = vec![0, 1, 0, 3, 2];
-        let short = eliminate_redundant_actions(&task, &task.initial, plan, None);
+        let short = eliminate_redundant_actions(&task, &task.initial, plan, || false);
         assert_eq!(short, vec![0, 3, 2]);
         let mut state = task.initial.clone();
         for &o in &short {
@@ -110,13 +108,12 @@ mod tests {
     fn a_plan_without_redundancy_is_kept_as_it_is() {
         let task = rooms();
         assert_eq!(
-            eliminate_redundant_actions(&task, &task.initial, vec![0, 3, 2], None),
+            eliminate_redundant_actions(&task, &task.initial, vec![0, 3, 2], || false),
             vec![0, 3, 2]
         );
-        // A deadline already passed leaves the plan untouched.
-        let past = Some(Instant::now());
+        // Told to stop at once (time is up), it leaves the plan untouched.
         assert_eq!(
-            eliminate_redundant_actions(&task, &task.initial, vec![0, 1, 0, 3, 2], past),
+            eliminate_redundant_actions(&task, &task.initial, vec![0, 1, 0, 3, 2], || true),
             vec![0, 1, 0, 3, 2]
         );
     }

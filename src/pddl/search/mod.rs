@@ -19,7 +19,7 @@ mod successors;
 use std::fmt;
 use std::str::FromStr;
 use std::sync::Arc;
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use super::heuristic::{CostModel, FfHeuristic, Heuristic, LmCutHeuristic, MaxHeuristic};
@@ -220,7 +220,14 @@ pub fn solve(task: &Task, config: &SearchConfig) -> SearchResult {
         && let Outcome::Plan { ops, cost } = &mut outcome
     {
         let deadline = config.time_limit.map(|limit| started + limit);
-        *ops = eliminate_redundant_actions(task, &task.initial, std::mem::take(ops), deadline);
+        let stop = || {
+            deadline.is_some_and(|d| Instant::now() >= d)
+                || config
+                    .cancel
+                    .as_ref()
+                    .is_some_and(|c| c.load(Ordering::Relaxed))
+        };
+        *ops = eliminate_redundant_actions(task, &task.initial, std::mem::take(ops), stop);
         *cost = task.plan_cost(ops);
     }
     SearchResult {
