@@ -24,7 +24,7 @@
 
 use super::relaxed::{MonotoneQueue, NO_OPERATOR, RelaxedTask, for_each_fact};
 use super::{CostModel, Estimate, Heuristic};
-use crate::pddl::task::{FactId, Task};
+use crate::pddl::task::{FactId, OpId, Task};
 
 const UNREACHED: u64 = u64::MAX;
 const NONE: FactId = FactId::MAX;
@@ -52,6 +52,32 @@ struct OpState {
 
 const NIL: u32 = u32::MAX;
 
+/// The landmarks of the state being expanded, kept for its successors. A landmark of a
+/// state that does not contain the operator leading to a successor is a landmark of the
+/// successor too (every plan from there, prefixed with that operator, is a plan from
+/// the parent and so uses one of the landmark's operators, and not as its first step).
+/// A successor therefore starts from the parent's cost partitioning minus the landmarks
+/// its operator hits, and only searches for the cuts that are missing: most rounds of
+/// LM-cut are saved, and the estimate stays admissible (Pommerening and Helmert 2013).
+#[derive(Debug, Clone, Default)]
+struct ParentLandmarks {
+    state: Vec<u64>,
+    /// True once the fields below describe `state` (computed at its first successor, so
+    /// that an expansion whose successors are all known costs nothing).
+    ready: bool,
+    dead_end: bool,
+    /// Original operators of landmark `k`: `ops[start[k]..start[k + 1]]`.
+    ops: Vec<u32>,
+    start: Vec<u32>,
+    cost: Vec<u64>,
+    /// (original operator, landmark) for every operator of every landmark, sorted, to
+    /// find the landmarks a successor's operator hits.
+    by_op: Vec<(u32, u32)>,
+    /// Cost left on each original operator once every landmark took its share.
+    remaining: Vec<u64>,
+    total: u64,
+}
+
 /// The LM-cut heuristic: admissible, and exact far more often than `h_max`.
 #[derive(Debug, Clone)]
 pub struct LmCutHeuristic {
@@ -76,6 +102,7 @@ pub struct LmCutHeuristic {
     stack: Vec<FactId>,
     state_facts: Vec<FactId>,
     queue: MonotoneQueue,
+    parent: ParentLandmarks,
 }
 
 impl LmCutHeuristic {
@@ -127,6 +154,7 @@ impl LmCutHeuristic {
             stack: Vec::new(),
             state_facts: Vec::new(),
             queue: MonotoneQueue::default(),
+            parent: ParentLandmarks::default(),
             relaxed,
         }
     }
@@ -341,10 +369,11 @@ fn relax_effects(effects: &[FactId], reached: u64, hmax: &mut [u64], queue: &mut
     }
 }
 
-impl Heuristic for LmCutHeuristic {
-    fn evaluate(&mut self, state: &[u64]) -> Estimate {
+impl LmCutHeuristic {
+    /// LM-cut of `state` on the costs now in `remaining`, which the cuts use up. With
+    /// `record`, every cut is kept in `self.parent` as a landmark.
+    fn cut_landmarks(&mut self, state: &[u64], record: bool) -> Estimate {
         let goal = self.relaxed.goal_fact as usize;
-        self.remaining.copy_from_slice(&self.original_cost);
         self.state_facts.clear();
         let facts = &mut self.state_facts;
         for_each_fact(state, self.relaxed.num_task_facts, |f| facts.push(f));
@@ -385,11 +414,84 @@ impl Heuristic for LmCutHeuristic {
             for &o in &self.reduced {
                 self.in_cut[o as usize] = false;
             }
+            if record {
+                let parent = &mut self.parent;
+                parent.ops.extend_from_slice(&self.reduced);
+                parent.start.push(parent.ops.len() as u32);
+                parent.cost.push(cut_cost);
+            }
             self.incremental_exploration();
         }
         // With conditional effects, cuts can share one operator's cost between effect
         // groups that h_max charges separately along a chain, so LM-cut alone may fall
         // below h_max; both are admissible, so their maximum is.
         Estimate::Value(total.max(hmax))
+    }
+
+    /// Finds and indexes the landmarks of the state being expanded.
+    fn prepare_parent(&mut self) {
+        let state = std::mem::take(&mut self.parent.state);
+        let parent = &mut self.parent;
+        parent.ops.clear();
+        parent.start.clear();
+        parent.start.push(0);
+        parent.cost.clear();
+        parent.by_op.clear();
+        self.remaining.copy_from_slice(&self.original_cost);
+        let estimate = self.cut_landmarks(&state, true);
+        let parent = &mut self.parent;
+        parent.state = state;
+        parent.ready = true;
+        parent.dead_end = estimate == Estimate::DeadEnd;
+        for k in 0..parent.cost.len() {
+            let (first, last) = (parent.start[k] as usize, parent.start[k + 1] as usize);
+            for &o in &parent.ops[first..last] {
+                parent.by_op.push((o, k as u32));
+            }
+        }
+        parent.by_op.sort_unstable();
+        parent.remaining.clone_from(&self.remaining);
+        parent.total = parent.cost.iter().sum();
+    }
+}
+
+impl Heuristic for LmCutHeuristic {
+    fn evaluate(&mut self, state: &[u64]) -> Estimate {
+        self.remaining.copy_from_slice(&self.original_cost);
+        self.cut_landmarks(state, false)
+    }
+
+    fn begin_expansion(&mut self, state: &[u64]) {
+        self.parent.state.clear();
+        self.parent.state.extend_from_slice(state);
+        self.parent.ready = false;
+    }
+
+    fn evaluate_successor(&mut self, state: &[u64], op: OpId) -> Estimate {
+        if !self.parent.ready {
+            self.prepare_parent();
+        }
+        if self.parent.dead_end {
+            return self.evaluate(state);
+        }
+        let parent = &self.parent;
+        self.remaining.copy_from_slice(&parent.remaining);
+        let mut kept = parent.total;
+        let hit = parent.by_op.partition_point(|&(o, _)| o < op);
+        for &(o, k) in &parent.by_op[hit..] {
+            if o != op {
+                break;
+            }
+            let k = k as usize;
+            let cost = parent.cost[k];
+            kept -= cost;
+            for &x in &parent.ops[parent.start[k] as usize..parent.start[k + 1] as usize] {
+                self.remaining[x as usize] += cost;
+            }
+        }
+        match self.cut_landmarks(state, false) {
+            Estimate::Value(rest) => Estimate::Value(kept.saturating_add(rest)),
+            Estimate::DeadEnd => Estimate::DeadEnd,
+        }
     }
 }

@@ -34,6 +34,18 @@ pub trait Heuristic {
     /// Estimates the cost to the goal from `state`.
     fn evaluate(&mut self, state: &[u64]) -> Estimate;
 
+    /// Says that the successors of `state` are about to be evaluated, each through
+    /// [`Heuristic::evaluate_successor`], so that a heuristic can share work between
+    /// them. Nothing is computed until a successor is evaluated.
+    fn begin_expansion(&mut self, _state: &[u64]) {}
+
+    /// Estimates the cost to the goal from `state`, the successor by operator `op` of
+    /// the state last given to [`Heuristic::begin_expansion`]. The estimate may depend
+    /// on that parent (it stays admissible when `evaluate` is); by default it does not.
+    fn evaluate_successor(&mut self, state: &[u64], _op: OpId) -> Estimate {
+        self.evaluate(state)
+    }
+
     /// Operators that the last evaluation considers promising in its state (applicable
     /// there); empty for heuristics that name none.
     fn preferred_operators(&self) -> &[OpId] {

@@ -36,6 +36,7 @@ pub fn astar(space: &mut Space, heuristic: &mut dyn Heuristic) -> Outcome {
         if space.is_goal(false) {
             return space.plan_outcome(id);
         }
+        space.begin_expansion(heuristic);
         for i in 0..space.applicable.len() {
             let op = space.applicable[i];
             space.build_child(op);
@@ -45,7 +46,7 @@ pub fn astar(space: &mut Space, heuristic: &mut dyn Heuristic) -> Outcome {
             }
             let (child, new) = space.register_child(id, op, g);
             if new {
-                if let Some(h) = space.evaluate(heuristic, child, true)
+                if let Some(h) = space.evaluate_successor(heuristic, child, op)
                     && g + u64::from(h) < space.bound
                 {
                     open.push(Reverse((g + u64::from(h), h, child)));

@@ -124,7 +124,32 @@ impl<'t> Space<'t> {
         // evaluate many successors, each costly on large tasks.
         self.countdown = self.countdown.saturating_sub(1);
         let words = if child { &self.child } else { &self.parent };
-        let h = match heuristic.evaluate(words) {
+        let estimate = heuristic.evaluate(words);
+        self.record(id, estimate)
+    }
+
+    /// Evaluates state `id`, built in `self.child` from `self.parent` by `op`, after
+    /// [`Space::begin_expansion`]: the heuristic may reuse what it found for the parent.
+    pub fn evaluate_successor(
+        &mut self,
+        heuristic: &mut dyn Heuristic,
+        id: StateId,
+        op: OpId,
+    ) -> Option<u32> {
+        self.stats.evaluated += 1;
+        self.countdown = self.countdown.saturating_sub(1);
+        let estimate = heuristic.evaluate_successor(&self.child, op);
+        self.record(id, estimate)
+    }
+
+    /// Tells the heuristic that the successors of `self.parent` come next.
+    pub fn begin_expansion(&self, heuristic: &mut dyn Heuristic) {
+        heuristic.begin_expansion(&self.parent);
+    }
+
+    /// Stores the estimate of state `id`; `None` for a dead end.
+    fn record(&mut self, id: StateId, estimate: Estimate) -> Option<u32> {
+        let h = match estimate {
             Estimate::Value(v) => v.min(H_LARGEST) as u32,
             Estimate::DeadEnd => {
                 self.stats.dead_ends += 1;

@@ -454,6 +454,29 @@ proptest! {
     }
 
     #[test]
+    fn lmcut_from_the_parents_landmarks_never_overestimates(t in random_task()) {
+        let mut lmcut = LmCutHeuristic::new(&t);
+        let mut hmax = MaxHeuristic::new(&t, CostModel::Actual);
+        for state in reachable_states(&t) {
+            lmcut.begin_expansion(state.words());
+            for (op, o) in t.operators.iter().enumerate() {
+                if !o.is_applicable(&state) {
+                    continue;
+                }
+                let child = o.apply(&state);
+                let reused = value(lmcut.evaluate_successor(child.words(), op as OpId));
+                prop_assert_eq!(reused.is_none(), value(hmax.evaluate(child.words())).is_none());
+                if let Some(exact) = optimal_cost(&t, &child) {
+                    prop_assert!(
+                        reused.is_some_and(|h| h <= exact),
+                        "LM-cut from the parent {:?} > h* {}", reused, exact
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
     fn searches_agree_with_exhaustive_search(t in random_task()) {
         let exact = optimal_cost(&t, &t.initial);
         for algorithm in Algorithm::ALL {
