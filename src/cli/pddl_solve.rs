@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 use anyhow::Context;
 
 use souschef::pddl;
-use souschef::pddl::search::{Algorithm, Outcome, SearchConfig, solve};
+use souschef::pddl::search::{Algorithm, Outcome, Pruning, SearchConfig, solve};
 
 use super::EXIT_BAD_INPUT;
 
@@ -31,6 +31,17 @@ pub struct SolveArgs {
     /// Limit on the search's own data (states, nodes, open lists), in megabytes.
     #[arg(long, value_name = "MB")]
     memory_limit: Option<u64>,
+    /// Partial-order reduction of the optimal searches: stubborn-sets expands only a
+    /// strong stubborn set of the applicable actions (plans stay optimal); none
+    /// expands them all.
+    #[arg(long, value_enum, default_value = "stubborn-sets")]
+    pruning: PruningArg,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum PruningArg {
+    None,
+    StubbornSets,
 }
 
 fn parse_algorithm(name: &str) -> Result<Algorithm, String> {
@@ -70,6 +81,10 @@ pub fn run(args: SolveArgs) -> anyhow::Result<ExitCode> {
         memory_limit: args.memory_limit.map(|mb| mb.saturating_mul(1 << 20)),
         cancel: None,
         cost_bound: None,
+        pruning: match args.pruning {
+            PruningArg::None => Pruning::None,
+            PruningArg::StubbornSets => Pruning::StubbornSets,
+        },
     };
     let result = solve(task, &config);
     let peak = peak_rss_bytes().unwrap_or(result.stats.peak_memory_bytes);

@@ -9,7 +9,9 @@ use std::fmt;
 use std::time::Duration;
 
 use crate::pddl::ground::{GroundAtom, GroundedTask, ground};
-use crate::pddl::search::{Algorithm, Outcome, SearchConfig, eliminate_redundant_actions, solve};
+use crate::pddl::search::{
+    Algorithm, Outcome, Pruning, SearchConfig, eliminate_redundant_actions, solve,
+};
 use crate::pddl::syntax::Effect;
 use crate::pddl::task::{FactId, OpId, State, Task};
 use crate::pddl::{Domain, PlanStep, Problem, parse_domain, parse_problem, validate};
@@ -748,7 +750,7 @@ fn search_narrowed_within(
     if renumber {
         renumber_facts(&mut narrow);
     }
-    let mut search = SearchConfig::new(algorithm);
+    let mut search = kitchen_search(algorithm);
     search.time_limit = time_limit;
     search.cost_bound = bound;
 
@@ -763,12 +765,14 @@ fn search_narrowed_within(
 /// and numbers the rest so that the facts with the fewest achievers get the highest ids
 /// (among equals, the earlier-grounded fact the higher id). Search does not care how
 /// facts are numbered, but LM-cut does: of a relaxed operator's preconditions tied at
-/// the largest `h_max`, it chooses the one with the highest id, and its estimate depends
-/// on that choice. Choosing the precondition with fewer achievers makes the cuts run
-/// through the facts only a few actions give (what a hand holds, where a vessel is)
-/// rather than the ones many actions give (a free arm, the robot's spot); on the
-/// whole-recipe tasks of the bundled recipes this lets A* evaluate about a quarter
-/// fewer states, with plans of the same length. Plans are unaffected otherwise: every
+/// the largest `h_max`, it chooses the one its exploration reaches last, the order in
+/// which facts of equal cost are reached follows their numbers, and its estimate
+/// depends on that choice. Numbering this way tends to make the cuts run through the
+/// facts only a few actions give (what a hand holds, where a vessel is) rather than the
+/// ones many actions give (a free arm, the robot's spot). On the whole-recipe tasks of
+/// the bundled recipes under all-in-kitchen it saves a fifth of the instructions for
+/// the poached egg, 7% for the broccoli, and costs 18% for the scrambled egg, with
+/// plans of the same length. Plans are unaffected otherwise: every
 /// operator keeps its place, and states map one to one. Tasks with conditional effects
 /// are left as they are (their effect conditions would need renumbering too, and the
 /// kitchen has none).
@@ -998,6 +1002,16 @@ fn keep_relevant(task: &mut Task) {
     });
 }
 
+/// The search settings of kitchen tasks. They have one robot, whose every move
+/// interferes with every action at the spots it leaves and reaches, so stubborn sets
+/// prune nothing there and only cost time (8% more instructions on the bundled
+/// recipes); they are left off.
+fn kitchen_search(algorithm: Algorithm) -> SearchConfig {
+    let mut config = SearchConfig::new(algorithm);
+    config.pruning = Pruning::None;
+    config
+}
+
 fn search(
     grounded: &Grounded,
     algorithm: Algorithm,
@@ -1005,7 +1019,7 @@ fn search(
 ) -> Result<Vec<OpId>, Outcome> {
     let mut task = grounded.task.task.clone();
     task.initial = grounded.initial.clone();
-    let mut config = SearchConfig::new(algorithm);
+    let mut config = kitchen_search(algorithm);
     config.time_limit = time_limit;
     match solve(&task, &config).outcome {
         Outcome::Plan { ops, .. } => Ok(ops),

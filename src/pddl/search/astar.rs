@@ -4,6 +4,7 @@ use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
 use super::Outcome;
+use super::pruning::StubbornSets;
 use super::space::{H_DEAD, Space};
 use crate::pddl::heuristic::Heuristic;
 
@@ -11,7 +12,11 @@ use crate::pddl::heuristic::Heuristic;
 /// f reaches the space's cost bound are pruned, since no plan through them beats it. A state
 /// reached again on a cheaper path is reopened, which keeps A* optimal when the
 /// heuristic is admissible but not consistent (LM-cut is not).
-pub fn astar(space: &mut Space, heuristic: &mut dyn Heuristic) -> Outcome {
+pub fn astar(
+    space: &mut Space,
+    heuristic: &mut dyn Heuristic,
+    mut pruning: Option<&mut StubbornSets>,
+) -> Outcome {
     let init = space.register_initial();
     space.load(init);
     let Some(h0) = space.evaluate(heuristic, init, false) else {
@@ -35,6 +40,9 @@ pub fn astar(space: &mut Space, heuristic: &mut dyn Heuristic) -> Outcome {
         space.load_and_expand(id);
         if space.is_goal(false) {
             return space.plan_outcome(id);
+        }
+        if let Some(pruning) = pruning.as_deref_mut() {
+            pruning.prune(space.task, &space.parent, &mut space.applicable);
         }
         space.begin_expansion(heuristic);
         for i in 0..space.applicable.len() {

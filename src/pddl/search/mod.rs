@@ -12,6 +12,7 @@ mod elimination;
 mod gbfs;
 mod lazy;
 mod open_list;
+mod pruning;
 mod registry;
 mod space;
 mod successors;
@@ -104,6 +105,19 @@ pub struct SearchConfig {
     /// in g + h for A*, whose h is admissible) are pruned, and
     /// [`Outcome::Unsolvable`] then means that no cheaper plan exists.
     pub cost_bound: Option<u64>,
+    /// Partial-order reduction for the optimal searches.
+    pub pruning: Pruning,
+}
+
+/// Whether A* expands every applicable operator or a strong stubborn set of them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Pruning {
+    /// Every applicable operator.
+    None,
+    /// Strong stubborn sets: orders of independent operators are tried once, and at
+    /// least one optimal plan is kept (see the `pruning` module).
+    #[default]
+    StubbornSets,
 }
 
 impl SearchConfig {
@@ -115,6 +129,7 @@ impl SearchConfig {
             memory_limit: None,
             cancel: None,
             cost_bound: None,
+            pruning: Pruning::default(),
         }
     }
 }
@@ -199,11 +214,11 @@ pub fn solve(task: &Task, config: &SearchConfig) -> SearchResult {
     let mut outcome = match config.algorithm {
         Algorithm::AstarLmcut => {
             let mut h = LmCutHeuristic::new(task);
-            astar::astar(&mut space, &mut h)
+            astar::astar(&mut space, &mut h, stubborn_sets(task, config).as_mut())
         }
         Algorithm::AstarHmax => {
             let mut h = MaxHeuristic::new(task, CostModel::Actual);
-            astar::astar(&mut space, &mut h)
+            astar::astar(&mut space, &mut h, stubborn_sets(task, config).as_mut())
         }
         Algorithm::GbfsFf => {
             let mut h = FfHeuristic::new(task, CostModel::Unit);
@@ -236,6 +251,10 @@ pub fn solve(task: &Task, config: &SearchConfig) -> SearchResult {
     }
 }
 
+fn stubborn_sets(task: &Task, config: &SearchConfig) -> Option<pruning::StubbornSets> {
+    (config.pruning == Pruning::StubbornSets).then(|| pruning::StubbornSets::new(task))
+}
+
 /// Runs A* with any heuristic; for comparing heuristics in tests and benchmarks.
 pub fn astar_with(
     task: &Task,
@@ -243,7 +262,7 @@ pub fn astar_with(
     heuristic: &mut dyn Heuristic,
 ) -> SearchResult {
     let mut space = Space::new(task, config);
-    let outcome = astar::astar(&mut space, heuristic);
+    let outcome = astar::astar(&mut space, heuristic, stubborn_sets(task, config).as_mut());
     SearchResult {
         outcome,
         stats: space.finish(),

@@ -138,6 +138,32 @@ fn run(task: &Task, algorithm: Algorithm) -> Outcome {
 }
 
 #[test]
+fn stubborn_sets_try_one_order_of_independent_actions() {
+    // Six goals, each reached by its own action that nothing else touches: 2^6 states
+    // without pruning, where h_max (1 everywhere short of the goal) cannot tell the
+    // orders apart; one order, seven states (the goal counts when taken), with it.
+    let n = 6;
+    let operators = (0..n)
+        .map(|i| Operator::unit(&format!("set{i}"), &[], &[i], &[]))
+        .collect();
+    let t = task(n as usize, operators, &[], &(0..n).collect::<Vec<_>>());
+    let mut expanded = Vec::new();
+    for pruning in [Pruning::None, Pruning::StubbornSets] {
+        let mut config = SearchConfig::new(Algorithm::AstarHmax);
+        config.pruning = pruning;
+        let result = solve(&t, &config);
+        assert!(
+            matches!(result.outcome, Outcome::Plan { cost: 6, .. }),
+            "{:?}",
+            result.outcome
+        );
+        expanded.push(result.stats.expanded);
+    }
+    assert!(expanded[0] >= 32, "without pruning: {}", expanded[0]);
+    assert_eq!(expanded[1], 7, "with stubborn sets");
+}
+
+#[test]
 fn every_search_solves_gripper_and_optimal_ones_find_the_known_optimum() {
     for (balls, optimum) in [(1, 3), (2, 5), (3, 9), (4, 11)] {
         let t = gripper(balls);
@@ -472,6 +498,27 @@ proptest! {
                         "LM-cut from the parent {:?} > h* {}", reused, exact
                     );
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn stubborn_sets_keep_an_optimal_plan(mut t in random_task()) {
+        // Without conditional effects, where the pruning applies.
+        for o in &mut t.operators {
+            o.conditional.clear();
+        }
+        let exact = optimal_cost(&t, &t.initial);
+        for algorithm in [Algorithm::AstarLmcut, Algorithm::AstarHmax] {
+            let mut config = SearchConfig::new(algorithm);
+            config.pruning = Pruning::StubbornSets;
+            match solve(&t, &config).outcome {
+                Outcome::Plan { ops, cost } => {
+                    prop_assert_eq!(replay(&t, &ops), cost);
+                    prop_assert_eq!(Some(cost), exact, "{}", algorithm);
+                }
+                Outcome::Unsolvable => prop_assert!(exact.is_none(), "{} missed a plan", algorithm),
+                Outcome::LimitReached(limit) => prop_assert!(false, "{}: {}", algorithm, limit),
             }
         }
     }
