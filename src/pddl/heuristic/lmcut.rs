@@ -22,6 +22,8 @@
 //! bounded by the cost of every plan. Charging each group the full cost independently
 //! would not be: one application of an operator can fire several needed groups at once.
 
+use std::collections::HashMap;
+
 use super::relaxed::{MonotoneQueue, NO_OPERATOR, RelaxedTask, for_each_fact};
 use super::{CostModel, Estimate, Heuristic};
 use crate::pddl::task::{FactId, OpId, Task};
@@ -52,6 +54,47 @@ struct OpState {
 
 const NIL: u32 = u32::MAX;
 
+/// Disjunctive action landmarks with their costs, a cost partitioning: landmark `k` is
+/// the set of original operators in `ops` that ends at `start[k]` (and begins where
+/// landmark `k - 1` ends) and holds `cost[k]`.
+#[derive(Debug, Clone, Default)]
+struct Landmarks {
+    ops: Vec<u32>,
+    start: Vec<u32>,
+    cost: Vec<u64>,
+}
+
+impl Landmarks {
+    fn clear(&mut self) {
+        self.ops.clear();
+        self.start.clear();
+        self.cost.clear();
+    }
+
+    fn len(&self) -> usize {
+        self.cost.len()
+    }
+
+    fn get(&self, k: usize) -> &[u32] {
+        let first = if k == 0 {
+            0
+        } else {
+            self.start[k - 1] as usize
+        };
+        &self.ops[first..self.start[k] as usize]
+    }
+
+    fn push(&mut self, ops: &[u32], cost: u64) {
+        self.ops.extend_from_slice(ops);
+        self.start.push(self.ops.len() as u32);
+        self.cost.push(cost);
+    }
+
+    fn bytes(&self) -> usize {
+        (self.ops.len() + self.start.len()) * 4 + self.cost.len() * 8
+    }
+}
+
 /// The landmarks of the state being expanded, kept for its successors. A landmark of a
 /// state that does not contain the operator leading to a successor is a landmark of the
 /// successor too (every plan from there, prefixed with that operator, is a plan from
@@ -66,17 +109,21 @@ struct ParentLandmarks {
     /// that an expansion whose successors are all known costs nothing).
     ready: bool,
     dead_end: bool,
-    /// Original operators of landmark `k`: `ops[start[k]..start[k + 1]]`.
-    ops: Vec<u32>,
-    start: Vec<u32>,
-    cost: Vec<u64>,
+    landmarks: Landmarks,
     /// (original operator, landmark) for every operator of every landmark, sorted, to
     /// find the landmarks a successor's operator hits.
     by_op: Vec<(u32, u32)>,
+    /// Whether each landmark is hit by the successor being evaluated.
+    hit: Vec<bool>,
     /// Cost left on each original operator once every landmark took its share.
     remaining: Vec<u64>,
     total: u64,
 }
+
+/// Memory for the landmarks of evaluated states that wait to be expanded. With them
+/// an expansion need not compute its state's landmarks again (on the kitchen's tasks
+/// that was half of LM-cut's time); past the budget, states go without.
+const STORE_BUDGET_BYTES: usize = 64 << 20;
 
 /// The LM-cut heuristic: admissible, and exact far more often than `h_max`.
 #[derive(Debug, Clone)]
@@ -103,6 +150,11 @@ pub struct LmCutHeuristic {
     state_facts: Vec<FactId>,
     queue: MonotoneQueue,
     parent: ParentLandmarks,
+    /// The cuts of the last computation that recorded them.
+    found: Landmarks,
+    /// Landmarks of evaluated states, by state, until they are expanded.
+    stored: HashMap<Box<[u64]>, Landmarks>,
+    stored_bytes: usize,
 }
 
 impl LmCutHeuristic {
@@ -155,6 +207,9 @@ impl LmCutHeuristic {
             state_facts: Vec::new(),
             queue: MonotoneQueue::default(),
             parent: ParentLandmarks::default(),
+            found: Landmarks::default(),
+            stored: HashMap::new(),
+            stored_bytes: 0,
             relaxed,
         }
     }
@@ -372,7 +427,7 @@ fn relax_effects(effects: &[FactId], reached: u64, hmax: &mut [u64], queue: &mut
 
 impl LmCutHeuristic {
     /// LM-cut of `state` on the costs now in `remaining`, which the cuts use up. With
-    /// `record`, every cut is kept in `self.parent` as a landmark.
+    /// `record`, the cuts are kept in `self.found`.
     fn cut_landmarks(&mut self, state: &[u64], record: bool) -> Estimate {
         let goal = self.relaxed.goal_fact as usize;
         self.state_facts.clear();
@@ -385,6 +440,7 @@ impl LmCutHeuristic {
         }
         let hmax = self.hmax[goal];
         let mut total = 0u64;
+        self.found.clear();
         while self.hmax[goal] != 0 {
             self.mark_goal_zone();
             self.find_cut();
@@ -416,10 +472,7 @@ impl LmCutHeuristic {
                 self.in_cut[o as usize] = false;
             }
             if record {
-                let parent = &mut self.parent;
-                parent.ops.extend_from_slice(&self.reduced);
-                parent.start.push(parent.ops.len() as u32);
-                parent.cost.push(cut_cost);
+                self.found.push(&self.reduced, cut_cost);
             }
             self.incremental_exploration();
         }
@@ -429,30 +482,62 @@ impl LmCutHeuristic {
         Estimate::Value(total.max(hmax))
     }
 
-    /// Finds and indexes the landmarks of the state being expanded.
+    /// Finds (or takes from the store) and indexes the landmarks of the state being
+    /// expanded.
     fn prepare_parent(&mut self) {
         let state = std::mem::take(&mut self.parent.state);
+        let mut landmarks = std::mem::take(&mut self.parent.landmarks);
+        let stored = self.stored.remove(state.as_slice());
+        let dead_end = match stored {
+            Some(kept) => {
+                self.stored_bytes -= kept.bytes();
+                landmarks = kept;
+                false
+            }
+            None => {
+                self.remaining.copy_from_slice(&self.original_cost);
+                let estimate = self.cut_landmarks(&state, true);
+                std::mem::swap(&mut landmarks, &mut self.found);
+                estimate == Estimate::DeadEnd
+            }
+        };
         let parent = &mut self.parent;
-        parent.ops.clear();
-        parent.start.clear();
-        parent.start.push(0);
-        parent.cost.clear();
+        parent.remaining.clone_from(&self.original_cost);
         parent.by_op.clear();
-        self.remaining.copy_from_slice(&self.original_cost);
-        let estimate = self.cut_landmarks(&state, true);
-        let parent = &mut self.parent;
-        parent.state = state;
-        parent.ready = true;
-        parent.dead_end = estimate == Estimate::DeadEnd;
-        for k in 0..parent.cost.len() {
-            let (first, last) = (parent.start[k] as usize, parent.start[k + 1] as usize);
-            for &o in &parent.ops[first..last] {
+        for k in 0..landmarks.len() {
+            for &o in landmarks.get(k) {
                 parent.by_op.push((o, k as u32));
+                parent.remaining[o as usize] -= landmarks.cost[k];
             }
         }
         parent.by_op.sort_unstable();
-        parent.remaining.clone_from(&self.remaining);
-        parent.total = parent.cost.iter().sum();
+        parent.hit.clear();
+        parent.hit.resize(landmarks.len(), false);
+        parent.total = landmarks.cost.iter().sum();
+        parent.landmarks = landmarks;
+        parent.state = state;
+        parent.ready = true;
+        parent.dead_end = dead_end;
+    }
+
+    /// Keeps the landmarks just found for the successor `state` (the parent's that its
+    /// operator did not hit, and the new cuts) until it is expanded.
+    fn store_successor(&mut self, state: &[u64]) {
+        let parent = &self.parent;
+        let mut kept = Landmarks::default();
+        for k in 0..parent.landmarks.len() {
+            if !parent.hit[k] {
+                kept.push(parent.landmarks.get(k), parent.landmarks.cost[k]);
+            }
+        }
+        for k in 0..self.found.len() {
+            kept.push(self.found.get(k), self.found.cost[k]);
+        }
+        let bytes = kept.bytes() + state.len() * 8;
+        self.stored_bytes += bytes;
+        if let Some(old) = self.stored.insert(state.into(), kept) {
+            self.stored_bytes -= old.bytes() + state.len() * 8;
+        }
     }
 }
 
@@ -475,23 +560,31 @@ impl Heuristic for LmCutHeuristic {
         if self.parent.dead_end {
             return self.evaluate(state);
         }
-        let parent = &self.parent;
+        let parent = &mut self.parent;
         self.remaining.copy_from_slice(&parent.remaining);
         let mut kept = parent.total;
-        let hit = parent.by_op.partition_point(|&(o, _)| o < op);
-        for &(o, k) in &parent.by_op[hit..] {
+        parent.hit.fill(false);
+        let first = parent.by_op.partition_point(|&(o, _)| o < op);
+        for &(o, k) in &parent.by_op[first..] {
             if o != op {
                 break;
             }
             let k = k as usize;
-            let cost = parent.cost[k];
+            parent.hit[k] = true;
+            let cost = parent.landmarks.cost[k];
             kept -= cost;
-            for &x in &parent.ops[parent.start[k] as usize..parent.start[k + 1] as usize] {
+            for &x in parent.landmarks.get(k) {
                 self.remaining[x as usize] += cost;
             }
         }
-        match self.cut_landmarks(state, false) {
-            Estimate::Value(rest) => Estimate::Value(kept.saturating_add(rest)),
+        let store = self.stored_bytes < STORE_BUDGET_BYTES;
+        match self.cut_landmarks(state, store) {
+            Estimate::Value(rest) => {
+                if store {
+                    self.store_successor(state);
+                }
+                Estimate::Value(kept.saturating_add(rest))
+            }
             Estimate::DeadEnd => Estimate::DeadEnd,
         }
     }
