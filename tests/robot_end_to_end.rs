@@ -3,8 +3,10 @@
 //! offline converter, the planner, the executor with the builtin encoder and the
 //! bundled probes (trained on simulated recordings of other seeds), and a robot that
 //! drops its connection halfway. Asserts that the butter-melted and egg-cooked changes
-//! are detected near the simulator's ground truth (butter within 2 s), and that every
-//! planned action was sent and confirmed exactly once, in order, across the disconnect.
+//! are detected near the simulator's ground truth (butter within 2 s, egg within 8 s),
+//! and that every planned action was sent and confirmed exactly once, in order, across
+//! the disconnect.
+//! `SOUSCHEF_E2E_SEED=N` runs the kitchen with another seed.
 
 mod bundled_session;
 
@@ -24,8 +26,19 @@ use souschef::session::labels::{LabelSet, LabelSource};
 
 /// The simulated kitchen runs this many times faster than real time.
 const SPEED: f64 = 10.0;
-/// The run's seed; the bundled probes were trained on seeds 11 to 16.
+/// The run's seed unless `SOUSCHEF_E2E_SEED` gives another; the bundled probes were
+/// trained on seeds 11 to 16.
 const SEED: u64 = 5;
+
+fn seed() -> u64 {
+    match std::env::var("SOUSCHEF_E2E_SEED") {
+        Ok(text) => text
+            .trim()
+            .parse()
+            .unwrap_or_else(|_| panic!("SOUSCHEF_E2E_SEED must be a number, not `{text}`")),
+        Err(_) => SEED,
+    }
+}
 
 const SCRIPT: &str = "\
 convert
@@ -68,7 +81,7 @@ fn the_butter_session_cooks_headless_detecting_its_changes_across_a_disconnect()
         }],
         ..ServiceOptions::default()
     };
-    options.sim.seed = SEED;
+    options.sim.seed = seed();
     let checker = setup.checker();
     let services = Arc::new(KitchenServices::with_options(setup, options));
     let app = App::new(services.opening_state(), clock, checker);
@@ -136,7 +149,7 @@ fn the_butter_session_cooks_headless_detecting_its_changes_across_a_disconnect()
         "the disconnect happened during the run: {notes:?}"
     );
 
-    // Both changes were detected, each within 2 s of the simulator's ground truth.
+    // Both changes were detected, each near the simulator's ground truth.
     let detections: Vec<(String, u64)> = journal
         .entries
         .iter()
@@ -161,7 +174,13 @@ fn the_butter_session_cooks_headless_detecting_its_changes_across_a_disconnect()
             .labels()
             .iter()
             .find(|l| l.state == state && l.source == LabelSource::Simulator)
-            .unwrap_or_else(|| panic!("no ground truth of {state}: {:?}", labels.labels()))
+            .unwrap_or_else(|| {
+                panic!(
+                    "no ground truth of {state} (its change never happened in the run, so \
+                     the detection at {detected} ns came before it): {:?}",
+                    labels.labels()
+                )
+            })
             .stamp_ns;
         errors.push((state, (detected as f64 - truth as f64) / 1e9));
     }
@@ -169,12 +188,16 @@ fn the_butter_session_cooks_headless_detecting_its_changes_across_a_disconnect()
         .iter()
         .map(|(state, error)| format!("{state}: {error:+.2} s"))
         .collect();
-    println!("detection error (detected - true): {}", text.join(", "));
-    // The butter is held to the 2 s the executor aims at. The egg sets slowly near its
-    // labelled fraction and its probe was trained on timelines of a preheated pan, so
-    // in the kitchen it is late by 5 to 20 s depending on how the pan heated; it is
-    // held to 30 s (the detector, not the operator or a timeout, ended the step).
-    let allowed = |state: &str| if state == "melt" { 2.0 } else { 30.0 };
+    println!(
+        "seed {}: detection error (detected - true): {}",
+        seed(),
+        text.join(", ")
+    );
+    // The butter is held to the 2 s the executor aims at. The egg's probe now sees the
+    // opaque share of the white and is trained on pans heated from cold with butter, as
+    // here, but its estimate still lands within about 6 s of the truth depending on
+    // the seed (seeds 5 to 8: -5.9, +1.0, +5.7, -2.9 s), so it is held to 8 s.
+    let allowed = |state: &str| if state == "melt" { 2.0 } else { 8.0 };
     assert!(
         errors
             .iter()

@@ -306,6 +306,14 @@ impl Physics {
         vessel.contents.push(portion);
     }
 
+    /// Makes the present time zero and forgets the crossings so far, keeping every
+    /// temperature and ingredient as it is: a scene prepared by running the physics
+    /// then starts its own clock.
+    pub fn restart_clock(&mut self) {
+        self.now = Duration::ZERO;
+        self.crossings.clear();
+    }
+
     /// Every threshold crossing so far, in time order.
     pub fn crossings(&self) -> &[Crossing] {
         &self.crossings

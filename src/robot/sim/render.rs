@@ -64,8 +64,9 @@ pub struct Renderer {
 
 /// Longest run for which occlusions are scheduled (s); later frames have none.
 const OCCLUSION_HORIZON_S: f32 = 3600.0;
-/// The egg white's set fraction at which it is fully opaque: the label's threshold.
-const EGG_SET: f32 = super::physics::EGG_WHITE_SET as f32;
+/// Mean radius of the egg white and radius of the yolk at 320x240 (pixels).
+const EGG_RADIUS: f32 = 46.0;
+const YOLK_RADIUS: f32 = 16.0;
 const NOISE_W: usize = 34;
 const NOISE_H: usize = 26;
 
@@ -377,13 +378,22 @@ impl Renderer {
 
     fn draw_egg(&mut self, c: (f32, f32), portion: &Portion, s: f32, in_water: bool) {
         let set = portion.progress as f32;
-        let base = 46.0 * s;
+        let base = EGG_RADIUS * s;
         let (p1, p2) = self.layout.egg_phase;
         let clear = if in_water {
             [0.7, 0.75, 0.78]
         } else {
             [0.82, 0.82, 0.78]
         };
+        // The white sets from its edge inwards, and the opaque share of its area equals
+        // the set fraction: the set part is the band outside the normalised radius
+        // `front`, whose share of the white (the area outside the yolk) is `set`. So the
+        // picture follows the very quantity whose threshold crossing is the label.
+        let inner = YOLK_RADIUS / EGG_RADIUS;
+        let front = (1.0 - set.clamp(0.0, 1.0) * (1.0 - inner * inner)).sqrt();
+        // A soft front a couple of pixels wide, absent before any of the white has set.
+        let soft = 2.0 / base;
+        let started = (set / 0.02).clamp(0.0, 1.0);
         self.visit(c, base * 1.25, |px, x, y| {
             let (vx, vy) = (x - c.0, y - c.1);
             let d = (vx * vx + vy * vy).sqrt();
@@ -392,11 +402,8 @@ impl Renderer {
                 base * (1.0 + 0.12 * (3.0 * theta + p1).sin() + 0.07 * (5.0 * theta + p2).sin());
             if d < r + 1.0 {
                 let edge = (r + 1.0 - d).clamp(0.0, 1.0);
-                // The white sets from its edge inwards, the part by the yolk last, and
-                // every part is opaque exactly when the set fraction reaches the label's
-                // threshold, so the picture keeps changing until the true change.
-                let start = 0.2 + 0.3 * (1.0 - d / r).clamp(0.0, 1.0);
-                let local = ((set - start) / (EGG_SET - start)).clamp(0.0, 1.0);
+                let u = d / r;
+                let local = ((u - front) / soft + 0.5).clamp(0.0, 1.0) * started;
                 let opaque = mix(*px, [0.96, 0.95, 0.91], 0.96);
                 let raw = mix(*px, clear, 0.2);
                 *px = mix(*px, mix(raw, opaque, local), edge);
@@ -408,7 +415,7 @@ impl Renderer {
             base * 0.3,
             0.3 * (1.0 - set),
         );
-        let yolk = 16.0 * s;
+        let yolk = YOLK_RADIUS * s;
         self.disc(c, yolk, |px, d, r| {
             let edge = ((r - d) / 1.2).clamp(0.0, 1.0);
             let shade = 1.0 - 0.2 * (d / r).powi(2);
@@ -856,6 +863,26 @@ mod tests {
             bright_pixels(&cold)
         );
         assert!(brightness(mean_in(&hot, rect)) > brightness(mean_in(&cold, rect)) + 15.0);
+    }
+
+    #[test]
+    fn the_opaque_share_of_the_egg_white_is_its_set_fraction() {
+        let mut pan = Renderer::new(VesselKind::FryingPan, WIDTH, HEIGHT, 8);
+        let opaque = |pan: &mut Renderer, set: f64| {
+            let mut image = RgbImage::new(1, 1);
+            pan.render(&pan_with("egg", set), 3.0, &mut image);
+            image.pixels().filter(|p| p[0] > 200 && p[2] > 185).count() as f64
+        };
+        let all = opaque(&mut pan, 1.0);
+        assert!(all > 4000.0, "opaque white pixels {all}");
+        assert!(opaque(&mut pan, 0.0) < 20.0);
+        for set in [0.25, 0.5, 0.85] {
+            let share = opaque(&mut pan, set) / all;
+            assert!(
+                (share - set).abs() < 0.05,
+                "set {set}: opaque share {share}"
+            );
+        }
     }
 
     #[test]

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use image::RgbImage;
-use rand::SeedableRng;
+use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::physics::{AMBIENT_C, Change, Level, Physics, VesselKind};
@@ -258,6 +258,25 @@ impl Timeline {
     }
 }
 
+/// The pan as a recipe that fries in butter leaves it for the next ingredient: butter
+/// put in the cold pan, the burner lit at `heat`, the butter heated until it melted,
+/// then the few seconds the robot takes to bring the next ingredient (drawn from the
+/// seed). The physics clock restarts there, so the timeline begins as the ingredient
+/// goes in, on a pan still heating up as it would in the kitchen.
+fn buttered_as_in_the_kitchen(physics: &mut Physics, heat: Level, seed: u64) {
+    physics.add(VesselKind::FryingPan, "butter");
+    physics.set_burner(VesselKind::FryingPan, Some(heat));
+    let mut t = 0.0;
+    while t < MAX_DURATION_S && physics.crossings().is_empty() {
+        t += 0.5;
+        physics.advance_to(Duration::from_secs_f64(t));
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0xe99);
+    t += rng.random_range(6.0..20.0);
+    physics.advance_to(Duration::from_secs_f64(t));
+    physics.restart_clock();
+}
+
 /// The cooktop just before the change, with the burner lit at `heat`.
 fn scene(change: Change, heat: Level, seed: u64) -> (VesselKind, Physics) {
     let mut physics = Physics::new(ChaCha8Rng::seed_from_u64(seed));
@@ -284,7 +303,7 @@ fn scene(change: Change, heat: Level, seed: u64) -> (VesselKind, Physics) {
             VesselKind::Pot
         }
         Change::EggCooking => {
-            preheated(&mut physics);
+            buttered_as_in_the_kitchen(&mut physics, heat, seed);
             physics.add(VesselKind::FryingPan, "egg");
             VesselKind::FryingPan
         }

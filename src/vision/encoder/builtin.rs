@@ -4,7 +4,9 @@
 //! colour histograms, gradient and texture statistics of the lightness, and statistics
 //! that a change of illumination leaves alone: lightness relative to the crop's mean
 //! and chromaticity (Oklab a and b over lightness). A uniform gain on the light scales
-//! Oklab's L, a and b alike, so these describe the food, not the lamp.
+//! Oklab's L, a and b alike, so these describe the food, not the lamp. Last, the share
+//! of the crop that is light and that is white (light and nearly grey): a food that
+//! turns opaque (an egg white setting) moves these in proportion to the area changed.
 
 use std::sync::OnceLock;
 
@@ -38,7 +40,15 @@ pub const BUILTIN_DIM: usize = GRID * GRID * 4
     + 6
     + REL_BINS
     + REL_QUANTILES.len()
-    + 6;
+    + 6
+    + LIGHT_RAMPS.len()
+    + 2;
+
+/// Oklab lightness ramps `(from, to)` whose mean over the crop is the share of light
+/// pixels: each pixel counts 0 below `from`, 1 above `to`, linearly between. They end
+/// below the lightness of a white food under a dimmer lamp, so that lighting drift
+/// hardly moves them while a white area growing does.
+const LIGHT_RAMPS: [(f32, f32); 3] = [(0.5, 0.65), (0.55, 0.75), (0.65, 0.85)];
 
 /// Colour, histogram, gradient and texture statistics of a crop; about 30 µs a crop.
 #[derive(Debug, Default, Clone)]
@@ -59,6 +69,7 @@ impl BuiltinEncoder {
         histograms(&work, &mut out);
         gradients_and_texture(&work, &mut out);
         illumination_invariant(&work, &mut out);
+        light_shares(&work, &mut out);
         debug_assert_eq!(out.len(), BUILTIN_DIM);
         out
     }
@@ -66,7 +77,7 @@ impl BuiltinEncoder {
 
 impl Encoder for BuiltinEncoder {
     fn identity(&self) -> &str {
-        "builtin-v2"
+        "builtin-v3"
     }
     fn dim(&self) -> usize {
         BUILTIN_DIM
@@ -372,6 +383,33 @@ fn illumination_invariant(work: &WorkImage, out: &mut Vec<f32>) {
     out.push(top.iter().map(|p| p.0).sum::<f32>() / k);
 }
 
+fn ramp(v: f32, from: f32, to: f32) -> f32 {
+    ((v - from) / (to - from)).clamp(0.0, 1.0)
+}
+
+/// The share of light pixels at a few lightness levels, and of white ones (light, with
+/// little chroma, so that a yolk or a golden pool does not count), warm or neutral
+/// white separately from cool white (a steel arm is bluish grey).
+fn light_shares(work: &WorkImage, out: &mut Vec<f32>) {
+    let mut light = [0f32; LIGHT_RAMPS.len()];
+    let mut white = [0f32; 2];
+    let mut n = 0f32;
+    for (lab, _) in work.lab.iter().zip(&work.valid).filter(|(_, v)| **v) {
+        let [l, a, b] = *lab;
+        n += 1.0;
+        for (share, (from, to)) in light.iter_mut().zip(LIGHT_RAMPS) {
+            *share += ramp(l, from, to);
+        }
+        let whiteness = ramp(l, 0.6, 0.8) * (1.0 - ramp(a.hypot(b), 0.03, 0.08));
+        let warm = ramp(b, -0.01, 0.005);
+        white[0] += whiteness * warm;
+        white[1] += whiteness * (1.0 - warm);
+    }
+    let n = n.max(1.0);
+    out.extend(light.iter().map(|v| v / n));
+    out.extend(white.iter().map(|v| v / n));
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -427,14 +465,15 @@ mod tests {
                 image::Rgb(c.map(|v| ((v.powf(2.2) * gain).powf(1.0 / 2.2) * 255.0) as u8))
             })
         };
-        let start = BUILTIN_DIM - (REL_BINS + REL_QUANTILES.len() + 6);
+        let end = BUILTIN_DIM - (LIGHT_RAMPS.len() + 2);
+        let start = end - (REL_BINS + REL_QUANTILES.len() + 6);
         let bright = enc.embed(&CropView::whole(&scene(1.0, [0.98, 0.6, 0.08])));
         let dim = enc.embed(&CropView::whole(&scene(0.8, [0.98, 0.6, 0.08])));
         let paler = enc.embed(&CropView::whole(&scene(1.0, [0.99, 0.75, 0.4])));
         let dist = |a: &[f32], b: &[f32]| {
-            a[start..]
+            a[start..end]
                 .iter()
-                .zip(&b[start..])
+                .zip(&b[start..end])
                 .map(|(x, y)| (x - y).abs())
                 .fold(0.0, f32::max)
         };
@@ -442,6 +481,34 @@ mod tests {
         assert!((bright[GRID * GRID * 4] - dim[GRID * GRID * 4]).abs() > 0.03);
         assert!(dist(&bright, &dim) < 0.02, "{}", dist(&bright, &dim));
         assert!(dist(&bright, &paler) > 0.05, "{}", dist(&bright, &paler));
+    }
+
+    #[test]
+    fn light_and_white_shares_follow_the_area_that_turned_white() {
+        let enc = BuiltinEncoder::new();
+        // Left part: egg-white; right part: a dark pan; a yolk-coloured square too.
+        let scene = |white_cols: u32| {
+            RgbImage::from_fn(100, 100, |x, y| {
+                if x >= 80 && y < 20 {
+                    image::Rgb([250, 153, 20])
+                } else if x < white_cols {
+                    image::Rgb([240, 236, 226])
+                } else {
+                    image::Rgb([60, 60, 64])
+                }
+            })
+        };
+        let shares = |cols: u32| {
+            let f = enc.embed(&CropView::whole(&scene(cols)));
+            f[BUILTIN_DIM - 5..].to_vec()
+        };
+        let (quarter, half) = (shares(25), shares(50));
+        // Warm white (the last but one) is the white area's share; the yolk is not white.
+        assert!((quarter[3] - 0.25).abs() < 0.03, "{quarter:?}");
+        assert!((half[3] - 0.5).abs() < 0.03, "{half:?}");
+        assert!(half[4] < 0.01, "no cool white: {half:?}");
+        // The yolk is light, so the lightest ramp counts it as well.
+        assert!(half[0] > half[3] + 0.02, "{half:?}");
     }
 
     #[test]
