@@ -35,7 +35,7 @@ use crate::recipe::{Atom, Scene};
 use crate::robot::rosbridge::{RosbridgeConfig, RosbridgeRobot, RosbridgeView, is_websocket_url};
 use crate::robot::sim::world::{ActionModel, TaskModel};
 use crate::robot::sim::{Fault, SimConfig, SimKitchen};
-use crate::robot::{ActionId, ViewInfo};
+use crate::robot::{ActionId, TrueChange, ViewInfo};
 use crate::robot::{CameraFrame, ConnectionState, FrameImage, GroundAction, Robot, RobotEvent};
 use crate::session::directory::{RobotConfig, ViewConfig};
 use crate::session::image::CompressedFormat;
@@ -53,6 +53,8 @@ const CROPS_PER_SECOND: f64 = 5.0;
 /// Seconds of clock time a watched view is still recorded after its watch ends, so
 /// that the recording holds frames after the change to retrain from.
 const RECORDING_TAIL_S: f64 = 3.0;
+/// How far ahead a kitchen left as it is is followed for changes still to come.
+const LEFT_ALONE_HORIZON: Duration = Duration::from_secs(600);
 
 /// A grounded kitchen with the PDDL problem it was grounded from (the journal keeps
 /// the text, so that a replay can apply the confirmed actions again).
@@ -554,6 +556,7 @@ impl Driver {
                 Err(RecvTimeoutError::Timeout) => {}
                 Err(RecvTimeoutError::Disconnected) => {
                     self.close_recording();
+                    self.label_awaited_left_alone();
                     return;
                 }
             }
@@ -604,6 +607,7 @@ impl Driver {
             self.next_index = runner.executor.next_index();
         }
         self.close_recording();
+        self.label_awaited_left_alone();
         let model = TaskModel::new(kitchen.task.clone());
         let problem = kitchen.problem;
         // A new kitchen ends what the old one was doing: the simulated kitchen is
@@ -1013,9 +1017,19 @@ impl Driver {
     /// Completes a recording with the labels marked in it.
     fn finish_recording(&mut self, mut writer: RecordingWriter, open: OpenRecording) {
         let labels_path = self.setup.session_dir.join("labels.toml");
-        match self.label_true_change(&open, &labels_path) {
+        let changes = self.true_changes();
+        match self.label_true_change(&open, &labels_path, &changes) {
             Ok(true) => {}
-            Ok(false) => self.awaiting_truth.push(open.clone()),
+            Ok(false) => {
+                // The change is still to come: label it now with when the kitchen, as
+                // it is, makes it happen, and again once it has happened (later
+                // actions may change when).
+                let ahead = self.true_changes_left_alone();
+                if let Err(text) = self.label_true_change(&open, &labels_path, &ahead) {
+                    self.report(Report::Log { error: true, text });
+                }
+                self.awaiting_truth.push(open.clone());
+            }
             Err(text) => self.report(Report::Log { error: true, text }),
         }
         if let Ok(labels) = LabelSet::load(&labels_path) {
@@ -1044,18 +1058,20 @@ impl Driver {
         self.last_recording = Some(open);
     }
 
-    /// Labels the recording with the simulator's ground truth of the watched change,
-    /// unless the operator already labelled that state in it; false when the change
-    /// has not happened yet (and may still).
+    /// Labels the recording with the simulator's ground truth of the watched change
+    /// among `changes`, unless the operator labelled that state in it; a simulator
+    /// label written before is replaced when the truth moved. False when `changes`
+    /// hold no such change.
     fn label_true_change(
         &self,
         open: &OpenRecording,
         labels_path: &std::path::Path,
+        changes: &[TrueChange],
     ) -> Result<bool, String> {
-        let (Some(runner), Some((_, start_ns))) = (self.runner.as_ref(), open.start) else {
+        let (Some(_), Some((_, start_ns))) = (self.runner.as_ref(), open.start) else {
             return Ok(true);
         };
-        let truth = runner.robot.true_changes().into_iter().find(|c| {
+        let truth = changes.iter().find(|c| {
             c.ingredient == open.ingredient
                 && c.vessel == open.vessel
                 && c.stamp.as_nanos() as u64 >= start_ns
@@ -1064,14 +1080,12 @@ impl Driver {
             return Ok(false);
         };
         let mut labels = LabelSet::load(labels_path).map_err(|e| e.to_string())?;
-        if labels
-            .for_recording(&open.name)
-            .iter()
-            .any(|l| l.state == open.state)
-        {
+        let stamp_ns = truth.stamp.as_nanos() as u64;
+        if labels.for_recording(&open.name).iter().any(|l| {
+            l.state == open.state && (l.source != LabelSource::Simulator || l.stamp_ns == stamp_ns)
+        }) {
             return Ok(true);
         }
-        let stamp_ns = truth.stamp.as_nanos() as u64;
         labels
             .add(Label {
                 recording: open.name.clone(),
@@ -1087,15 +1101,49 @@ impl Driver {
         Ok(true)
     }
 
+    /// The robot's true changes so far (none for a real robot).
+    fn true_changes(&self) -> Vec<TrueChange> {
+        self.runner
+            .as_ref()
+            .map(|r| r.robot.true_changes())
+            .unwrap_or_default()
+    }
+
     /// Labels the recordings still waiting for their true change, once it happened.
     fn label_awaited_truths(&mut self) {
         if self.awaiting_truth.is_empty() {
             return;
         }
+        let changes = self.true_changes();
+        self.label_awaited_from(&changes);
+    }
+
+    /// The kitchen is left as it is (the session quits, another kitchen replaces
+    /// it): a change still to come goes on without anyone watching, as an egg in a
+    /// pan off the burner goes on setting, so the recordings waiting for it keep the
+    /// label of when the simulator says it happens.
+    fn label_awaited_left_alone(&mut self) {
+        if self.awaiting_truth.is_empty() {
+            return;
+        }
+        let changes = self.true_changes_left_alone();
+        self.label_awaited_from(&changes);
+        self.awaiting_truth.clear();
+    }
+
+    /// The robot's true changes so far and to come if left as it is now.
+    fn true_changes_left_alone(&self) -> Vec<TrueChange> {
+        self.runner
+            .as_ref()
+            .map(|r| r.robot.true_changes_left_alone(LEFT_ALONE_HORIZON))
+            .unwrap_or_default()
+    }
+
+    fn label_awaited_from(&mut self, changes: &[TrueChange]) {
         let labels_path = self.setup.session_dir.join("labels.toml");
         let waiting = std::mem::take(&mut self.awaiting_truth);
         for open in waiting {
-            match self.label_true_change(&open, &labels_path) {
+            match self.label_true_change(&open, &labels_path, changes) {
                 Ok(true) => {}
                 Ok(false) => self.awaiting_truth.push(open),
                 Err(text) => self.report(Report::Log { error: true, text }),

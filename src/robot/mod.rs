@@ -248,6 +248,14 @@ pub trait Robot: Send {
     fn true_changes(&self) -> Vec<TrueChange> {
         Vec::new()
     }
+    /// The true state changes so far and those still to come within `horizon` if the
+    /// kitchen is left as it is now (no further action): a pan whose burner went off
+    /// keeps its heat a while, and what cooks in it goes on setting. Only a simulator
+    /// knows them.
+    fn true_changes_left_alone(&self, horizon: Duration) -> Vec<TrueChange> {
+        let _ = horizon;
+        self.true_changes()
+    }
 }
 
 /// A boxed robot is a robot, so drivers can choose the backend at run time.
@@ -277,6 +285,9 @@ impl<R: Robot + ?Sized> Robot for Box<R> {
     }
     fn true_changes(&self) -> Vec<TrueChange> {
         (**self).true_changes()
+    }
+    fn true_changes_left_alone(&self, horizon: Duration) -> Vec<TrueChange> {
+        (**self).true_changes_left_alone(horizon)
     }
 }
 

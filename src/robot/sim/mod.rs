@@ -179,6 +179,18 @@ impl SimKitchen {
         self.physics.crossings()
     }
 
+    fn true_changes_of(&self, crossings: &[Crossing]) -> Vec<super::TrueChange> {
+        crossings
+            .iter()
+            .map(|c| super::TrueChange {
+                ingredient: c.ingredient.clone(),
+                vessel: c.vessel.name().to_string(),
+                state: timeline::label_state(c.change).to_string(),
+                stamp: self.stamp(c.at),
+            })
+            .collect()
+    }
+
     /// The ROS stamp of a simulation time.
     pub fn stamp(&self, t: Duration) -> Duration {
         self.config.epoch + t
@@ -445,15 +457,15 @@ impl Robot for SimKitchen {
     }
 
     fn true_changes(&self) -> Vec<super::TrueChange> {
-        self.crossings()
-            .iter()
-            .map(|c| super::TrueChange {
-                ingredient: c.ingredient.clone(),
-                vessel: c.vessel.name().to_string(),
-                state: timeline::label_state(c.change).to_string(),
-                stamp: self.stamp(c.at),
-            })
-            .collect()
+        self.true_changes_of(self.crossings())
+    }
+
+    fn true_changes_left_alone(&self, horizon: Duration) -> Vec<super::TrueChange> {
+        // The same physics run on, burners as they are, on a copy: the kitchen itself
+        // stays at its present time.
+        let mut ahead = self.physics.clone();
+        ahead.advance_to(self.physics.now + horizon);
+        self.true_changes_of(ahead.crossings())
     }
 
     fn connection(&self) -> ConnectionState {
@@ -659,6 +671,26 @@ mod tests {
             "{events:?}"
         );
         assert!(sim.atoms().contains("(heated butter frying-pan melt)"));
+    }
+
+    #[test]
+    fn a_change_still_to_come_when_left_alone_is_known_ahead() {
+        let mut sim = kitchen(0.0);
+        let pour = GroundAction::new("pour", &["butter", "frying-pan", "arm1", "stove"]);
+        sim.execute(Duration::ZERO, 1, &pour).unwrap();
+        let (t, _) = run_to_end(&mut sim, 0.0, 1);
+        let on = GroundAction::new("turn-on-stove", &["frying-pan", "arm2"]);
+        sim.execute(Duration::from_secs_f64(t), 2, &on).unwrap();
+        let (t, _) = run_to_end(&mut sim, t, 2);
+        assert!(sim.true_changes().is_empty());
+        let ahead = sim.true_changes_left_alone(Duration::from_secs(600));
+        assert_eq!(ahead.len(), 1, "{ahead:?}");
+        assert_eq!(ahead[0].state, "melted-butter");
+        // Looking ahead leaves the kitchen where it was, and the change then happens
+        // when the forecast said.
+        assert!(sim.true_changes().is_empty());
+        sim.poll(Duration::from_secs_f64(t + 600.0));
+        assert_eq!(sim.true_changes(), ahead);
     }
 
     #[test]

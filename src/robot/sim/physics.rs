@@ -505,6 +505,30 @@ mod tests {
     }
 
     #[test]
+    fn an_egg_keeps_setting_in_the_pan_after_the_burner_goes_off() {
+        let mut physics = Physics::new(ChaCha8Rng::seed_from_u64(7));
+        physics.pan.temp_c = 160.0;
+        physics.add(VesselKind::FryingPan, "egg");
+        physics.set_burner(VesselKind::FryingPan, Some(Level::Middle));
+        let mut t = 0.0;
+        while physics.pan.portion(Food::Egg).unwrap().progress < 0.75 {
+            t += 0.5;
+            physics.advance_to(Duration::from_secs_f64(t));
+        }
+        physics.set_burner(VesselKind::FryingPan, None);
+        physics.advance_to(Duration::from_secs_f64(t + 60.0));
+        // The pan cools slowly, so the white goes on to set from the residual heat.
+        assert!(
+            physics.pan.temp_c > 62.0,
+            "pan at {} °C",
+            physics.pan.temp_c
+        );
+        let crossing = physics.crossings().first().expect("the egg set");
+        assert_eq!(crossing.change, Change::EggCooking);
+        assert!(crossing.at.as_secs_f64() > t);
+    }
+
+    #[test]
     fn broccoli_blanches_in_boiling_water_and_browns_in_a_hot_pan() {
         let mut physics = Physics::new(ChaCha8Rng::seed_from_u64(6));
         physics.add(VesselKind::Pot, "water");
