@@ -3,9 +3,8 @@
 //! offline converter, the planner, the executor with the builtin encoder and the
 //! bundled probes (trained on simulated recordings of other seeds), and a robot that
 //! drops its connection halfway. Asserts that the butter-melted and egg-cooked changes
-//! are detected near the simulator's ground truth (butter within 2 s, egg within 8 s),
-//! and that every planned action was sent and confirmed exactly once, in order, across
-//! the disconnect.
+//! are each detected within 2 s of the simulator's ground truth, and that every planned
+//! action was sent and confirmed exactly once, in order, across the disconnect.
 //! `SOUSCHEF_E2E_SEED=N` runs the kitchen with another seed.
 
 mod bundled_session;
@@ -176,8 +175,7 @@ fn the_butter_session_cooks_headless_detecting_its_changes_across_a_disconnect()
             .find(|l| l.state == state && l.source == LabelSource::Simulator)
             .unwrap_or_else(|| {
                 panic!(
-                    "no ground truth of {state} (its change never happened in the run, so \
-                     the detection at {detected} ns came before it): {:?}",
+                    "no ground truth of {state} (detected at {detected} ns): {:?}",
                     labels.labels()
                 )
             })
@@ -193,15 +191,11 @@ fn the_butter_session_cooks_headless_detecting_its_changes_across_a_disconnect()
         seed(),
         text.join(", ")
     );
-    // The butter is held to the 2 s the executor aims at. The egg's probe now sees the
-    // opaque share of the white and is trained on pans heated from cold with butter, as
-    // here, but its estimate still lands within about 6 s of the truth depending on
-    // the seed (seeds 5 to 8: -5.9, +1.0, +5.7, -2.9 s), so it is held to 8 s.
-    let allowed = |state: &str| if state == "melt" { 2.0 } else { 8.0 };
+    // Both are held to the 2 s the executor aims at. A change that had not happened
+    // when the run ended is labelled with when the kitchen, left as it is, makes it
+    // happen (the egg sets on in the cooling pan), so an early detection is measured.
     assert!(
-        errors
-            .iter()
-            .all(|(state, error)| error.abs() <= allowed(state)),
+        errors.iter().all(|(_, error)| error.abs() <= 2.0),
         "a change was detected too far from the truth: {}",
         text.join(", ")
     );

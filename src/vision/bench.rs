@@ -133,6 +133,7 @@ pub fn random_probe(dim: usize, encoder: &str) -> Probe {
         training: Vec::new(),
         c: 1.0,
         balanced: false,
+        normalise: true,
         mean: vec![0.0; dim],
         inv_std: vec![1.0; dim],
         weights: (0..dim).map(|_| rng.random_range(-1.0..1.0)).collect(),

@@ -6,6 +6,11 @@
 //! With two or more timelines the validation leaves one timeline out at a time and
 //! scores how far the detected change lands from the annotation: neighbouring frames
 //! of one timeline look alike, so a split inside timelines rewards memorising them.
+//! The same validation also chooses what the probe reads: all the features, or one
+//! group the encoder declares (the builtin encoder's white share, say) when that
+//! group alone detects the held-out changes closer to their annotations. With few
+//! training timelines, a fit on every feature also leans on ones that differ from
+//! run to run (where the food sits, how the lamp drifts) and lands seconds off.
 //! A probe is saved as a small JSON file that names its encoder, crop and training data.
 
 use std::path::Path;
@@ -236,6 +241,10 @@ pub struct ProbeOptions {
     pub validation_every: usize,
     /// Samples per validation block (consecutive frames of one recording).
     pub block: usize,
+    /// With two or more timelines and C chosen by validation, also try each feature
+    /// group the encoder declares on its own and keep whichever of these or all the
+    /// features detects the held-out changes best.
+    pub select_features: bool,
 }
 
 impl Default for ProbeOptions {
@@ -245,6 +254,7 @@ impl Default for ProbeOptions {
             balanced: true,
             validation_every: 5,
             block: 20,
+            select_features: true,
         }
     }
 }
@@ -315,9 +325,13 @@ pub struct Probe {
     pub c: f64,
     /// Whether classes were balanced.
     pub balanced: bool,
-    /// Per-dimension mean after L2 normalisation.
+    /// Whether each embedding is scaled to unit length before standardising; a probe
+    /// that reads one feature group of its encoder reads the values as they are.
+    #[serde(default = "default_normalise")]
+    pub normalise: bool,
+    /// Per-dimension mean (after L2 normalisation when `normalise`).
     pub mean: Vec<f32>,
-    /// Per-dimension reciprocal deviation after L2 normalisation.
+    /// Per-dimension reciprocal deviation (after L2 normalisation when `normalise`).
     pub inv_std: Vec<f32>,
     /// Weights on standardised features.
     pub weights: Vec<f64>,
@@ -329,6 +343,40 @@ pub struct Probe {
 
 /// Format marker of probe files.
 pub const PROBE_FORMAT: &str = "souschef-probe-1";
+
+/// A feature group chosen by validation: its columns, and the raw embeddings'
+/// standardised matrix, mean and reciprocal deviation.
+type GroupFit = (Vec<usize>, DMatrix<f64>, Vec<f32>, Vec<f32>);
+
+fn default_normalise() -> bool {
+    true
+}
+
+/// Per-dimension mean and reciprocal deviation of `rows` (0 for a constant dimension).
+fn standardisation(rows: &[Vec<f32>], d: usize) -> (Vec<f32>, Vec<f32>) {
+    let n = rows.len().max(1) as f64;
+    let mut mean = vec![0f64; d];
+    for e in rows {
+        for (m, v) in mean.iter_mut().zip(e) {
+            *m += *v as f64;
+        }
+    }
+    mean.iter_mut().for_each(|m| *m /= n);
+    let mut var = vec![0f64; d];
+    for e in rows {
+        for ((s, v), m) in var.iter_mut().zip(e).zip(&mean) {
+            *s += (*v as f64 - m).powi(2);
+        }
+    }
+    let inv_std = var
+        .iter()
+        .map(|s| {
+            let sd = (s / n).sqrt();
+            if sd > 1e-8 { (1.0 / sd) as f32 } else { 0.0 }
+        })
+        .collect();
+    (mean.iter().map(|m| *m as f32).collect(), inv_std)
+}
 
 /// Scales an embedding to unit length.
 pub fn l2_normalise(v: &[f32]) -> Vec<f32> {
@@ -399,36 +447,47 @@ impl Probe {
         let normalised: Vec<Vec<f32>> = set.embeddings.iter().map(|e| l2_normalise(e)).collect();
         let d = set.dim;
         let n = normalised.len();
-        let mut mean = vec![0f64; d];
-        for e in &normalised {
-            for (m, v) in mean.iter_mut().zip(e) {
-                *m += *v as f64;
-            }
-        }
-        mean.iter_mut().for_each(|m| *m /= n as f64);
-        let mut var = vec![0f64; d];
-        for e in &normalised {
-            for ((s, v), m) in var.iter_mut().zip(e).zip(&mean) {
-                *s += (*v as f64 - m).powi(2);
-            }
-        }
-        let mean_f: Vec<f32> = mean.iter().map(|m| *m as f32).collect();
-        let inv_std: Vec<f32> = var
-            .iter()
-            .map(|s| {
-                let sd = (s / n as f64).sqrt();
-                if sd > 1e-8 { (1.0 / sd) as f32 } else { 0.0 }
-            })
-            .collect();
+        let (mean_f, inv_std) = standardisation(&normalised, d);
         let all_rows: Vec<&[f32]> = normalised.iter().map(|e| e.as_slice()).collect();
         let x_all = rows_to_matrix(&all_rows, &mean_f, &inv_std);
 
         let mut lr = LogisticRegression::new(1.0);
         lr.balanced = options.balanced;
+        // The features the probe reads: all, or the encoder's group that validation
+        // prefers (only with timelines to hold out in turn, and C to choose).
+        // The chosen group: its columns, and the raw embeddings' standardisation.
+        let mut columns: Option<GroupFit> = None;
         let (c, val_acc, val_loss) = match options.c {
             Some(c) => (c, None, None),
             None if set.sources.len() >= 2 => {
-                let (c, acc, loss) = choose_c_by_timeline(&lr, &x_all, set);
+                let (mut best, mut best_cols) = (choose_c_by_timeline(&lr, &x_all, set), None);
+                let groups = if options.select_features {
+                    super::encoder::feature_groups(&meta.encoder, d)
+                } else {
+                    Vec::new()
+                };
+                // A group is read as it is, not scaled by the whole embedding's
+                // length: that length moves with every other feature (where the food
+                // sits, the burner's glow), which the group is chosen to be free of.
+                let raw_rows: Vec<&[f32]> = set.embeddings.iter().map(|e| e.as_slice()).collect();
+                let raw = (!groups.is_empty()).then(|| {
+                    let (m, s) = standardisation(&set.embeddings, d);
+                    (rows_to_matrix(&raw_rows, &m, &s), m, s)
+                });
+                for group in groups {
+                    let Some((x_raw, _, _)) = &raw else { break };
+                    let cols: Vec<usize> = group.collect();
+                    let x = x_raw.select_columns(&cols);
+                    let found = choose_c_by_timeline(&lr, &x, set);
+                    if found.3 < best.3 - 1e-9 {
+                        best = found;
+                        best_cols = Some(cols);
+                    }
+                }
+                if let (Some(cols), Some((x_raw, m, s))) = (best_cols, raw) {
+                    columns = Some((cols, x_raw, m, s));
+                }
+                let (c, acc, loss, _) = best;
                 (c, Some(acc), Some(loss))
             }
             None => {
@@ -448,7 +507,31 @@ impl Probe {
             }
         };
         lr.c = c;
-        let model = lr.fit(&x_all, &set.labels, None);
+        let (model, mean_f, inv_std, normalise, x_all) = match columns {
+            None => (
+                lr.fit(&x_all, &set.labels, None),
+                mean_f,
+                inv_std,
+                true,
+                x_all,
+            ),
+            Some((cols, x_raw, raw_mean, raw_inv_std)) => {
+                // Unread features get weight 0 and are not even standardised, so the
+                // probe's decision is the fit on its group alone.
+                let fitted = lr.fit(&x_raw.select_columns(&cols), &set.labels, None);
+                let mut weights = DVector::<f64>::zeros(d);
+                let mut kept = vec![0f32; d];
+                for (k, &j) in cols.iter().enumerate() {
+                    weights[j] = fitted.weights[k];
+                    kept[j] = raw_inv_std[j];
+                }
+                let model = LinearModel {
+                    weights,
+                    bias: fitted.bias,
+                };
+                (model, raw_mean, kept, false, x_raw)
+            }
+        };
         let train_accuracy = accuracy(&model, &x_all, &set.labels);
         Ok(Probe {
             format: PROBE_FORMAT.into(),
@@ -465,6 +548,7 @@ impl Probe {
             training: set.sources.clone(),
             c,
             balanced: options.balanced,
+            normalise,
             mean: mean_f,
             inv_std,
             weights: model.weights.iter().copied().collect(),
@@ -504,7 +588,13 @@ impl Probe {
                 embedding.len()
             )));
         }
-        let e = l2_normalise(embedding);
+        let scaled;
+        let e = if self.normalise {
+            scaled = l2_normalise(embedding);
+            &scaled
+        } else {
+            embedding
+        };
         let mut z = self.bias;
         for (((v, m), s), w) in e
             .iter()
@@ -578,12 +668,12 @@ fn detection_error(model: &LinearModel, fold: &Fold) -> f64 {
 /// Chooses C by leaving each timeline out in turn: the score of a C is the mean
 /// distance between the detected and the annotated change on the held-out timelines,
 /// ties going to the lower held-out log-loss. Returns C with the mean held-out
-/// accuracy and log-loss.
+/// accuracy, log-loss and detection error (seconds).
 fn choose_c_by_timeline(
     base: &LogisticRegression,
     x_all: &DMatrix<f64>,
     set: &TrainingSet,
-) -> (f64, f64, f64) {
+) -> (f64, f64, f64, f64) {
     let pick = |idx: &[usize]| -> (DMatrix<f64>, Vec<bool>) {
         (
             x_all.select_rows(idx),
@@ -650,7 +740,7 @@ fn choose_c_by_timeline(
         }
         delta /= 2.0;
     }
-    (10f64.powf(best.0), best.1.2, best.1.1)
+    (10f64.powf(best.0), best.1.2, best.1.1, best.1.0)
 }
 
 /// Sweeps C over powers of ten from 1e-6 to 1e6, then bisects in log space around the

@@ -5,8 +5,9 @@
 //! that a change of illumination leaves alone: lightness relative to the crop's mean
 //! and chromaticity (Oklab a and b over lightness). A uniform gain on the light scales
 //! Oklab's L, a and b alike, so these describe the food, not the lamp. Last, the share
-//! of the crop that is light and that is white (light and nearly grey): a food that
-//! turns opaque (an egg white setting) moves these in proportion to the area changed.
+//! of the crop that is light, and the share that is opaque white, counted pixel by
+//! pixel: a food that turns opaque (an egg white setting) moves these in proportion
+//! to the area changed, wherever it sits in the crop.
 
 use std::sync::OnceLock;
 
@@ -50,11 +51,24 @@ pub const BUILTIN_DIM: usize = GRID * GRID * 4
 /// hardly moves them while a white area growing does.
 const LIGHT_RAMPS: [(f32, f32); 3] = [(0.5, 0.65), (0.55, 0.75), (0.65, 0.85)];
 
+/// The feature groups a probe may read on their own (see
+/// [`super::feature_groups`]): the warm white share alone. It measures an area
+/// directly, pixel by pixel, so it needs no other feature to say how much of a food
+/// turned opaque; the descriptive groups (grid, colour, texture) mean little alone and
+/// follow where the food sits and how the lamp drifts. The cool white share is left
+/// out: it is what a steel arm adds.
+pub fn feature_groups() -> Vec<std::ops::Range<usize>> {
+    std::iter::once(BUILTIN_DIM - 2..BUILTIN_DIM - 1).collect()
+}
+
 /// Colour, histogram, gradient and texture statistics of a crop; about 30 µs a crop.
 #[derive(Debug, Default, Clone)]
 pub struct BuiltinEncoder;
 
 impl BuiltinEncoder {
+    /// The identity stored with its probes and cached embeddings.
+    pub const IDENTITY: &'static str = "builtin-v4";
+
     /// The encoder (it has no parameters).
     pub fn new() -> Self {
         BuiltinEncoder
@@ -70,6 +84,7 @@ impl BuiltinEncoder {
         gradients_and_texture(&work, &mut out);
         illumination_invariant(&work, &mut out);
         light_shares(&work, &mut out);
+        white_shares(crop, &mut out);
         debug_assert_eq!(out.len(), BUILTIN_DIM);
         out
     }
@@ -77,7 +92,7 @@ impl BuiltinEncoder {
 
 impl Encoder for BuiltinEncoder {
     fn identity(&self) -> &str {
-        "builtin-v3"
+        Self::IDENTITY
     }
     fn dim(&self) -> usize {
         BUILTIN_DIM
@@ -387,27 +402,81 @@ fn ramp(v: f32, from: f32, to: f32) -> f32 {
     ((v - from) / (to - from)).clamp(0.0, 1.0)
 }
 
-/// The share of light pixels at a few lightness levels, and of white ones (light, with
-/// little chroma, so that a yolk or a golden pool does not count), warm or neutral
-/// white separately from cool white (a steel arm is bluish grey).
+/// The share of light pixels at a few lightness levels.
 fn light_shares(work: &WorkImage, out: &mut Vec<f32>) {
     let mut light = [0f32; LIGHT_RAMPS.len()];
-    let mut white = [0f32; 2];
     let mut n = 0f32;
     for (lab, _) in work.lab.iter().zip(&work.valid).filter(|(_, v)| **v) {
-        let [l, a, b] = *lab;
         n += 1.0;
         for (share, (from, to)) in light.iter_mut().zip(LIGHT_RAMPS) {
-            *share += ramp(l, from, to);
+            *share += ramp(lab[0], from, to);
         }
-        let whiteness = ramp(l, 0.6, 0.8) * (1.0 - ramp(a.hypot(b), 0.03, 0.08));
-        let warm = ramp(b, -0.01, 0.005);
-        white[0] += whiteness * warm;
-        white[1] += whiteness * (1.0 - warm);
     }
     let n = n.max(1.0);
     out.extend(light.iter().map(|v| v / n));
-    out.extend(white.iter().map(|v| v / n));
+}
+
+/// The share of the crop that is opaque white (every channel bright, little chroma),
+/// warm or neutral white separately from cool white (a steel arm is bluish grey).
+///
+/// Counted on the crop's own pixels (every other one each way), not on the averaged
+/// work image: averaging mixes a white front with the clear or golden pixels next to
+/// it into a light, tinted colour that a ramp would count in part, so the share would
+/// depend on how the front falls on the cells. Per pixel, a yolk, a butter pool seen
+/// through clear egg white, a glossy highlight on it, a pale block of butter all keep
+/// one channel well below white and count nothing, so the share is the opaque area
+/// itself: the set part of an egg white, whatever the lamp does within +-10 %.
+fn white_shares(crop: &CropView<'_>, out: &mut Vec<f32>) {
+    let lut = whiteness_lut();
+    let masked = crop.is_masked();
+    let (mut warm, mut cool, mut n) = (0f32, 0f32, 0u32);
+    for y in (0..crop.height()).step_by(WHITE_STEP) {
+        let row = crop.row(y);
+        for (x, px) in row.chunks_exact(3).enumerate().step_by(WHITE_STEP) {
+            if masked && !crop.inside(x as u32, y) {
+                continue;
+            }
+            n += 1;
+            let (r, g, b) = (px[0], px[1], px[2]);
+            let lo = r.min(g).min(b);
+            let hi = r.max(g).max(b);
+            let w = lut[lo as usize][(hi - lo).min(WHITE_SPREAD_MAX) as usize];
+            if w > 0.0 {
+                if r as i32 >= b as i32 - 4 {
+                    warm += w;
+                } else {
+                    cool += w;
+                }
+            }
+        }
+    }
+    let n = n.max(1) as f32;
+    out.push(warm / n);
+    out.push(cool / n);
+}
+
+/// Pixels sampled each way by [`white_shares`].
+const WHITE_STEP: usize = 2;
+/// Channel spreads at or above this count as coloured, not white.
+const WHITE_SPREAD_MAX: u8 = 70;
+
+/// Whiteness of a pixel by its darkest channel and its channel spread: 0 below 160 or
+/// from a spread of 70, 1 from 200 with a spread of 40 or less, linear between. An
+/// opaque egg white is about 225 in its darkest (blue) channel under the default lamp
+/// and above 200 under a 10 % dimmer one.
+fn whiteness_lut() -> &'static Vec<[f32; WHITE_SPREAD_MAX as usize + 1]> {
+    static LUT: OnceLock<Vec<[f32; WHITE_SPREAD_MAX as usize + 1]>> = OnceLock::new();
+    LUT.get_or_init(|| {
+        (0..256)
+            .map(|lo| {
+                let mut row = [0f32; WHITE_SPREAD_MAX as usize + 1];
+                for (spread, v) in row.iter_mut().enumerate() {
+                    *v = ramp(lo as f32, 160.0, 200.0) * (1.0 - ramp(spread as f32, 40.0, 70.0));
+                }
+                row
+            })
+            .collect()
+    })
 }
 
 #[cfg(test)]
@@ -509,6 +578,29 @@ mod tests {
         assert!(half[4] < 0.01, "no cool white: {half:?}");
         // The yolk is light, so the lightest ramp counts it as well.
         assert!(half[0] > half[3] + 0.02, "{half:?}");
+    }
+
+    #[test]
+    fn the_only_feature_group_is_the_warm_white_share() {
+        let groups = feature_groups();
+        assert_eq!(groups.len(), 1);
+        assert_eq!(groups[0], BUILTIN_DIM - 2..BUILTIN_DIM - 1);
+    }
+
+    #[test]
+    fn white_share_ignores_a_highlight_and_a_pale_yellow() {
+        let enc = BuiltinEncoder::new();
+        // A glossy highlight on clear egg white over butter, a pale butter block, a
+        // yolk, and opaque white under a 10 % dimmer lamp.
+        let scene = RgbImage::from_fn(100, 100, |x, _| match x / 25 {
+            0 => image::Rgb([200, 180, 140]),
+            1 => image::Rgb([250, 230, 148]),
+            2 => image::Rgb([250, 153, 20]),
+            _ => image::Rgb([217, 216, 206]),
+        });
+        let f = enc.embed(&CropView::whole(&scene));
+        let warm = f[BUILTIN_DIM - 2];
+        assert!((warm - 0.25).abs() < 0.03, "warm white share {warm}");
     }
 
     #[test]

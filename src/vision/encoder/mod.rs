@@ -32,6 +32,17 @@ pub trait Encoder: Send {
     }
 }
 
+/// The feature groups of embeddings of the encoder named `identity` (index ranges
+/// of its `dim` values) that a probe may read on their own; empty when the encoder
+/// declares none (a CLIP embedding is one whole).
+pub fn feature_groups(identity: &str, dim: usize) -> Vec<std::ops::Range<usize>> {
+    if identity == BuiltinEncoder::IDENTITY && dim == builtin::BUILTIN_DIM {
+        builtin::feature_groups()
+    } else {
+        Vec::new()
+    }
+}
+
 /// Which encoder to use, as written on the command line and in `session.toml`.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum EncoderSpec {
