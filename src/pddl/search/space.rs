@@ -119,10 +119,7 @@ impl<'t> Space<'t> {
         id: StateId,
         child: bool,
     ) -> Option<u32> {
-        self.stats.evaluated += 1;
-        // Evaluations count towards the next limit check too: one expansion can
-        // evaluate many successors, each costly on large tasks.
-        self.countdown = self.countdown.saturating_sub(1);
+        self.count_evaluation();
         let words = if child { &self.child } else { &self.parent };
         let estimate = heuristic.evaluate(words);
         self.record(id, estimate)
@@ -136,10 +133,16 @@ impl<'t> Space<'t> {
         id: StateId,
         op: OpId,
     ) -> Option<u32> {
-        self.stats.evaluated += 1;
-        self.countdown = self.countdown.saturating_sub(1);
+        self.count_evaluation();
         let estimate = heuristic.evaluate_successor(&self.child, op);
         self.record(id, estimate)
+    }
+
+    fn count_evaluation(&mut self) {
+        self.stats.evaluated += 1;
+        // Evaluations count towards the next limit check too: one expansion can
+        // evaluate many successors, each costly on large tasks.
+        self.countdown = self.countdown.saturating_sub(1);
     }
 
     /// Tells the heuristic that the successors of `self.parent` come next.
