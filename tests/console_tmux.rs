@@ -36,7 +36,7 @@ impl Tmux {
         std::fs::create_dir_all(data.join("config")).unwrap();
         std::fs::write(&config, "").unwrap();
         let command = format!(
-            "env SOUSCHEF_DATA='{}' SOUSCHEF_CONFIG='{}' SOUSCHEF_PICTURES=halfblocks '{binary}'",
+            "env SOUSCHEF_DATA='{}' SOUSCHEF_CONFIG='{}' '{binary}'",
             data.display(),
             config.display()
         );
@@ -119,6 +119,8 @@ fn the_console_starts_plans_approves_stops_and_quits_in_a_real_terminal() {
     );
     assert!(screen.contains("space stop"), "{screen}");
 
+    // The very first key press must reach the console: an unanswered terminal query at
+    // start-up once swallowed it.
     tmux.keys(&["c"]);
     let screen = tmux.wait_for("the converted sequence", |s| s.contains("pour(butter"));
     assert!(screen.contains("offline"), "{screen}");

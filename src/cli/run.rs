@@ -190,8 +190,10 @@ pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
     } else {
         Theme::from_env()
     };
-    let pictures_env = std::env::var("SOUSCHEF_PICTURES").unwrap_or_default();
-    let query_pictures = pictures_env != "halfblocks";
+    // Asking the terminal for its picture protocol is opt-in: when the terminal does not
+    // answer (tmux without passthrough, many others), the query's reader thread stays
+    // blocked on stdin and swallows the operator's first key press, which may be stop.
+    let query_pictures = std::env::var("SOUSCHEF_PICTURES").as_deref() == Ok("query");
     let stats = run_console(app, services, Ui::new(keymap, theme), query_pictures)
         .context("the console failed")?;
     if std::env::var_os("SOUSCHEF_STATS").is_some()
