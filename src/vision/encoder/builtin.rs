@@ -139,6 +139,8 @@ fn oklab(r: f32, g: f32, b: f32) -> [f32; 3] {
 /// source pixel are marked invalid.
 struct WorkImage {
     lab: Vec<[f32; 3]>,
+    /// Oklab chroma `hypot(a, b)` of each pixel, computed once for every feature.
+    chroma: Vec<f32>,
     valid: Vec<bool>,
     w: usize,
     h: usize,
@@ -175,6 +177,7 @@ impl WorkImage {
         }
         let lut = srgb_to_linear();
         let mut lab = vec![[0f32; 3]; w * h];
+        let mut chroma = vec![0f32; w * h];
         let mut valid = vec![false; w * h];
         for (i, s) in sums.iter().enumerate() {
             if s[3] == 0 {
@@ -183,9 +186,26 @@ impl WorkImage {
             let n = s[3];
             let byte = |v: u32| ((v + n / 2) / n).min(255) as usize;
             lab[i] = oklab(lut[byte(s[0])], lut[byte(s[1])], lut[byte(s[2])]);
+            chroma[i] = lab[i][1].hypot(lab[i][2]);
             valid[i] = true;
         }
-        WorkImage { lab, valid, w, h }
+        WorkImage {
+            lab,
+            chroma,
+            valid,
+            w,
+            h,
+        }
+    }
+
+    /// Oklab and chroma of each valid pixel, in row order.
+    fn valid_pixels(&self) -> impl Iterator<Item = (&[f32; 3], f32)> + '_ {
+        self.lab
+            .iter()
+            .zip(self.chroma.iter().copied())
+            .zip(&self.valid)
+            .filter(|(_, v)| **v)
+            .map(|(p, _)| p)
     }
 }
 
@@ -245,11 +265,11 @@ fn grid_colour(work: &WorkImage, out: &mut Vec<f32>) {
 
 fn global_colour(work: &WorkImage, out: &mut Vec<f32>) {
     let mut m = [Moments::default(); 4];
-    for (lab, _) in work.lab.iter().zip(&work.valid).filter(|(_, v)| **v) {
+    for (lab, c) in work.valid_pixels() {
         m[0].add(lab[0]);
         m[1].add(lab[1]);
         m[2].add(lab[2]);
-        m[3].add(lab[1].hypot(lab[2]));
+        m[3].add(c);
     }
     out.extend([
         m[0].mean(),
@@ -262,9 +282,71 @@ fn global_colour(work: &WorkImage, out: &mut Vec<f32>) {
     ]);
 }
 
+/// The bin of `v` among `bins` equal bins over `lo..hi`, values outside going to the
+/// nearest end bin.
 fn bin(v: f32, lo: f32, hi: f32, bins: usize) -> usize {
-    let t = ((v - lo) / (hi - lo) * bins as f32).floor();
-    (t.max(0.0) as usize).min(bins - 1)
+    // The cast truncates, which is the floor for the non-negative values, and
+    // saturates negative and NaN values to bin 0, as flooring then clamping would.
+    (((v - lo) / (hi - lo) * bins as f32) as usize).min(bins - 1)
+}
+
+/// Relative margin around a bin boundary inside which [`hue_bin`] and
+/// [`orientation_bin`] leave the decision to `atan2`. Away from it, comparisons give
+/// the bin that `atan2`, whose error is below 1e-6 rad, gives too.
+const ANGLE_MARGIN: f32 = 1e-4;
+
+/// The hue bin of Oklab `(a, b)` among [`HUE_BINS`] bins of 45 degrees over
+/// `-pi..pi`: `bin(atan2(b, a), -pi, pi, 8)` exactly, found by comparing `a` and `b`
+/// (two thirds of the encoder's time went to `atan2` and its kin).
+fn hue_bin(a: f32, b: f32) -> usize {
+    let (x, y) = (a.abs(), b.abs());
+    let (lo, hi) = (x.min(y), x.max(y));
+    let clear = lo > ANGLE_MARGIN * hi && (x - y).abs() > ANGLE_MARGIN * (x + y);
+    if !clear {
+        return bin(
+            b.atan2(a),
+            -std::f32::consts::PI,
+            std::f32::consts::PI,
+            HUE_BINS,
+        );
+    }
+    // Octants counter-clockwise from -pi: which half-plane, which quadrant, and which
+    // side of the diagonal.
+    let steep = y > x;
+    match (a > 0.0, b > 0.0) {
+        (false, false) => steep as usize,
+        (true, false) => 3 - steep as usize,
+        (true, true) => 4 + steep as usize,
+        (false, true) => 7 - steep as usize,
+    }
+}
+
+/// `tan(pi/8)` and `tan(3pi/8)`: the slopes between orientation bins of 22.5 degrees.
+const TAN_PI_8: f32 = 0.414_213_57;
+const TAN_3PI_8: f32 = 2.414_213_6;
+
+/// The orientation bin of a gradient `(gx, gy)` among [`ORIENT_BINS`] bins over
+/// `0..pi` (a direction and its opposite are one orientation):
+/// `bin(atan2(gy, gx) mod pi, 0, pi, 8)` exactly, found by comparing slopes.
+fn orientation_bin(gx: f32, gy: f32) -> usize {
+    let (x, y) = (gx.abs(), gy.abs());
+    let (lo, hi) = (x.min(y), x.max(y));
+    let clear = lo > ANGLE_MARGIN * hi
+        && [TAN_PI_8, 1.0, TAN_3PI_8]
+            .iter()
+            .all(|t| (y - t * x).abs() > ANGLE_MARGIN * (x + y));
+    if !clear {
+        let theta = gy.atan2(gx).rem_euclid(std::f32::consts::PI);
+        return bin(theta, 0.0, std::f32::consts::PI, ORIENT_BINS);
+    }
+    // The bin of the angle `atan(y / x)` in the first quadrant; a gradient pointing
+    // into the second or fourth quadrant mirrors it about the vertical.
+    let first = (y > TAN_PI_8 * x) as usize + (y > x) as usize + (y > TAN_3PI_8 * x) as usize;
+    if (gx > 0.0) == (gy > 0.0) {
+        first
+    } else {
+        ORIENT_BINS - 1 - first
+    }
 }
 
 fn histograms(work: &WorkImage, out: &mut Vec<f32>) {
@@ -275,16 +357,14 @@ fn histograms(work: &WorkImage, out: &mut Vec<f32>) {
     let mut h_hist = [0f32; HUE_BINS];
     let mut n = 0f32;
     let mut chroma_total = 0f32;
-    for (lab, _) in work.lab.iter().zip(&work.valid).filter(|(_, v)| **v) {
+    for (lab, c) in work.valid_pixels() {
         let [l, a, b] = *lab;
         n += 1.0;
         l_hist[bin(l, 0.0, 1.0, L_BINS)] += 1.0;
         a_hist[bin(a, -0.2, 0.2, AB_BINS)] += 1.0;
         b_hist[bin(b, -0.2, 0.2, AB_BINS)] += 1.0;
-        let c = a.hypot(b);
         c_hist[bin(c, 0.0, 0.3, CHROMA_BINS)] += 1.0;
-        let hue = b.atan2(a);
-        h_hist[bin(hue, -std::f32::consts::PI, std::f32::consts::PI, HUE_BINS)] += c;
+        h_hist[hue_bin(a, b)] += c;
         chroma_total += c;
     }
     let n = n.max(1.0);
@@ -315,8 +395,10 @@ fn gradients_and_texture(work: &WorkImage, out: &mut Vec<f32>) {
             let gy = 0.5 * (l(x, y + 1) - l(x, y - 1));
             let m = gx.hypot(gy);
             mag.add(m);
-            let theta = gy.atan2(gx).rem_euclid(std::f32::consts::PI);
-            orient[bin(theta, 0.0, std::f32::consts::PI, ORIENT_BINS)] += m;
+            // A flat spot has no orientation, and adding its zero weight changes nothing.
+            if m > 0.0 {
+                orient[orientation_bin(gx, gy)] += m;
+            }
             lap.add((l(x + 1, y) + l(x - 1, y) + l(x, y + 1) + l(x, y - 1) - 4.0 * l(x, y)).abs());
             strong[0] += (m > 0.02) as u8 as f32;
             strong[1] += (m > 0.08) as u8 as f32;
@@ -369,27 +451,58 @@ fn illumination_invariant(work: &WorkImage, out: &mut Vec<f32>) {
         hist[bin(*r, 0.25, 2.75, REL_BINS)] += 1.0;
     }
     out.extend(hist.iter().map(|v| v / n));
-    rel.sort_by(f32::total_cmp);
+    // Quantiles by selection rather than a full sort: under `total_cmp` the k-th
+    // smallest value is one bit pattern, so this gives what sorting gave.
+    // The quantiles' ranks never decrease, so each selection runs on what lies above
+    // the previous one.
+    let mut rest: &mut [f32] = &mut rel;
+    let mut below = 0;
+    let mut last: Option<(usize, f32)> = None;
     for q in REL_QUANTILES {
-        let i = ((rel.len() as f32 - 1.0) * q).round().max(0.0) as usize;
-        out.push(rel.get(i).copied().unwrap_or(0.0));
+        let i = ((pixels.len() as f32 - 1.0) * q).round().max(0.0) as usize;
+        let value = match last {
+            Some((j, v)) if j == i => v,
+            _ if i - below < rest.len() => {
+                let (_, nth, above) =
+                    std::mem::take(&mut rest).select_nth_unstable_by(i - below, f32::total_cmp);
+                let v = *nth;
+                rest = above;
+                below = i + 1;
+                v
+            }
+            _ => 0.0,
+        };
+        last = Some((i, value));
+        out.push(value);
     }
     let chromaticity = |p: &[f32; 3]| {
         let l = p[0].max(1e-3);
         (p[1] / l, p[2] / l)
     };
     let mut all = (0f32, 0f32);
-    let mut ranked: Vec<(f32, f32, f32, f32)> = pixels
+    let mut ranked: Vec<(f32, f32, f32, f32, usize)> = pixels
         .iter()
-        .map(|p| {
+        .enumerate()
+        .map(|(i, p)| {
             let (a, b) = chromaticity(p);
             all.0 += a;
             all.1 += b;
-            (a.hypot(b), a, b, p[0] / mean_l)
+            (a.hypot(b), a, b, p[0] / mean_l, i)
         })
         .collect();
-    ranked.sort_by(|x, y| y.0.total_cmp(&x.0));
-    let top = &ranked[..(ranked.len() / 10).max(1).min(ranked.len())];
+    // The most chromatic tenth, most chromatic first and in pixel order among equals:
+    // the order a stable sort by chroma gave, so the sums below add the same values in
+    // the same order. Selecting it first spares sorting the other nine tenths.
+    let most_chromatic_first = |x: &(f32, f32, f32, f32, usize),
+                                y: &(f32, f32, f32, f32, usize)| {
+        y.0.total_cmp(&x.0).then(x.4.cmp(&y.4))
+    };
+    let k = (ranked.len() / 10).max(1).min(ranked.len());
+    if k > 0 && k < ranked.len() {
+        ranked.select_nth_unstable_by(k - 1, most_chromatic_first);
+    }
+    let top = &mut ranked[..k];
+    top.sort_unstable_by(most_chromatic_first);
     let k = top.len().max(1) as f32;
     let (ta, tb, tl) = top
         .iter()
@@ -406,7 +519,7 @@ fn ramp(v: f32, from: f32, to: f32) -> f32 {
 fn light_shares(work: &WorkImage, out: &mut Vec<f32>) {
     let mut light = [0f32; LIGHT_RAMPS.len()];
     let mut n = 0f32;
-    for (lab, _) in work.lab.iter().zip(&work.valid).filter(|(_, v)| **v) {
+    for (lab, _) in work.valid_pixels() {
         n += 1.0;
         for (share, (from, to)) in light.iter_mut().zip(LIGHT_RAMPS) {
             *share += ramp(lab[0], from, to);
@@ -601,6 +714,70 @@ mod tests {
         let f = enc.embed(&CropView::whole(&scene));
         let warm = f[BUILTIN_DIM - 2];
         assert!((warm - 0.25).abs() < 0.03, "warm white share {warm}");
+    }
+
+    fn hue_bin_by_atan2(a: f32, b: f32) -> usize {
+        bin(
+            b.atan2(a),
+            -std::f32::consts::PI,
+            std::f32::consts::PI,
+            HUE_BINS,
+        )
+    }
+
+    fn orientation_bin_by_atan2(gx: f32, gy: f32) -> usize {
+        let theta = gy.atan2(gx).rem_euclid(std::f32::consts::PI);
+        bin(theta, 0.0, std::f32::consts::PI, ORIENT_BINS)
+    }
+
+    /// Vectors on every bin boundary, just off it on each side, and on the axes.
+    fn boundary_vectors() -> Vec<(f32, f32)> {
+        let mut out = Vec::new();
+        for k in 0..32 {
+            let angle = k as f64 * std::f64::consts::PI / 16.0;
+            for off in [0.0, 1e-7, -1e-7, 1e-5, -1e-5, 2e-4, -2e-4, 1e-2] {
+                for r in [1e-3f64, 0.05, 1.0, 7.0] {
+                    let (s, c) = (angle + off).sin_cos();
+                    out.push(((r * c) as f32, (r * s) as f32));
+                }
+            }
+        }
+        for v in [0.0f32, -0.0, 1e-30, -1e-30, 0.3, -0.3] {
+            for w in [0.0f32, -0.0, 0.3, -0.3, 1e-30, -1e-30] {
+                out.push((v, w));
+            }
+        }
+        out.push((0.3, 0.3));
+        out.push((-0.3, 0.3));
+        out.push((f32::NAN, 0.1));
+        out
+    }
+
+    #[test]
+    fn angle_bins_match_atan2_on_their_boundaries() {
+        for (x, y) in boundary_vectors() {
+            assert_eq!(hue_bin(x, y), hue_bin_by_atan2(x, y), "hue of ({x}, {y})");
+            assert_eq!(
+                orientation_bin(x, y),
+                orientation_bin_by_atan2(x, y),
+                "orientation of ({x}, {y})"
+            );
+        }
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn angle_bins_match_atan2(x in -1.0f32..1.0, y in -1.0f32..1.0, scale_exp in -12i32..4) {
+            let (x, y) = (x * 2f32.powi(scale_exp), y * 2f32.powi(scale_exp));
+            proptest::prop_assert_eq!(hue_bin(x, y), hue_bin_by_atan2(x, y));
+            proptest::prop_assert_eq!(orientation_bin(x, y), orientation_bin_by_atan2(x, y));
+        }
+
+        #[test]
+        fn bins_by_truncation_match_flooring(v in proptest::num::f32::ANY) {
+            let floored = (((v - -0.2) / 0.4 * 6.0).floor().max(0.0) as usize).min(5);
+            proptest::prop_assert_eq!(bin(v, -0.2, 0.2, 6), floored);
+        }
     }
 
     #[test]
