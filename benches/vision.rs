@@ -1,7 +1,9 @@
 //! Recogniser speed, side by side in one run: the builtin encoder, the CLIP ViT-B/32
 //! image tower (exact architecture, random weights) in fp32 and dynamically quantised
 //! int8 through ort, Python onnxruntime's own time on the same model and threads, and
-//! probe training on 3600 cached embeddings. The models are generated into the target
+//! probe training on 3600 cached embeddings. The ceiling line times ViT-B/32's
+//! matrix products alone, one operator at a time at Python onnxruntime's best speed:
+//! no runtime runs the whole model faster, whatever surrounds it. The models are generated into the target
 //! directory on first use (Python with `onnx` and numpy). Run once, niced:
 //! `nice cargo bench --bench vision`. `VISION_BENCH_THREADS` (default 2) sets the
 //! intra-op threads, `VISION_BENCH_FRAMES` (default 120) the CLIP frames.
@@ -68,6 +70,22 @@ fn python_ms(model: &Path, threads: usize, batch: usize, runs: usize) -> Option<
 }
 
 /// ort's own milliseconds per image: the model run alone on preprocessed input.
+/// Milliseconds per image of ViT-B/32's matrix products alone at onnxruntime's best
+/// speed: `(fp32, int8)`.
+fn ceiling_ms(threads: usize, batch: usize, runs: usize) -> Option<(f64, f64)> {
+    let out = Command::new("python3")
+        .arg(script())
+        .arg("ceiling")
+        .arg(threads.to_string())
+        .arg(batch.to_string())
+        .arg(runs.to_string())
+        .output()
+        .ok()?;
+    let text = String::from_utf8(out.stdout).ok()?;
+    let mut values = text.split_whitespace().map(|v| v.parse::<f64>().ok());
+    Some((values.next()??, values.next()??))
+}
+
 fn ort_ms(enc: &mut ClipEncoder, batch: usize, runs: usize) -> f64 {
     let pixels = vec![0.1f32; batch * 3 * 224 * 224];
     let _ = enc.run_preprocessed(&pixels, batch);
@@ -200,8 +218,29 @@ fn main() {
         Ok(r) => line(builtin.identity(), &r),
         Err(e) => eprintln!("builtin: {e}"),
     }
+    // The simulator's frame size, with the same gazing area: decoding costs a quarter.
+    let small = bench::synthetic_jpegs(64, 320, 240, 1);
+    let small_gaze = GazingArea::rect(CropKind::Content, [25, 30, 295, 210]);
+    if let (Ok(small), Ok(small_gaze)) = (small, small_gaze) {
+        let _ = bench::run(&mut builtin, &small, Some(&small_gaze), 64, 64);
+        match bench::run(&mut builtin, &small, Some(&small_gaze), 4000, 64) {
+            Ok(r) => line(&format!("{} at 320x240", builtin.identity()), &r),
+            Err(e) => eprintln!("builtin: {e}"),
+        }
+    }
     clip("vit-b32", &jpegs, &gaze, threads, frames);
     clip("vit-b32-int8", &jpegs, &gaze, threads, frames);
+    if std::env::var_os("ORT_DYLIB_PATH").is_some() {
+        match ceiling_ms(threads, 8, 30) {
+            Some((fp32, int8)) => println!(
+                "{:<28} ceiling, ViT-B/32's products alone: fp32 {fp32:.1} ms/image ({:.1} frames/s at most), int8 {int8:.1} ms/image ({:.1} frames/s at most)",
+                "",
+                1e3 / fp32,
+                1e3 / int8
+            ),
+            None => eprintln!("note: the ceiling needs python3 with onnx and onnxruntime"),
+        }
+    }
     probe_training(souschef::vision::encoder::builtin::BUILTIN_DIM);
     probe_training(512);
 }
