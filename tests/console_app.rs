@@ -6,8 +6,8 @@ use std::sync::Arc;
 use souschef::app::command::Pane;
 use souschef::app::effect::{Converted, Effect, Message, Planned, Report};
 use souschef::app::state::{
-    ActionStatus, AppState, ExecMode, LineInput, Overlay, PromptPurpose, Question, RecipeView,
-    Screen, StepStatus, TextEdit, WorkStatus,
+    ActionStatus, AppState, ExecMode, Level, LineInput, Overlay, PromptPurpose, Question,
+    RecipeView, Screen, StepStatus, TextEdit, WorkStatus,
 };
 use souschef::app::update::{App, ShapeChecker, new_labelling_view, waiting_step};
 use souschef::app::{ManualClock, PlanMode};
@@ -99,14 +99,47 @@ fn approve_sends_one_action_at_a_time_and_marks_it_running() {
         }]
     );
     assert!(app.state().robot.moving);
+    let message = |app: &App| {
+        app.state()
+            .message
+            .clone()
+            .map(|(_, m)| m)
+            .unwrap_or_default()
+    };
+    assert_eq!(message(&app), "running (hold butter arm1 stove)");
     // A second approval while the action runs sends nothing.
     assert!(without_records(run(&mut app, "approve")).is_empty());
-    // Manual mode: when the action is done, nothing else starts.
+    assert_eq!(message(&app), "(hold butter arm1 stove) is still running");
+    // Manual mode: when the action is done, nothing else starts, and the message
+    // line no longer says it runs.
     assert!(done(&mut app, 0, 0, &["(holding arm1 butter)"]).is_empty());
+    assert_eq!(message(&app), "done: (hold butter arm1 stove)");
     assert!(app.state().world.facts.contains("(holding arm1 butter)"));
     assert_eq!(
         app.state().world.removed().cloned().collect::<Vec<_>>(),
         ["(at butter stove)", "(robot-at stove)"]
+    );
+}
+
+#[test]
+fn the_robots_progress_does_not_hide_an_error() {
+    let mut app = planned_app();
+    run(&mut app, "approve");
+    app.update(Message::Report(Report::LabelWritten(Err(
+        "labels.json: disk full".into(),
+    ))));
+    done(&mut app, 0, 0, &[]);
+    let (level, text) = app.state().message.clone().unwrap();
+    assert_eq!(
+        (level, text.as_str()),
+        (Level::Error, "labels.json: disk full")
+    );
+    // The log still has the progress.
+    assert!(
+        app.state()
+            .log
+            .iter()
+            .any(|e| e.text == "done: (hold butter arm1 stove)")
     );
 }
 

@@ -138,6 +138,16 @@ impl App {
         self.log(Level::Info, text);
     }
 
+    /// The robot's progress on the message line, so that it never shows an action as
+    /// running once it has ended; an error stays shown, progress must not hide it.
+    fn report_progress(&mut self, text: String) {
+        if matches!(self.state.message, Some((Level::Error, _))) {
+            self.log(Level::Info, text);
+        } else {
+            self.say(text);
+        }
+    }
+
     fn command(&mut self, command: Command, out: &mut Vec<Effect>) {
         // Stop comes first and works whatever is open.
         if command == Command::Stop {
@@ -704,6 +714,7 @@ impl App {
             "approved",
             json!({"step": step + 1, "action": action + 1, "text": text}),
         );
+        self.report_progress(format!("running {text}"));
         out.push(Effect::Execute { step, action, text });
     }
 
@@ -864,7 +875,7 @@ impl App {
                 if self.state.recognition.target.is_some() && waits_on_food(&text) {
                     self.state.recognition.last_target = self.state.recognition.target.take();
                 }
-                self.log(Level::Info, format!("done: {text}"));
+                self.report_progress(format!("done: {text}"));
                 if self.state.exec != ExecMode::Stopped {
                     self.continue_execution(step, out);
                 }
