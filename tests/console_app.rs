@@ -6,8 +6,8 @@ use std::sync::Arc;
 use souschef::app::command::Pane;
 use souschef::app::effect::{Converted, Effect, Message, Planned, Report};
 use souschef::app::state::{
-    ActionStatus, AppState, ExecMode, Level, LineInput, Overlay, PromptPurpose, Question,
-    RecipeView, Screen, StepStatus, TextEdit, WorkStatus,
+    ActionStatus, AppState, ExecMode, Level, LineInput, Overlay, PlanAction, PlanStep,
+    PromptPurpose, Question, RecipeView, Screen, StepStatus, TextEdit, WorkStatus,
 };
 use souschef::app::update::{App, ShapeChecker, new_labelling_view, waiting_step};
 use souschef::app::{ManualClock, PlanMode};
@@ -205,6 +205,30 @@ fn stop_works_from_any_overlay_and_offers_the_safe_shutdown() {
     );
     let effects = without_records(run(&mut app, "yes"));
     assert!(matches!(&effects[..], [Effect::PlanSafeShutdown { start }] if !start.is_empty()));
+    // The message counts what the shutdown does, and says when it has nothing to do.
+    for (actions, said) in [
+        (
+            0,
+            "safe shutdown: nothing to do, the kitchen is already safe",
+        ),
+        (1, "safe shutdown: 1 action; approve-step runs it"),
+        (2, "safe shutdown: 2 actions; approve-step runs them"),
+    ] {
+        let step = PlanStep {
+            function: "safe shutdown".into(),
+            actions: (0..actions)
+                .map(|_| PlanAction {
+                    text: "(turn-off-stove middle frying-pan arm1)".into(),
+                    filled_in: true,
+                    status: ActionStatus::Waiting,
+                })
+                .collect(),
+            state_after: Vec::new(),
+            explanation: None,
+        };
+        app.update(Message::Report(Report::SafeShutdownPlanned(Ok(step))));
+        assert_eq!(app.state().message.clone().unwrap().1, said);
+    }
 }
 
 #[test]

@@ -838,9 +838,11 @@ impl App {
                 plan.steps.push(step);
                 plan.stale = false;
                 self.state.selected_step = plan.steps.len() - 1;
-                self.say(format!(
-                    "safe shutdown: {n} actions; approve-step runs them"
-                ));
+                self.say(match n {
+                    0 => "safe shutdown: nothing to do, the kitchen is already safe".to_string(),
+                    1 => "safe shutdown: 1 action; approve-step runs it".to_string(),
+                    _ => format!("safe shutdown: {n} actions; approve-step runs them"),
+                });
                 self.record(out, "safe-shutdown-planned", json!({"actions": n}));
             }
             Report::SafeShutdownPlanned(Err(error)) => {
