@@ -269,6 +269,43 @@ fn train_and_eval_recognize_on_the_command_line() {
 }
 
 #[test]
+fn a_missing_recording_or_runtime_library_is_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let missing = dir.path().join("missing.mcap");
+    let out = souschef(&cache)
+        .args(["train", "--state", "melted-butter", "--recordings"])
+        .arg(&missing)
+        .arg("--out")
+        .arg(dir.path().join("p.json"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.starts_with(&format!("error: {}: ", missing.display())),
+        "{err}"
+    );
+
+    // No library in the environment or the config file: the error says where to name one.
+    let model = dir.path().join("model.onnx");
+    std::fs::write(&model, b"not read before the runtime is found").unwrap();
+    let out = souschef(&cache)
+        .env_remove("ORT_DYLIB_PATH")
+        .env("SOUSCHEF_CONFIG", dir.path().join("no-config.toml"))
+        .args(["bench", "encoder", "--frames", "1", "--encoder"])
+        .arg(format!("clip:{}", model.display()))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("none is given") && err.contains("ORT_DYLIB_PATH") && err.contains("[vision]"),
+        "{err}"
+    );
+}
+
+#[test]
 fn unlabelled_or_ungazed_recordings_are_bad_input() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("plain.mcap");

@@ -350,7 +350,7 @@ fn decision_rule(k_of_n: Option<&str>) -> Result<DecisionRule, VisionError> {
             match parsed {
                 Some((k, n)) => DecisionRule::KOfN { k, n },
                 None => {
-                    return Err(VisionError::Eval(format!(
+                    return Err(VisionError::Input(format!(
                         "--k-of-n `{text}`: expected K/N, e.g. 3/5"
                     )));
                 }
@@ -479,7 +479,7 @@ fn compare(
     config: DetectorConfig,
 ) -> Result<Vec<EvalRow>, VisionError> {
     if probe.training.is_empty() {
-        return Err(VisionError::Eval(
+        return Err(VisionError::Input(
             "the probe lists no training recordings to retrain from".into(),
         ));
     }

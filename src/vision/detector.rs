@@ -50,7 +50,7 @@ impl DetectorConfig {
     /// Checks the threshold and rule parameters.
     pub fn validate(&self) -> Result<(), VisionError> {
         if !(0.0..=1.0).contains(&self.threshold) {
-            return Err(VisionError::Eval(format!(
+            return Err(VisionError::Input(format!(
                 "threshold {} must lie between 0 and 1",
                 self.threshold
             )));
@@ -58,12 +58,12 @@ impl DetectorConfig {
         if let DecisionRule::KOfN { k, n } = self.rule
             && (k == 0 || n == 0 || k > n)
         {
-            return Err(VisionError::Eval(format!(
+            return Err(VisionError::Input(format!(
                 "decision rule {k} of {n}: need 1 <= k <= n"
             )));
         }
         if self.min_elapsed.is_nan() || self.min_elapsed < 0.0 {
-            return Err(VisionError::Eval(format!(
+            return Err(VisionError::Input(format!(
                 "minimum elapsed time {} must be 0 or more seconds",
                 self.min_elapsed
             )));

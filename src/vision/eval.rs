@@ -144,9 +144,9 @@ pub fn format_summary(rows: &[EvalRow]) -> String {
 pub fn plot(rows: &[EvalRow], threshold: f64, path: &Path) -> Result<(), VisionError> {
     use plotters::prelude::*;
     if rows.is_empty() {
-        return Err(VisionError::Eval("nothing to plot".into()));
+        return Err(VisionError::Input("nothing to plot".into()));
     }
-    let err = |e: String| VisionError::Eval(format!("plot {}: {e}", path.display()));
+    let err = |e: String| VisionError::Input(format!("plot {}: {e}", path.display()));
     let panel_h = 220u32;
     let height = panel_h * rows.len() as u32;
     {

@@ -310,14 +310,14 @@ impl LiveRecogniser {
     /// Recognises one picture taken at `time` seconds.
     pub fn push_image(&mut self, time: f64, image: &RgbImage) -> Result<Reading, VisionError> {
         if !time.is_finite() {
-            return Err(VisionError::Eval(format!(
+            return Err(VisionError::Input(format!(
                 "frame time {time} is not a number"
             )));
         }
         if let Some(last) = self.last_time
             && time < last
         {
-            return Err(VisionError::Eval(format!(
+            return Err(VisionError::Input(format!(
                 "frame at {time:.3} s comes before the previous one at {last:.3} s"
             )));
         }

@@ -61,6 +61,14 @@ pub enum VisionError {
         /// What is wrong with it.
         reason: String,
     },
+    /// No ONNX Runtime shared library is named anywhere.
+    #[error(
+        "the clip encoder needs ONNX Runtime, and none is given: set ORT_DYLIB_PATH to the full path of libonnxruntime.so (version 1.{min_minor} or newer; the PyPI `onnxruntime` wheel ships it under onnxruntime/capi/) or set `onnxruntime = \"PATH\"` under [vision] in the souschef config file"
+    )]
+    NoRuntimeLibrary {
+        /// The lowest minor version of ONNX Runtime that works.
+        min_minor: u32,
+    },
     /// ONNX Runtime's shared library could not be loaded.
     #[error(
         "cannot load ONNX Runtime from `{path}`: {reason}. Set ORT_DYLIB_PATH to the full path of libonnxruntime.so (version 1.{min_minor} or newer; the PyPI `onnxruntime` wheel ships it under onnxruntime/capi/) or set `onnxruntime = \"PATH\"` under [vision] in the souschef config file"
@@ -123,9 +131,10 @@ pub enum VisionError {
         /// Why there is none.
         reason: String,
     },
-    /// Evaluation could not be carried out.
-    #[error("evaluation: {0}")]
-    Eval(String),
+    /// An input that cannot be used: a recording, an annotation, an option or a
+    /// detector setting; the text names it and says why.
+    #[error("{0}")]
+    Input(String),
 }
 
 impl VisionError {

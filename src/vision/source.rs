@@ -27,11 +27,11 @@ impl RecordingArg {
         if let Some((path, secs)) = text.rsplit_once('@')
             && !path.is_empty()
         {
-            let t: f64 = secs.parse().map_err(|_| VisionError::Eval(format!(
+            let t: f64 = secs.parse().map_err(|_| VisionError::Input(format!(
                 "`{text}`: the annotation after `@` must be seconds from the start, not `{secs}`"
             )))?;
             if !(t.is_finite() && t >= 0.0) {
-                return Err(VisionError::Eval(format!(
+                return Err(VisionError::Input(format!(
                     "`{text}`: annotation must be 0 or more seconds"
                 )));
             }
@@ -83,7 +83,7 @@ impl Source {
                 [] => Ok(Source::Frames {
                     dir: path.to_path_buf(),
                 }),
-                _ => Err(VisionError::Eval(format!(
+                _ => Err(VisionError::Input(format!(
                     "{}: a rosbag2 directory must hold exactly one .mcap file, found {}",
                     path.display(),
                     mcaps.len()
@@ -94,7 +94,7 @@ impl Source {
     }
 
     fn open_mcap(file: &Path) -> Result<Source, VisionError> {
-        let reader = RecordingReader::open(file).map_err(|e| VisionError::Eval(e.to_string()))?;
+        let reader = RecordingReader::open(file).map_err(|e| VisionError::Input(e.to_string()))?;
         Ok(Source::Mcap {
             file: file.to_path_buf(),
             reader: Box::new(reader),
@@ -122,14 +122,14 @@ impl Source {
                     .collect();
                 match wanted {
                     Some(w) if images.iter().any(|t| t == w) => Ok(w.to_string()),
-                    Some(w) => Err(VisionError::Eval(format!(
+                    Some(w) => Err(VisionError::Input(format!(
                         "{}: no image topic `{w}`; image topics: {}",
                         file.display(),
                         images.join(", ")
                     ))),
                     None => match images.as_slice() {
                         [one] => Ok(one.clone()),
-                        _ => Err(VisionError::Eval(format!(
+                        _ => Err(VisionError::Input(format!(
                             "{}: {} image topics ({}); choose one with --topic",
                             file.display(),
                             images.len(),
@@ -149,7 +149,7 @@ impl Source {
         };
         let labels = reader
             .labels()
-            .map_err(|e| VisionError::Eval(e.to_string()))?;
+            .map_err(|e| VisionError::Input(e.to_string()))?;
         Ok(labels
             .iter()
             .find(|l| l.state == state && (l.topic == topic || l.topic.is_empty()))
@@ -201,7 +201,7 @@ impl Source {
             Source::Mcap { reader, .. } => reader
                 .frame_times(topic)
                 .map(|t| t.len())
-                .map_err(|e| VisionError::Eval(e.to_string())),
+                .map_err(|e| VisionError::Input(e.to_string())),
             Source::Frames { dir } => Ok(list_frame_dir(dir)?.len()),
         }
     }
@@ -227,11 +227,11 @@ impl Source {
                 let start = reader.start_ns().unwrap_or(0);
                 let frames = reader
                     .frames(topic, ..)
-                    .map_err(|e| VisionError::Eval(e.to_string()))?;
+                    .map_err(|e| VisionError::Input(e.to_string()))?;
                 for (index, message) in frames.enumerate() {
-                    let message = message.map_err(|e| VisionError::Eval(e.to_string()))?;
+                    let message = message.map_err(|e| VisionError::Input(e.to_string()))?;
                     let image = message.decode().map_err(|e| {
-                        VisionError::Eval(format!("{} frame {index}: {e}", file.display()))
+                        VisionError::Input(format!("{} frame {index}: {e}", file.display()))
                     })?;
                     let time = message.log_time_ns.saturating_sub(start) as f64 / 1e9;
                     each(Frame { time, image })?;

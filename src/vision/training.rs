@@ -120,7 +120,7 @@ impl Embedder {
             EmbeddingCache::default_location()
         };
         let session = match &options.session {
-            Some(dir) => Some(Session::open(dir).map_err(|e| VisionError::Eval(e.to_string()))?),
+            Some(dir) => Some(Session::open(dir).map_err(|e| VisionError::Input(e.to_string()))?),
             None => None,
         };
         Ok(Embedder {
@@ -180,7 +180,7 @@ impl Embedder {
             Some(a) => a,
             None => source.stored_annotation(state, &topic)?.ok_or_else(|| {
                 let states = source.labelled_states();
-                VisionError::Eval(format!(
+                VisionError::Input(format!(
                     "{}: no label for `{state}` (labelled: {}); give the change time as {}@SECONDS",
                     arg.name(),
                     if states.is_empty() {
@@ -196,7 +196,7 @@ impl Embedder {
             (Some(g), _) => g.clone(),
             (None, Some(from_session)) => from_session,
             (None, None) => source.declared_gaze(kind).ok_or_else(|| {
-                VisionError::Eval(format!(
+                VisionError::Input(format!(
                     "{}: the recording declares no `{kind}` gazing area; give --gaze X0,Y0,X1,Y1",
                     arg.name()
                 ))
@@ -215,7 +215,9 @@ impl Embedder {
         )?;
         progress(&name, total, total);
         if result.times.is_empty() {
-            return Err(VisionError::Eval(format!("{name}: no frames on `{topic}`")));
+            return Err(VisionError::Input(format!(
+                "{name}: no frames on `{topic}`"
+            )));
         }
         Ok(Embedded {
             name,

@@ -82,9 +82,7 @@ pub fn runtime_library(explicit: Option<&Path>) -> Result<PathBuf, VisionError> 
     }
     match configured_library()? {
         Some(p) => Ok(p),
-        None => Err(VisionError::RuntimeLibrary {
-            path: "(none given)".into(),
-            reason: "ORT_DYLIB_PATH is not set and no library is configured".into(),
+        None => Err(VisionError::NoRuntimeLibrary {
             min_minor: ort::MINOR_VERSION,
         }),
     }
