@@ -186,3 +186,64 @@ fn a_session_without_the_probe_view_or_area_says_what_is_missing() {
     assert!(live.trace().is_empty());
     live.push(&earlier).unwrap();
 }
+
+#[test]
+fn a_backlog_pushed_as_one_batch_reads_as_frame_by_frame() {
+    use souschef::robot::{CameraFrame, FrameImage};
+    let butter = session("butter-sunny-side-up");
+    let open = || {
+        LiveRecogniser::open(&butter, "melt", Some("frying-pan"), &LiveOptions::default()).unwrap()
+    };
+    let timeline = fresh_timeline(Change::ButterMelting, FRESH_SEED);
+    let frames: Vec<CameraFrame> = timeline
+        .frames()
+        .map(|(t, image)| {
+            let mut jpeg = Vec::new();
+            image::codecs::jpeg::JpegEncoder::new_with_quality(&mut jpeg, 90)
+                .encode_image(&image)
+                .unwrap();
+            CameraFrame {
+                view: "pan".into(),
+                stamp: t,
+                image: FrameImage::Jpeg(std::sync::Arc::new(jpeg)),
+            }
+        })
+        .collect();
+    let mut one_by_one = open();
+    let singles: Vec<_> = frames
+        .iter()
+        .map(|f| one_by_one.push_camera(f).unwrap())
+        .collect();
+    // Backlogs of uneven sizes, some larger than the encoder's batch.
+    let mut batched = open();
+    let mut readings = Vec::new();
+    let mut rest: Vec<&CameraFrame> = frames.iter().collect();
+    for size in [1, 3, 20, 7, 64].iter().cycle() {
+        if rest.is_empty() {
+            break;
+        }
+        let chunk: Vec<&CameraFrame> = rest.drain(..(*size).min(rest.len())).collect();
+        readings.extend(batched.push_cameras(&chunk).unwrap());
+    }
+    assert_eq!(readings.len(), singles.len());
+    for (a, b) in readings.iter().zip(&singles) {
+        assert_eq!((a.time, a.probability), (b.time, b.probability));
+        assert_eq!(a.detection.map(|d| d.time), b.detection.map(|d| d.time));
+    }
+    assert!(readings.iter().any(|r| r.detection.is_some()));
+
+    // A batch with a frame out of order is refused whole: the detector saw none of it.
+    let mut live = open();
+    let before = live.stats().frames;
+    let late = CameraFrame {
+        stamp: Duration::ZERO,
+        ..frames[5].clone()
+    };
+    let err = live.push_cameras(&[&frames[10], &late]).unwrap_err();
+    assert!(err.to_string().contains("comes before"), "{err}");
+    assert_eq!(live.stats().frames, before);
+    assert_eq!(
+        live.push_camera(&frames[10]).unwrap().probability,
+        singles[10].probability
+    );
+}

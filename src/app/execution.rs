@@ -255,8 +255,32 @@ pub trait Watch: Send {
     fn encoder(&self) -> String;
     /// The probability above which a frame counts as post-change.
     fn threshold(&self) -> f64;
-    /// Recognises one frame of the watched view.
-    fn push(&mut self, frame: &CameraFrame) -> Result<Reading, String>;
+    /// Recognises frames of the watched view that arrived together, oldest first:
+    /// one reading each, in order.
+    fn push_batch(&mut self, frames: &[&CameraFrame]) -> Result<Vec<Reading>, String>;
+    /// Frames the encoder takes in one run.
+    fn max_batch(&self) -> usize;
+    /// Frames a second it has recognised, from the time its work took; `None` before
+    /// the first.
+    fn frames_per_second(&self) -> Option<f64>;
+}
+
+/// Seconds of recognition work a backlog of frames may cost: beyond it the oldest
+/// frames of the backlog are recorded but not recognised.
+const BACKLOG_BUDGET_S: f64 = 0.5;
+
+/// How many of `arrived` frames of the watched view to recognise, the newest ones: all
+/// of them while the recogniser keeps up. A recogniser slower than the camera (CLIP on
+/// a small machine, a fast camera) would otherwise fall further behind with every
+/// frame, and declare a change that happened long ago; so a backlog is cut to what it
+/// takes in [`BACKLOG_BUDGET_S`] at its measured `rate` (at least one batch of
+/// `batch`), and the decision never lags the camera by much more than that.
+fn frames_to_recognise(arrived: usize, rate: Option<f64>, batch: usize) -> usize {
+    let Some(rate) = rate.filter(|r| r.is_finite() && *r > 0.0) else {
+        return arrived;
+    };
+    let budget = ((rate * BACKLOG_BUDGET_S) as usize).max(batch).max(1);
+    arrived.min(budget)
 }
 
 /// The session's recognisers: which states have a trained probe, and a live watch on a
@@ -492,6 +516,8 @@ struct Watching {
     watch: Box<dyn Watch>,
     recording: Option<(RecordingWriter, OpenRecording)>,
     frames: u64,
+    /// Frames recorded but not recognised, because recognition fell behind.
+    skipped: u64,
     started: Instant,
     last_crop: f64,
 }
@@ -806,9 +832,13 @@ impl Driver {
         for output in step.outputs {
             self.output(output);
         }
+        let mut watched = Vec::new();
         for frame in &step.frames {
-            self.frame(frame);
+            if self.record_frame(frame) {
+                watched.push(frame);
+            }
         }
+        self.recognise(&watched);
     }
 
     /// Started and done reports, from where the executor is now.
@@ -926,6 +956,7 @@ impl Driver {
             watch,
             recording,
             frames: 0,
+            skipped: 0,
             started: Instant::now(),
             last_crop: f64::NEG_INFINITY,
         });
@@ -1181,14 +1212,16 @@ impl Driver {
         }
     }
 
-    fn frame(&mut self, frame: &CameraFrame) {
+    /// Records a camera frame where a recording is open; true when it is of the
+    /// watched view, to be recognised.
+    fn record_frame(&mut self, frame: &CameraFrame) -> bool {
         let now = clock_now(&self.setup.clock).as_secs_f64();
         self.tail_frame(frame, now);
         let Some(watching) = self.watching.as_mut() else {
-            return;
+            return false;
         };
         if frame.view != watching.view {
-            return;
+            return false;
         }
         let stamp_ns = frame.stamp.as_nanos() as u64;
         if let Some((writer, open)) = watching.recording.as_mut() {
@@ -1207,43 +1240,80 @@ impl Driver {
                 watching.recording = None;
             }
         }
-        let reading = match watching.watch.push(frame) {
-            Ok(reading) => reading,
+        true
+    }
+
+    /// Recognises the watched view's frames that arrived together, oldest first,
+    /// skipping the oldest when recognition has fallen behind the camera.
+    fn recognise(&mut self, frames: &[&CameraFrame]) {
+        let now = clock_now(&self.setup.clock).as_secs_f64();
+        let Some(watching) = self.watching.as_mut() else {
+            return;
+        };
+        if frames.is_empty() {
+            return;
+        }
+        let keep = frames_to_recognise(
+            frames.len(),
+            watching.watch.frames_per_second(),
+            watching.watch.max_batch(),
+        );
+        let (skipped, frames) = frames.split_at(frames.len() - keep);
+        if !skipped.is_empty() {
+            if watching.skipped == 0 {
+                let rate = watching.watch.frames_per_second().unwrap_or(0.0);
+                self.reports.report(Report::Log {
+                    error: false,
+                    text: format!(
+                        "recognition ({rate:.1} frames/s) is slower than the camera: it reads the newest frames and records all"
+                    ),
+                });
+            }
+            watching.skipped += skipped.len() as u64;
+        }
+        let readings = match watching.watch.push_batch(frames) {
+            Ok(readings) => readings,
             Err(text) => {
                 self.reports.report(Report::Log { error: true, text });
                 return;
             }
         };
-        watching.frames += 1;
-        let fps = watching.frames as f64 / watching.started.elapsed().as_secs_f64().max(1e-3);
-        self.reports.report(Report::Confidence {
-            t: now,
-            p: reading.probability,
-            fps,
-        });
-        if now - watching.last_crop >= 1.0 / CROPS_PER_SECOND
-            && let Some(crop) = &reading.crop
-        {
-            watching.last_crop = now;
-            self.reports.report(Report::Crop(screen_picture(crop)));
-        }
-        if reading.changed {
-            let Some(runner) = self.runner.as_ref() else {
+        for (frame, reading) in frames.iter().zip(readings) {
+            let Some(watching) = self.watching.as_mut() else {
                 return;
             };
-            let probe = match runner.executor.phase() {
-                Phase::Running {
-                    wait: super::executor::Wait::Detector { probe, .. },
-                    ..
-                } => probe.clone(),
-                _ => return,
-            };
-            self.report(Report::ChangeDetected { t: now });
-            self.input(Input::ChangeDetected {
-                probe,
-                probability: reading.probability,
-                log_time_ns: Some(stamp_ns),
+            watching.frames += 1;
+            let fps = watching.frames as f64 / watching.started.elapsed().as_secs_f64().max(1e-3);
+            self.reports.report(Report::Confidence {
+                t: now,
+                p: reading.probability,
+                fps,
             });
+            if now - watching.last_crop >= 1.0 / CROPS_PER_SECOND
+                && let Some(crop) = &reading.crop
+            {
+                watching.last_crop = now;
+                self.reports.report(Report::Crop(screen_picture(crop)));
+            }
+            if reading.changed {
+                let Some(runner) = self.runner.as_ref() else {
+                    return;
+                };
+                let probe = match runner.executor.phase() {
+                    Phase::Running {
+                        wait: super::executor::Wait::Detector { probe, .. },
+                        ..
+                    } => probe.clone(),
+                    _ => return,
+                };
+                self.report(Report::ChangeDetected { t: now });
+                self.input(Input::ChangeDetected {
+                    probe,
+                    probability: reading.probability,
+                    log_time_ns: Some(frame.stamp.as_nanos() as u64),
+                });
+                return;
+            }
         }
     }
 
@@ -1391,6 +1461,113 @@ mod tests {
             session_dir: dir.to_path_buf(),
             first_index: 7,
         }
+    }
+
+    #[test]
+    fn a_recogniser_slower_than_the_camera_reads_only_the_newest_frames() {
+        // Not measured yet, or keeping up: every frame that arrived.
+        assert_eq!(frames_to_recognise(5, None, 8), 5);
+        assert_eq!(frames_to_recognise(40, Some(1500.0), 64), 40);
+        // 40 frames a second: half a second of work is 20 frames.
+        assert_eq!(frames_to_recognise(30, Some(40.0), 8), 20);
+        // 12 frames a second: 6 frames would fit, but a batch is 8.
+        assert_eq!(frames_to_recognise(30, Some(12.0), 8), 8);
+        assert_eq!(frames_to_recognise(3, Some(12.0), 8), 3);
+        assert_eq!(frames_to_recognise(0, Some(12.0), 8), 0);
+    }
+
+    /// A recogniser that takes 60 ms a call and says it manages 4 frames a second:
+    /// slower than the simulated camera on a clock 20 times faster than real time.
+    struct SlowWatch {
+        batches: Arc<Mutex<Vec<usize>>>,
+    }
+
+    impl Watch for SlowWatch {
+        fn encoder(&self) -> String {
+            "slow".into()
+        }
+        fn threshold(&self) -> f64 {
+            0.5
+        }
+        fn push_batch(&mut self, frames: &[&CameraFrame]) -> Result<Vec<Reading>, String> {
+            std::thread::sleep(Duration::from_millis(60));
+            let mut batches = self.batches.lock().unwrap();
+            batches.push(frames.len());
+            let declare = batches.len() == 6;
+            Ok((0..frames.len())
+                .map(|i| Reading {
+                    probability: if declare { 0.9 } else { 0.1 },
+                    changed: declare && i + 1 == frames.len(),
+                    crop: None,
+                })
+                .collect())
+        }
+        fn max_batch(&self) -> usize {
+            1
+        }
+        fn frames_per_second(&self) -> Option<f64> {
+            Some(4.0)
+        }
+    }
+
+    struct SlowRecognition {
+        batches: Arc<Mutex<Vec<usize>>>,
+    }
+
+    impl Recognisers for SlowRecognition {
+        fn probe_for(&self, ingredient: &str, state: &str) -> Option<(String, Duration)> {
+            (ingredient, state)
+                .eq(&("butter", "melt"))
+                .then(|| ("melt".to_string(), Duration::from_secs(600)))
+        }
+    }
+
+    impl Recognition for SlowRecognition {
+        fn watch(&self, _probe: &str, _view: &ViewInfo) -> Result<Box<dyn Watch>, String> {
+            Ok(Box::new(SlowWatch {
+                batches: self.batches.clone(),
+            }))
+        }
+    }
+
+    #[test]
+    fn a_recogniser_behind_the_camera_skips_old_frames_and_still_declares() {
+        let dir = tempfile::tempdir().unwrap();
+        let (scene, mut init) = bundled_scene();
+        init.insert(Atom::new("in", &["butter", "frying-pan"]));
+        init.insert(Atom::new("stove-on", &["frying-pan"]));
+        let task = kitchen_task(&scene, &init).unwrap();
+        let atoms: BTreeSet<String> = init.iter().map(ToString::to_string).collect();
+        let (reporter, mut inbox) = channel();
+        let batches = Arc::new(Mutex::new(Vec::new()));
+        let mut setup = setup(dir.path());
+        setup.recognition = Arc::new(SlowRecognition {
+            batches: batches.clone(),
+        });
+        let port = ExecutionPort::spawn(setup, reporter.clone());
+        port.start(task, atoms);
+        next_report(&mut inbox);
+        port.execute(0, 0, "(heat butter frying-pan melt)", false, &reporter);
+        let mut told = false;
+        let mut confidences = 0;
+        loop {
+            match next_report(&mut inbox) {
+                Report::Log { error: false, text } if text.contains("slower than the camera") => {
+                    told = true;
+                }
+                Report::Log { error: true, text } => panic!("{text}"),
+                Report::Confidence { .. } => confidences += 1,
+                Report::ActionDone { .. } => break,
+                _ => {}
+            }
+        }
+        let batches = batches.lock().unwrap().clone();
+        assert!(told, "the operator is told that frames are skipped");
+        // Half a second of work at 4 frames a second: never more than 2 frames a call,
+        // however many arrived while the previous call ran.
+        assert!(batches.iter().all(|&n| (1..=2).contains(&n)), "{batches:?}");
+        assert_eq!(batches.len(), 6, "the declaring call ends the watch");
+        assert_eq!(confidences, batches.iter().sum::<usize>());
     }
 
     #[test]

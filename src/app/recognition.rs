@@ -157,13 +157,24 @@ impl Watch for LiveWatch {
         self.live.config().threshold
     }
 
-    fn push(&mut self, frame: &CameraFrame) -> Result<Reading, String> {
+    fn push_batch(&mut self, frames: &[&CameraFrame]) -> Result<Vec<Reading>, String> {
         self.follow_reload()?;
-        let reading = self.live.push_camera(frame).map_err(|e| e.to_string())?;
-        Ok(Reading {
-            probability: reading.probability,
-            changed: reading.detection.is_some(),
-            crop: Some(reading.crop),
-        })
+        let readings = self.live.push_cameras(frames).map_err(|e| e.to_string())?;
+        Ok(readings
+            .into_iter()
+            .map(|reading| Reading {
+                probability: reading.probability,
+                changed: reading.detection.is_some(),
+                crop: Some(reading.crop),
+            })
+            .collect())
+    }
+
+    fn max_batch(&self) -> usize {
+        self.live.max_batch()
+    }
+
+    fn frames_per_second(&self) -> Option<f64> {
+        self.live.stats().frames_per_second
     }
 }

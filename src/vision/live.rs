@@ -34,7 +34,7 @@ pub struct LiveOptions {
     pub rule: Option<DecisionRule>,
     /// Seconds from the first frame before any decision, instead of the probe's.
     pub min_elapsed: Option<f64>,
-    /// Settings of `clip:` encoders (threads; batching does not apply live).
+    /// Settings of `clip:` encoders (threads, and the batch a backlog is encoded in).
     pub clip: ClipOptions,
 }
 
@@ -309,50 +309,108 @@ impl LiveRecogniser {
 
     /// Recognises one picture taken at `time` seconds.
     pub fn push_image(&mut self, time: f64, image: &RgbImage) -> Result<Reading, VisionError> {
-        if !time.is_finite() {
-            return Err(VisionError::Input(format!(
-                "frame time {time} is not a number"
-            )));
-        }
-        if let Some(last) = self.last_time
-            && time < last
-        {
-            return Err(VisionError::Input(format!(
-                "frame at {time:.3} s comes before the previous one at {last:.3} s"
-            )));
-        }
         let started = Instant::now();
-        let view = self.area.view(image)?;
-        let embedding = self
-            .encoder
-            .encode(std::slice::from_ref(&view))?
+        let mut readings = self.recognise(&[(time, image)], started)?;
+        readings
             .pop()
-            .ok_or_else(|| VisionError::Runtime("the encoder returned no embedding".into()))?;
-        let probability = self.probe.probability(&embedding)?;
-        let detection = self.detector.push(time, probability);
-        let crop = view.to_image();
-        self.busy += started.elapsed();
-        self.first_time.get_or_insert(time);
-        self.last_time = Some(time);
-        Ok(Reading {
-            time,
-            probability,
-            detection,
-            crop,
-        })
+            .ok_or_else(|| VisionError::Runtime("the encoder returned no embedding".into()))
     }
 
     /// Recognises a robot camera frame (decoding JPEG or PNG bytes); its time is the
     /// frame's stamp in seconds.
     pub fn push_camera(&mut self, frame: &CameraFrame) -> Result<Reading, VisionError> {
-        let time = frame.stamp.as_secs_f64();
-        match &frame.image {
-            FrameImage::Rgb(image) => self.push_image(time, image),
-            FrameImage::Jpeg(bytes) | FrameImage::Png(bytes) => {
-                let image = super::frame::decode_image(bytes, &format!("{} frame", frame.view))?;
-                self.push_image(time, &image)
-            }
+        let mut readings = self.push_cameras(std::slice::from_ref(&frame))?;
+        readings
+            .pop()
+            .ok_or_else(|| VisionError::Runtime("the encoder returned no embedding".into()))
+    }
+
+    /// Recognises camera frames that arrived together, oldest first, encoding them in
+    /// batches of the encoder's size: a backlog is worked off faster than frame by
+    /// frame. Each frame's reading is as if it had been pushed alone.
+    pub fn push_cameras(&mut self, frames: &[&CameraFrame]) -> Result<Vec<Reading>, VisionError> {
+        let started = Instant::now();
+        let mut decoded: Vec<std::borrow::Cow<'_, RgbImage>> = Vec::with_capacity(frames.len());
+        for frame in frames {
+            decoded.push(match &frame.image {
+                FrameImage::Rgb(image) => std::borrow::Cow::Borrowed(image),
+                FrameImage::Jpeg(bytes) | FrameImage::Png(bytes) => std::borrow::Cow::Owned(
+                    super::frame::decode_image(bytes, &format!("{} frame", frame.view))?,
+                ),
+            });
         }
+        let pictures: Vec<(f64, &RgbImage)> = frames
+            .iter()
+            .zip(&decoded)
+            .map(|(frame, image)| (frame.stamp.as_secs_f64(), image.as_ref()))
+            .collect();
+        self.recognise(&pictures, started)
+    }
+
+    /// Frames the encoder takes in one run.
+    pub fn max_batch(&self) -> usize {
+        self.encoder.max_batch().max(1)
+    }
+
+    /// Crops, encodes (in batches), reads the probe and feeds the detector, in time
+    /// order; `started` is when the work on these pictures began (decoding counts).
+    fn recognise(
+        &mut self,
+        pictures: &[(f64, &RgbImage)],
+        started: Instant,
+    ) -> Result<Vec<Reading>, VisionError> {
+        // Every time is checked before any frame reaches the detector, so a bad frame
+        // leaves the recogniser as it was.
+        let mut last = self.last_time;
+        for &(time, _) in pictures {
+            if !time.is_finite() {
+                return Err(VisionError::Input(format!(
+                    "frame time {time} is not a number"
+                )));
+            }
+            if let Some(last) = last
+                && time < last
+            {
+                return Err(VisionError::Input(format!(
+                    "frame at {time:.3} s comes before the previous one at {last:.3} s"
+                )));
+            }
+            last = Some(time);
+        }
+        let views = pictures
+            .iter()
+            .map(|(_, image)| self.area.view(image))
+            .collect::<Result<Vec<_>, _>>()?;
+        let mut embeddings = Vec::with_capacity(views.len());
+        for chunk in views.chunks(self.max_batch()) {
+            let batch = self.encoder.encode(chunk)?;
+            if batch.len() != chunk.len() {
+                return Err(VisionError::Runtime(format!(
+                    "the encoder returned {} embeddings for {} crops",
+                    batch.len(),
+                    chunk.len()
+                )));
+            }
+            embeddings.extend(batch);
+        }
+        let probabilities = embeddings
+            .iter()
+            .map(|e| self.probe.probability(e))
+            .collect::<Result<Vec<_>, _>>()?;
+        let mut readings = Vec::with_capacity(pictures.len());
+        for ((&(time, _), view), probability) in pictures.iter().zip(&views).zip(probabilities) {
+            let detection = self.detector.push(time, probability);
+            self.first_time.get_or_insert(time);
+            self.last_time = Some(time);
+            readings.push(Reading {
+                time,
+                probability,
+                detection,
+                crop: view.to_image(),
+            });
+        }
+        self.busy += started.elapsed();
+        Ok(readings)
     }
 
     /// Forgets every frame, to watch the same state again from scratch.
