@@ -1436,6 +1436,16 @@ mod tests {
         (scene, init)
     }
 
+    /// The butter already in the lit pan, so heating is the next action: the task and
+    /// its starting facts.
+    fn butter_in_the_lit_pan() -> (KitchenTask, BTreeSet<String>) {
+        let (scene, mut init) = bundled_scene();
+        init.insert(Atom::new("in", &["butter", "frying-pan"]));
+        init.insert(Atom::new("stove-on", &["frying-pan"]));
+        let task = kitchen_task(&scene, &init).unwrap();
+        (task, init.iter().map(ToString::to_string).collect())
+    }
+
     fn next_report(inbox: &mut tokio::sync::mpsc::UnboundedReceiver<Message>) -> Report {
         let deadline = Instant::now() + Duration::from_secs(20);
         loop {
@@ -1533,11 +1543,7 @@ mod tests {
     #[test]
     fn a_recogniser_behind_the_camera_skips_old_frames_and_still_declares() {
         let dir = tempfile::tempdir().unwrap();
-        let (scene, mut init) = bundled_scene();
-        init.insert(Atom::new("in", &["butter", "frying-pan"]));
-        init.insert(Atom::new("stove-on", &["frying-pan"]));
-        let task = kitchen_task(&scene, &init).unwrap();
-        let atoms: BTreeSet<String> = init.iter().map(ToString::to_string).collect();
+        let (task, atoms) = butter_in_the_lit_pan();
         let (reporter, mut inbox) = channel();
         let batches = Arc::new(Mutex::new(Vec::new()));
         let mut setup = setup(dir.path());
@@ -1755,12 +1761,7 @@ mod tests {
     #[test]
     fn a_visual_wait_without_a_recogniser_asks_the_operator_and_marks_need_a_recording() {
         let dir = tempfile::tempdir().unwrap();
-        let (scene, mut init) = bundled_scene();
-        // Butter already in the lit pan, so heating is the next action.
-        init.insert(Atom::new("in", &["butter", "frying-pan"]));
-        init.insert(Atom::new("stove-on", &["frying-pan"]));
-        let task = kitchen_task(&scene, &init).unwrap();
-        let atoms: BTreeSet<String> = init.iter().map(ToString::to_string).collect();
+        let (task, atoms) = butter_in_the_lit_pan();
         let (reporter, mut inbox) = channel();
         let port = ExecutionPort::spawn(setup(dir.path()), reporter.clone());
         port.start(task, atoms);
