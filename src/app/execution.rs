@@ -256,7 +256,7 @@ pub trait Watch: Send {
     /// The probability above which a frame counts as post-change.
     fn threshold(&self) -> f64;
     /// Recognises frames of the watched view that arrived together, oldest first:
-    /// one reading each, in order.
+    /// one reading each, in order. On an error the watch is as it was before.
     fn push_batch(&mut self, frames: &[&CameraFrame]) -> Result<Vec<Reading>, String>;
     /// Frames the encoder takes in one run.
     fn max_batch(&self) -> usize;
@@ -1271,14 +1271,35 @@ impl Driver {
             }
             watching.skipped += skipped.len() as u64;
         }
-        let readings = match watching.watch.push_batch(frames) {
-            Ok(readings) => readings,
+        let read: Vec<(&CameraFrame, Reading)> = match watching.watch.push_batch(frames) {
+            Ok(readings) => frames.iter().copied().zip(readings).collect(),
+            // A failed batch left the watch as it was: each frame is tried alone, so
+            // a frame that cannot be read costs only itself, up to the one that
+            // declares the change.
+            Err(_) if frames.len() > 1 => {
+                let mut read = Vec::new();
+                for &frame in frames {
+                    match watching.watch.push_batch(&[frame]) {
+                        Ok(mut one) => {
+                            if let Some(reading) = one.pop() {
+                                let changed = reading.changed;
+                                read.push((frame, reading));
+                                if changed {
+                                    break;
+                                }
+                            }
+                        }
+                        Err(text) => self.reports.report(Report::Log { error: true, text }),
+                    }
+                }
+                read
+            }
             Err(text) => {
                 self.reports.report(Report::Log { error: true, text });
                 return;
             }
         };
-        for (frame, reading) in frames.iter().zip(readings) {
+        for (frame, reading) in read {
             let Some(watching) = self.watching.as_mut() else {
                 return;
             };
@@ -1486,6 +1507,39 @@ mod tests {
         assert_eq!(frames_to_recognise(0, Some(12.0), 8), 0);
     }
 
+    /// Recognition with one probe, `melt` of the butter, whose watches `watch` makes.
+    struct OneProbe(Box<dyn Fn() -> Box<dyn Watch> + Send + Sync>);
+
+    impl Recognisers for OneProbe {
+        fn probe_for(&self, ingredient: &str, state: &str) -> Option<(String, Duration)> {
+            (ingredient, state)
+                .eq(&("butter", "melt"))
+                .then(|| ("melt".to_string(), Duration::from_secs(600)))
+        }
+    }
+
+    impl Recognition for OneProbe {
+        fn watch(&self, _probe: &str, _view: &ViewInfo) -> Result<Box<dyn Watch>, String> {
+            Ok((self.0)())
+        }
+    }
+
+    /// A kitchen heating the butter (approved), watched by `recognition`.
+    fn heating_with(
+        dir: &std::path::Path,
+        recognition: OneProbe,
+    ) -> (ExecutionPort, tokio::sync::mpsc::UnboundedReceiver<Message>) {
+        let (task, atoms) = butter_in_the_lit_pan();
+        let (reporter, mut inbox) = channel();
+        let mut setup = setup(dir);
+        setup.recognition = Arc::new(recognition);
+        let port = ExecutionPort::spawn(setup, reporter.clone());
+        port.start(task, atoms);
+        next_report(&mut inbox);
+        port.execute(0, 0, "(heat butter frying-pan melt)", false, &reporter);
+        (port, inbox)
+    }
+
     /// A recogniser that takes 60 ms a call and says it manages 4 frames a second:
     /// slower than the simulated camera on a clock 20 times faster than real time.
     struct SlowWatch {
@@ -1520,40 +1574,109 @@ mod tests {
         }
     }
 
-    struct SlowRecognition {
-        batches: Arc<Mutex<Vec<usize>>>,
+    /// A recogniser that cannot read every fifth frame of the simulated camera
+    /// (10 frames a second) and refuses any batch holding one, as a corrupt JPEG
+    /// makes the live recogniser do; it declares the change at its 30th reading.
+    struct FlakyWatch {
+        read: Arc<Mutex<Vec<Duration>>>,
     }
 
-    impl Recognisers for SlowRecognition {
-        fn probe_for(&self, ingredient: &str, state: &str) -> Option<(String, Duration)> {
-            (ingredient, state)
-                .eq(&("butter", "melt"))
-                .then(|| ("melt".to_string(), Duration::from_secs(600)))
+    fn unreadable(frame: &CameraFrame) -> bool {
+        (frame.stamp.as_millis() / 100).is_multiple_of(5)
+    }
+
+    impl Watch for FlakyWatch {
+        fn encoder(&self) -> String {
+            "flaky".into()
+        }
+        fn threshold(&self) -> f64 {
+            0.5
+        }
+        fn push_batch(&mut self, frames: &[&CameraFrame]) -> Result<Vec<Reading>, String> {
+            // Slow batches, so that frames pile up between polls.
+            if frames.len() > 1 {
+                std::thread::sleep(Duration::from_millis(60));
+            }
+            if let Some(bad) = frames.iter().find(|f| unreadable(f)) {
+                return Err(format!("frame at {:?} cannot be decoded", bad.stamp));
+            }
+            let mut read = self.read.lock().unwrap();
+            Ok(frames
+                .iter()
+                .map(|f| {
+                    read.push(f.stamp);
+                    let declare = read.len() == 30;
+                    Reading {
+                        probability: if declare { 0.9 } else { 0.1 },
+                        changed: declare,
+                        crop: None,
+                    }
+                })
+                .collect())
+        }
+        fn max_batch(&self) -> usize {
+            8
+        }
+        fn frames_per_second(&self) -> Option<f64> {
+            None
         }
     }
 
-    impl Recognition for SlowRecognition {
-        fn watch(&self, _probe: &str, _view: &ViewInfo) -> Result<Box<dyn Watch>, String> {
-            Ok(Box::new(SlowWatch {
-                batches: self.batches.clone(),
-            }))
+    #[test]
+    fn a_frame_that_cannot_be_read_costs_only_itself() {
+        let dir = tempfile::tempdir().unwrap();
+        let read = Arc::new(Mutex::new(Vec::new()));
+        let shared = read.clone();
+        let (_port, mut inbox) = heating_with(
+            dir.path(),
+            OneProbe(Box::new(move || {
+                Box::new(FlakyWatch {
+                    read: shared.clone(),
+                })
+            })),
+        );
+        let (mut errors, mut confidences) = (0, 0);
+        let deadline = Instant::now() + Duration::from_secs(60);
+        loop {
+            assert!(
+                Instant::now() < deadline,
+                "no change declared: {confidences} readings, {errors} errors"
+            );
+            match next_report(&mut inbox) {
+                Report::Log { error: true, text } => {
+                    assert!(text.contains("cannot be decoded"), "{text}");
+                    errors += 1;
+                }
+                Report::Confidence { .. } => confidences += 1,
+                Report::ActionDone { .. } => break,
+                _ => {}
+            }
         }
+        let read = read.lock().unwrap().clone();
+        // Readings up to the declaring one reach the screen, and no further.
+        assert_eq!(confidences, 30);
+        // Every frame up to the 30th reading was read, but for the unreadable ones,
+        // each of which was reported.
+        let (first, last) = (read[0].as_millis() / 100, read[29].as_millis() / 100);
+        let expected: Vec<u128> = (first..=last).filter(|i| !i.is_multiple_of(5)).collect();
+        let got: Vec<u128> = read[..30].iter().map(|t| t.as_millis() / 100).collect();
+        assert_eq!(got, expected);
+        assert!(errors >= (last - first) as usize / 5, "{errors} errors");
     }
 
     #[test]
     fn a_recogniser_behind_the_camera_skips_old_frames_and_still_declares() {
         let dir = tempfile::tempdir().unwrap();
-        let (task, atoms) = butter_in_the_lit_pan();
-        let (reporter, mut inbox) = channel();
         let batches = Arc::new(Mutex::new(Vec::new()));
-        let mut setup = setup(dir.path());
-        setup.recognition = Arc::new(SlowRecognition {
-            batches: batches.clone(),
-        });
-        let port = ExecutionPort::spawn(setup, reporter.clone());
-        port.start(task, atoms);
-        next_report(&mut inbox);
-        port.execute(0, 0, "(heat butter frying-pan melt)", false, &reporter);
+        let shared = batches.clone();
+        let (_port, mut inbox) = heating_with(
+            dir.path(),
+            OneProbe(Box::new(move || {
+                Box::new(SlowWatch {
+                    batches: shared.clone(),
+                })
+            })),
+        );
         let mut told = false;
         let mut confidences = 0;
         loop {
