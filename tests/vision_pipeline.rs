@@ -268,20 +268,26 @@ fn train_and_eval_recognize_on_the_command_line() {
     );
 }
 
+/// Trains `melted-butter` on one recording, which must be refused with exit code 2;
+/// returns what the command said.
+fn refused_training(cache: &Path, recording: &Path, out: &Path) -> String {
+    let run = souschef(cache)
+        .args(["train", "--state", "melted-butter", "--recordings"])
+        .arg(recording)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap();
+    assert_eq!(run.status.code(), Some(2));
+    String::from_utf8_lossy(&run.stderr).into_owned()
+}
+
 #[test]
 fn a_missing_recording_or_runtime_library_is_named() {
     let dir = tempfile::tempdir().unwrap();
     let cache = dir.path().join("cache");
     let missing = dir.path().join("missing.mcap");
-    let out = souschef(&cache)
-        .args(["train", "--state", "melted-butter", "--recordings"])
-        .arg(&missing)
-        .arg("--out")
-        .arg(dir.path().join("p.json"))
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&out.stderr);
+    let err = refused_training(&cache, &missing, &dir.path().join("p.json"));
     assert!(
         err.starts_with(&format!("error: {}: ", missing.display())),
         "{err}"
@@ -311,15 +317,7 @@ fn unlabelled_or_ungazed_recordings_are_bad_input() {
     let path = dir.path().join("plain.mcap");
     write_recording(&path, 9, 12.0, false);
     let cache = dir.path().join("cache");
-    let out = souschef(&cache)
-        .args(["train", "--state", "melted-butter", "--recordings"])
-        .arg(&path)
-        .arg("--out")
-        .arg(dir.path().join("p.json"))
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&out.stderr);
+    let err = refused_training(&cache, &path, &dir.path().join("p.json"));
     assert!(
         err.contains("no label for `melted-butter`") && err.contains("@SECONDS"),
         "{err}"
