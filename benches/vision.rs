@@ -3,10 +3,10 @@
 //! int8 through ort, Python onnxruntime's own time on the same model and threads, and
 //! probe training on 3600 cached embeddings. The ceiling line times ViT-B/32's
 //! matrix products alone, one operator at a time at Python onnxruntime's best speed:
-//! no runtime runs the whole model faster, whatever surrounds it. The models are generated into the target
-//! directory on first use (Python with `onnx` and numpy). Run once, niced:
-//! `nice cargo bench --bench vision`. `VISION_BENCH_THREADS` (default 2) sets the
-//! intra-op threads, `VISION_BENCH_FRAMES` (default 120) the CLIP frames.
+//! no runtime runs the whole model faster, whatever surrounds it. The models are
+//! generated into the target directory on first use (Python with `onnx` and numpy).
+//! Run once, niced: `nice cargo bench --bench vision`. `VISION_BENCH_THREADS` (default
+//! 2) sets the intra-op threads, `VISION_BENCH_FRAMES` (default 120) the CLIP frames.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -69,7 +69,6 @@ fn python_ms(model: &Path, threads: usize, batch: usize, runs: usize) -> Option<
     String::from_utf8(out.stdout).ok()?.trim().parse().ok()
 }
 
-/// ort's own milliseconds per image: the model run alone on preprocessed input.
 /// Milliseconds per image of ViT-B/32's matrix products alone at onnxruntime's best
 /// speed: `(fp32, int8)`.
 fn ceiling_ms(threads: usize, batch: usize, runs: usize) -> Option<(f64, f64)> {
@@ -86,6 +85,7 @@ fn ceiling_ms(threads: usize, batch: usize, runs: usize) -> Option<(f64, f64)> {
     Some((values.next()??, values.next()??))
 }
 
+/// ort's own milliseconds per image: the model run alone on preprocessed input.
 fn ort_ms(enc: &mut ClipEncoder, batch: usize, runs: usize) -> f64 {
     let pixels = vec![0.1f32; batch * 3 * 224 * 224];
     let _ = enc.run_preprocessed(&pixels, batch);
@@ -218,7 +218,8 @@ fn main() {
         Ok(r) => line(builtin.identity(), &r),
         Err(e) => eprintln!("builtin: {e}"),
     }
-    // The simulator's frame size, with the same gazing area: decoding costs a quarter.
+    // The simulator's frame size, with a gazing area of the same size in its middle:
+    // decoding costs a quarter.
     let small = bench::synthetic_jpegs(64, 320, 240, 1);
     let small_gaze = GazingArea::rect(CropKind::Content, [25, 30, 295, 210]);
     if let (Ok(small), Ok(small_gaze)) = (small, small_gaze) {
