@@ -516,8 +516,8 @@ struct Watching {
     watch: Box<dyn Watch>,
     recording: Option<(RecordingWriter, OpenRecording)>,
     frames: u64,
-    /// Frames recorded but not recognised, because recognition fell behind.
-    skipped: u64,
+    /// The operator was told that recognition fell behind and skips frames.
+    told_skipping: bool,
     started: Instant,
     last_crop: f64,
 }
@@ -956,7 +956,7 @@ impl Driver {
             watch,
             recording,
             frames: 0,
-            skipped: 0,
+            told_skipping: false,
             started: Instant::now(),
             last_crop: f64::NEG_INFINITY,
         });
@@ -1253,23 +1253,19 @@ impl Driver {
         if frames.is_empty() {
             return;
         }
-        let keep = frames_to_recognise(
-            frames.len(),
-            watching.watch.frames_per_second(),
-            watching.watch.max_batch(),
-        );
-        let (skipped, frames) = frames.split_at(frames.len() - keep);
-        if !skipped.is_empty() {
-            if watching.skipped == 0 {
-                let rate = watching.watch.frames_per_second().unwrap_or(0.0);
-                self.reports.report(Report::Log {
-                    error: false,
-                    text: format!(
-                        "recognition ({rate:.1} frames/s) is slower than the camera: it reads the newest frames and records all"
-                    ),
-                });
-            }
-            watching.skipped += skipped.len() as u64;
+        let rate = watching.watch.frames_per_second();
+        let arrived = frames.len();
+        let keep = frames_to_recognise(arrived, rate, watching.watch.max_batch());
+        let frames = &frames[arrived - keep..];
+        if keep < arrived && !watching.told_skipping {
+            watching.told_skipping = true;
+            self.reports.report(Report::Log {
+                error: false,
+                text: format!(
+                    "recognition ({:.1} frames/s) is slower than the camera: it reads the newest frames and records all",
+                    rate.unwrap_or(0.0)
+                ),
+            });
         }
         let read: Vec<(&CameraFrame, Reading)> = match watching.watch.push_batch(frames) {
             Ok(readings) => frames.iter().copied().zip(readings).collect(),

@@ -309,20 +309,15 @@ impl LiveRecogniser {
 
     /// Recognises one picture taken at `time` seconds.
     pub fn push_image(&mut self, time: f64, image: &RgbImage) -> Result<Reading, VisionError> {
-        let started = Instant::now();
-        let mut readings = self.recognise(&[(time, image)], started)?;
-        readings
-            .pop()
-            .ok_or_else(|| VisionError::Runtime("the encoder returned no embedding".into()))
+        let readings = self.recognise(&[(time, image)], Instant::now())?;
+        only_reading(readings)
     }
 
     /// Recognises a robot camera frame (decoding JPEG or PNG bytes); its time is the
     /// frame's stamp in seconds.
     pub fn push_camera(&mut self, frame: &CameraFrame) -> Result<Reading, VisionError> {
-        let mut readings = self.push_cameras(std::slice::from_ref(&frame))?;
-        readings
-            .pop()
-            .ok_or_else(|| VisionError::Runtime("the encoder returned no embedding".into()))
+        let readings = self.push_cameras(std::slice::from_ref(&frame))?;
+        only_reading(readings)
     }
 
     /// Recognises camera frames that arrived together, oldest first, encoding them in
@@ -492,6 +487,14 @@ impl LiveRecogniser {
             input_rate: (frames > 1 && span > 0.0).then(|| (frames - 1) as f64 / span),
         }
     }
+}
+
+/// The reading of a single pushed picture: [`LiveRecogniser::recognise`] gives one per
+/// picture or fails.
+fn only_reading(mut readings: Vec<Reading>) -> Result<Reading, VisionError> {
+    readings
+        .pop()
+        .ok_or_else(|| VisionError::Runtime("the recogniser returned no reading".into()))
 }
 
 /// A state of an ingredient that a session has a trained probe for.

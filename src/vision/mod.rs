@@ -63,16 +63,15 @@ pub enum VisionError {
     },
     /// No ONNX Runtime shared library is named anywhere.
     #[error(
-        "the clip encoder needs ONNX Runtime, and none is given: set ORT_DYLIB_PATH to the full path of libonnxruntime.so (version 1.{min_minor} or newer; the PyPI `onnxruntime` wheel ships it under onnxruntime/capi/) or set `onnxruntime = \"PATH\"` under [vision] in the souschef config file"
+        "the clip encoder needs ONNX Runtime, and none is given: {}",
+        runtime_advice(*.min_minor)
     )]
     NoRuntimeLibrary {
         /// The lowest minor version of ONNX Runtime that works.
         min_minor: u32,
     },
     /// ONNX Runtime's shared library could not be loaded.
-    #[error(
-        "cannot load ONNX Runtime from `{path}`: {reason}. Set ORT_DYLIB_PATH to the full path of libonnxruntime.so (version 1.{min_minor} or newer; the PyPI `onnxruntime` wheel ships it under onnxruntime/capi/) or set `onnxruntime = \"PATH\"` under [vision] in the souschef config file"
-    )]
+    #[error("cannot load ONNX Runtime from `{path}`: {reason}. {}", runtime_advice(*.min_minor))]
     RuntimeLibrary {
         /// The path that was tried.
         path: String,
@@ -135,6 +134,13 @@ pub enum VisionError {
     /// detector setting; the text names it and says why.
     #[error("{0}")]
     Input(String),
+}
+
+/// Where to name ONNX Runtime's library, for the errors that lack one.
+fn runtime_advice(min_minor: u32) -> String {
+    format!(
+        "Set ORT_DYLIB_PATH to the full path of libonnxruntime.so (version 1.{min_minor} or newer; the PyPI `onnxruntime` wheel ships it under onnxruntime/capi/) or set `onnxruntime = \"PATH\"` under [vision] in the souschef config file"
+    )
 }
 
 impl VisionError {
