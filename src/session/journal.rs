@@ -169,8 +169,28 @@ pub struct JournalProblem {
     pub line: usize,
     /// Byte offset of the line.
     pub offset: u64,
+    /// Whether events may be lost, or only not understood.
+    pub kind: ProblemKind,
     /// What is wrong and what was done.
     pub message: String,
+}
+
+/// How bad a journal problem is for whoever folds the journal into a state.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ProblemKind {
+    /// The line could not be read: the event it held is lost.
+    Unreadable,
+    /// The line's `seq` does not follow the one before: events between are lost.
+    Gap,
+    /// A well-formed event of a kind this build does not know, kept as [`Event::Other`].
+    UnknownKind,
+}
+
+impl JournalProblem {
+    /// True when events may be missing, so a state folded from the journal may be wrong.
+    pub fn loses_events(&self) -> bool {
+        self.kind != ProblemKind::UnknownKind
+    }
 }
 
 impl std::fmt::Display for JournalProblem {
@@ -215,6 +235,9 @@ pub struct ResumePoint {
 pub struct Replay {
     /// Every readable event, in order.
     pub entries: Vec<JournalEntry>,
+    /// The line (from 1) each entry was read from, so that problems can be placed
+    /// among the entries.
+    pub lines: Vec<usize>,
     /// Damaged lines in the middle (skipped) and unknown kinds (kept as [`Event::Other`]).
     pub problems: Vec<JournalProblem>,
     /// The torn last line, if any.
@@ -315,22 +338,42 @@ fn parse(bytes: &[u8]) -> Replay {
                 bytes: bytes[offset..].to_vec(),
             });
         } else {
+            let problem = |kind, message| JournalProblem {
+                line: line_no,
+                offset: offset as u64,
+                kind,
+                message,
+            };
             match parsed {
-                Ok((entry, problem)) => {
-                    if let Some(message) = problem {
-                        replay.problems.push(JournalProblem {
-                            line: line_no,
-                            offset: offset as u64,
-                            message,
-                        });
+                Ok((entry, unknown)) => {
+                    if let Some(message) = unknown {
+                        replay
+                            .problems
+                            .push(problem(ProblemKind::UnknownKind, message));
+                    }
+                    // Sequence numbers start at 0 and never skip: a jump means lines
+                    // were removed (or the file was spliced), so events are missing.
+                    let expected = replay.entries.last().map_or(0, |e| e.seq + 1);
+                    if entry.seq != expected {
+                        let message = match entry.seq.checked_sub(expected) {
+                            Some(missing) => format!(
+                                "seq {} where {expected} was due: {missing} event(s) before this line are missing",
+                                entry.seq
+                            ),
+                            None => format!(
+                                "seq {} where {expected} was due: the journal goes back in its sequence",
+                                entry.seq
+                            ),
+                        };
+                        replay.problems.push(problem(ProblemKind::Gap, message));
                     }
                     replay.entries.push(entry);
+                    replay.lines.push(line_no);
                 }
-                Err(message) => replay.problems.push(JournalProblem {
-                    line: line_no,
-                    offset: offset as u64,
-                    message: format!("{message}; line skipped"),
-                }),
+                Err(message) => replay.problems.push(problem(
+                    ProblemKind::Unreadable,
+                    format!("{message}; the event it held is lost"),
+                )),
             }
             replay.intact_len = next as u64;
         }
@@ -584,13 +627,39 @@ mod tests {
         );
         let replay = parse(text.as_bytes());
         assert_eq!(replay.entries.len(), 2);
-        assert_eq!(replay.problems.len(), 2);
+        // The garbage line, the unknown kind, and the gap the garbage line leaves.
+        assert_eq!(replay.problems.len(), 3, "{:?}", replay.problems);
+        assert_eq!(replay.problems[2].kind, ProblemKind::Gap);
         assert_eq!(replay.problems[0].line, 2);
         assert!(replay.problems[0].to_string().contains("not JSON"));
+        assert_eq!(replay.problems[0].kind, ProblemKind::Unreadable);
+        assert_eq!(replay.problems[1].kind, ProblemKind::UnknownKind);
+        assert!(!replay.problems[1].loses_events());
         assert!(
             matches!(&replay.entries[1].event, Event::Other { name, .. } if name == "teleport")
         );
         assert!(replay.torn_tail.is_none());
+    }
+
+    #[test]
+    fn a_missing_line_is_a_gap_in_seq() {
+        let line = |seq: u64| {
+            format!(r#"{{"seq":{seq},"at":"2026-05-06T07:08:09Z","kind":"stop","reason":"x"}}"#)
+        };
+        let text = [line(0), line(1), line(3), line(4), line(2)].join("\n") + "\n";
+        let replay = parse(text.as_bytes());
+        assert_eq!(replay.entries.len(), 5, "no event is dropped for a gap");
+        let gaps: Vec<_> = replay
+            .problems
+            .iter()
+            .filter(|p| p.kind == ProblemKind::Gap)
+            .collect();
+        assert_eq!(gaps.len(), 2, "{:?}", replay.problems);
+        assert_eq!(gaps[0].line, 3);
+        assert!(gaps[0].message.contains("1 event(s)"), "{}", gaps[0]);
+        assert_eq!(gaps[1].line, 5);
+        assert!(gaps[1].message.contains("goes back"), "{}", gaps[1]);
+        assert!(gaps.iter().all(|p| p.loses_events()));
     }
 
     #[test]
