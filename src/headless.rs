@@ -176,10 +176,11 @@ fn parse_condition(text: &str) -> Result<Condition, String> {
             "manual" => ExecMode::Manual,
             "step" => ExecMode::Step,
             "auto" => ExecMode::Auto,
+            "stopping" => ExecMode::Stopping,
             "stopped" => ExecMode::Stopped,
             other => {
                 return Err(format!(
-                    "unknown mode `{other}` (manual, step, auto, stopped)"
+                    "unknown mode `{other}` (manual, step, auto, stopping, stopped)"
                 ));
             }
         })),

@@ -71,7 +71,12 @@ fn planned_app() -> App {
                 &["(heated butter melted-butter)"],
             ),
         ],
-        initial_state: vec!["(robot-at stove)".into(), "(at butter stove)".into()],
+        initial_state: vec![
+            "(robot-at stove)".into(),
+            "(at butter stove)".into(),
+            "(arm-free arm1)".into(),
+            "(arm-free arm2)".into(),
+        ],
     }))));
     app
 }
@@ -117,7 +122,12 @@ fn approve_sends_one_action_at_a_time_and_marks_it_running() {
     assert!(app.state().world.facts.contains("(holding arm1 butter)"));
     assert_eq!(
         app.state().world.removed().cloned().collect::<Vec<_>>(),
-        ["(at butter stove)", "(robot-at stove)"]
+        [
+            "(arm-free arm1)",
+            "(arm-free arm2)",
+            "(at butter stove)",
+            "(robot-at stove)"
+        ]
     );
 }
 
@@ -188,8 +198,18 @@ fn stop_works_from_any_overlay_and_offers_the_safe_shutdown() {
         let mut state = app.state().clone();
         state.overlay = overlay;
         let mut probe = App::new(state, Arc::new(ManualClock::new()), Arc::new(ShapeChecker));
-        let effects = without_records(run(&mut probe, "stop"));
-        assert_eq!(effects, [Effect::Stop]);
+        let effects = run(&mut probe, "stop");
+        assert_eq!(
+            effects.first(),
+            Some(&Effect::Stop),
+            "the stop goes out first"
+        );
+        assert_eq!(without_records(effects), [Effect::Stop]);
+        // Until the robot acknowledges, nothing can be approved and nothing is offered.
+        assert_eq!(probe.state().exec, ExecMode::Stopping);
+        assert!(!matches!(probe.state().overlay, Overlay::Confirm(_)));
+        assert!(without_records(run(&mut probe, "approve")).is_empty());
+        probe.update(Message::Report(Report::Stopped { facts: None }));
         assert_eq!(probe.state().exec, ExecMode::Stopped);
         assert_eq!(
             probe.state().overlay,
@@ -197,14 +217,28 @@ fn stop_works_from_any_overlay_and_offers_the_safe_shutdown() {
         );
     }
     run(&mut app, "stop");
-    app.update(Message::Report(Report::Stopped));
+    // The robot finished grasping before the stop reached it: the offer starts there.
+    let mut acknowledged: Vec<String> = app.state().world.facts.iter().cloned().collect();
+    acknowledged.push("(holding arm1 small-bowl)".into());
+    app.update(Message::Report(Report::Stopped {
+        facts: Some(acknowledged.clone()),
+    }));
     assert!(!app.state().robot.moving);
+    assert!(
+        app.state()
+            .world
+            .facts
+            .contains("(holding arm1 small-bowl)")
+    );
     assert_eq!(
         app.state().plan.steps[0].actions[0].status,
         ActionStatus::Waiting
     );
     let effects = without_records(run(&mut app, "yes"));
-    assert!(matches!(&effects[..], [Effect::PlanSafeShutdown { start }] if !start.is_empty()));
+    assert!(
+        matches!(&effects[..], [Effect::PlanSafeShutdown { start }] if start.contains(&"(holding arm1 small-bowl)".to_string())),
+        "the safe shutdown plans from the acknowledged world: {effects:?}"
+    );
     // The message counts what the shutdown does, and says when it has nothing to do.
     for (actions, said) in [
         (
@@ -501,4 +535,105 @@ fn save_carries_the_sequence_mode_and_edited_world_and_quit_asks_until_saved() {
         "cannot save: disk full".into(),
     ))));
     assert!(without_records(run(&mut app, "quit")).is_empty());
+}
+
+#[test]
+fn quitting_with_the_kitchen_not_safe_asks_and_journals_the_quit_only_when_it_happens() {
+    let mut app = planned_app();
+    app.update(Message::Report(Report::Saved(Ok("saved".into()))));
+    // The burner is lit: the quit asks, and nothing says the session ended.
+    app.update(Message::Report(Report::ActionDone {
+        step: 0,
+        action: 0,
+        facts: vec![
+            "(robot-at stove)".into(),
+            "(arm-free arm1)".into(),
+            "(arm-free arm2)".into(),
+            "(stove-on frying-pan)".into(),
+        ],
+    }));
+    let effects = run(&mut app, "quit");
+    assert!(
+        !effects
+            .iter()
+            .any(|e| matches!(e, Effect::Record(r) if r.event == "quit")),
+        "{effects:?}"
+    );
+    match &app.state().overlay {
+        Overlay::Confirm(Question::Quit { reason }) => {
+            assert!(reason.contains("frying-pan is on"), "{reason}");
+        }
+        other => panic!("{other:?}"),
+    }
+    // Declined: still nothing. Accepted: the quit is journalled as it takes effect.
+    assert!(
+        !run(&mut app, "no")
+            .iter()
+            .any(|e| matches!(e, Effect::Record(r) if r.event == "quit"))
+    );
+    run(&mut app, "quit");
+    let effects = run(&mut app, "yes");
+    let quit = effects
+        .iter()
+        .position(|e| matches!(e, Effect::Record(r) if r.event == "quit"));
+    assert!(quit.is_some(), "{effects:?}");
+    assert_eq!(effects.last(), Some(&Effect::Quit));
+}
+
+#[test]
+fn a_world_in_doubt_allows_only_the_safe_shutdown_until_the_operator_accepts_it() {
+    let app = planned_app();
+    let mut state = app.state().clone();
+    state.world.doubt = Some("the journal lost events".into());
+    let mut app = App::new(state, Arc::new(ManualClock::new()), Arc::new(ShapeChecker));
+    for refused in ["plan", "approve", "replan-from-state"] {
+        assert!(
+            without_records(run(&mut app, refused)).is_empty(),
+            "{refused} must not run on a world in doubt"
+        );
+    }
+    let effects = without_records(run(&mut app, "safe-shutdown"));
+    assert!(
+        matches!(&effects[..], [Effect::PlanSafeShutdown { .. }]),
+        "{effects:?}"
+    );
+    // Once the shutdown is planned, its actions may run.
+    app.update(Message::Report(Report::SafeShutdownPlanned(Ok(PlanStep {
+        function: "safe shutdown".into(),
+        actions: vec![PlanAction {
+            text: "(turn-off-stove frying-pan arm1)".into(),
+            filled_in: true,
+            status: ActionStatus::Waiting,
+        }],
+        state_after: Vec::new(),
+        explanation: None,
+    }))));
+    let effects = without_records(run(&mut app, "approve"));
+    assert!(
+        matches!(&effects[..], [Effect::Execute { .. }]),
+        "{effects:?}"
+    );
+    // The operator's decision is journalled with the world it accepts.
+    let mut app = App::new(
+        {
+            let mut state = planned_app().state().clone();
+            state.world.doubt = Some("x".into());
+            state
+        },
+        Arc::new(ManualClock::new()),
+        Arc::new(ShapeChecker),
+    );
+    let effects = run(&mut app, "accept-world");
+    assert!(
+        effects.iter().any(
+            |e| matches!(e, Effect::Record(r) if r.event == "accept-world"
+            && r.detail["facts"].as_array().is_some_and(|f| !f.is_empty()))
+        ),
+        "{effects:?}"
+    );
+    assert_eq!(app.state().world.doubt, None);
+    assert!(matches!(
+        &without_records(run(&mut app, "plan"))[..],
+        [Effect::Plan(_)]
+    ));
 }

@@ -104,7 +104,7 @@ impl Services for TestKitchen {
     }
 
     fn stop(&self, reports: Reporter) {
-        reports.report(Report::Stopped);
+        reports.report(Report::Stopped { facts: None });
     }
 
     fn confirm_change(&self, _step: usize, _action: usize, _reports: Reporter) {}

@@ -158,6 +158,17 @@ fn the_console_starts_plans_approves_stops_and_quits_in_a_real_terminal() {
         s.contains("safe shutdown: burners off")
     });
 
+    // Quitting with the bowl still held asks first; running the shutdown makes the
+    // kitchen safe, and then only the unsaved work is asked about.
+    tmux.keys(&["q"]);
+    tmux.wait_for("the unsafe-kitchen question", |s| {
+        s.contains("The kitchen is not safe") && s.contains("Quit anyway?")
+    });
+    tmux.keys(&["n"]);
+    tmux.keys(&["A"]);
+    tmux.wait_for("the safe shutdown done", |s| {
+        s.contains("✓ +(place small-bowl")
+    });
     tmux.keys(&["q"]);
     tmux.wait_for("the unsaved-work question", |s| {
         s.contains("unsaved changes")

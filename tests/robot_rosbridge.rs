@@ -303,6 +303,42 @@ async fn a_dropped_link_fails_the_unconfirmed_action_and_reconnects() {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_stop_after_a_dropped_link_ends_the_goal_whose_outcome_was_lost() {
+    let (url, log) = fake_rosbridge().await;
+    let mut robot = RosbridgeRobot::connect(
+        config(&url, action_channel()),
+        &tokio::runtime::Handle::current(),
+    )
+    .unwrap();
+    poll_until(&mut robot, connected).await;
+    let walk = GroundAction::new("move-to", &["stove", "kitchen"]);
+    robot.execute(Duration::ZERO, 7, &walk).unwrap();
+    poll_until(&mut robot, ended(7)).await;
+    // The robot may still be walking: the stop, asked while the link is down or just
+    // back, reaches it as the end of that goal, and only then is acknowledged.
+    robot.stop(Duration::ZERO);
+    poll_until(&mut robot, |e| {
+        e.iter().any(|e| matches!(e, RobotEvent::Stopped { .. }))
+    })
+    .await;
+    let start = Instant::now();
+    let cancelled = || {
+        log.lock()
+            .unwrap()
+            .iter()
+            .any(|(c, op)| *c == 2 && op["op"] == "cancel_action_goal" && op["id"] == "souschef-7")
+    };
+    while !cancelled() {
+        assert!(
+            start.elapsed() < Duration::from_secs(5),
+            "the lost goal was never ended: {:?}",
+            log.lock().unwrap()
+        );
+        tokio::time::sleep(Duration::from_millis(5)).await;
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn service_calls_and_topic_commands_are_confirmed_by_the_robot() {
     let (url, log) = fake_rosbridge().await;
     let mut robot = RosbridgeRobot::connect(

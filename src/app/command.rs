@@ -236,6 +236,10 @@ commands! {
     Auto = "auto" NoArg,
     /// Confirm that the food reached the awaited state.
     ConfirmChange = "confirm-change" NoArg,
+    /// Plan the actions that make the kitchen safe (burners off, tap closed, hands free).
+    SafeShutdown = "safe-shutdown" NoArg,
+    /// Declare, after checking the kitchen, that the world shown is the kitchen's.
+    AcceptWorld = "accept-world" NoArg,
     /// Mark a state change now: adds a label to the current recording.
     MarkChange = "mark-change" NoArg,
     /// Retrain the probe of the current state from all its labelled recordings.
@@ -456,6 +460,8 @@ impl FromStr for Command {
             "approve-step" => Command::ApproveStep,
             "auto" => Command::Auto,
             "confirm-change" => Command::ConfirmChange,
+            "safe-shutdown" => Command::SafeShutdown,
+            "accept-world" => Command::AcceptWorld,
             "mark-change" => Command::MarkChange,
             "retrain" => Command::Retrain,
             "open-labelling" => Command::OpenLabelling(owned()),

@@ -158,8 +158,11 @@ pub enum Report {
         action: usize,
         reason: String,
     },
-    /// The robot confirmed the stop.
-    Stopped,
+    /// The robot acknowledged the stop; `facts` is the world as it is after it (what the
+    /// robot completed before the stop reached it included), when a kitchen ran.
+    Stopped {
+        facts: Option<Vec<String>>,
+    },
     Connection(Connection),
     /// The running action waits on a food state that has no recogniser.
     NeedsConfirmation {

@@ -23,7 +23,7 @@ use super::clock::Clock;
 use super::effect::Report;
 use super::executor::{
     Executor, ExecutorError, Input, JournalSink, Output, Phase, PlannedAction, Recognisers, Runner,
-    Step, detection_vessel,
+    Step, StopGate, detection_vessel,
 };
 use super::runtime::Reporter;
 use super::state::{Connection, Picture, next_picture_generation};
@@ -33,7 +33,7 @@ use crate::recipe::compile::problem_text;
 use crate::recipe::goals::end_condition;
 use crate::recipe::{Atom, Scene};
 use crate::robot::rosbridge::{RosbridgeConfig, RosbridgeRobot, RosbridgeView, is_websocket_url};
-use crate::robot::sim::world::{ActionModel, TaskModel};
+use crate::robot::sim::world::TaskModel;
 use crate::robot::sim::{Fault, SimConfig, SimKitchen};
 use crate::robot::{ActionId, TrueChange, ViewInfo};
 use crate::robot::{CameraFrame, ConnectionState, FrameImage, GroundAction, Robot, RobotEvent};
@@ -50,11 +50,15 @@ const POLL: Duration = Duration::from_millis(10);
 const CROP_SIZE: u32 = 96;
 /// Crops shown per second of clock time at most (the eye needs no more).
 const CROPS_PER_SECOND: f64 = 5.0;
-/// Seconds of clock time a watched view is still recorded after its watch ends, so
-/// that the recording holds frames after the change to retrain from.
+/// Seconds of camera time a watched view is still recorded after its watch ends (and
+/// after the watched change, when the simulator knows it), so that the recording holds
+/// frames after the change to retrain from.
 const RECORDING_TAIL_S: f64 = 3.0;
-/// How far ahead a kitchen left as it is is followed for changes still to come.
+/// How far ahead a kitchen left as it is is followed for the watched change.
 const LEFT_ALONE_HORIZON: Duration = Duration::from_secs(600);
+/// Clock seconds a tail waits beyond its camera time for frames that lag (a loaded
+/// machine) before it ends without them (a camera that stopped).
+const TAIL_GRACE_S: f64 = 10.0;
 
 /// A grounded kitchen with the PDDL problem it was grounded from (the journal keeps
 /// the text, so that a replay can apply the confirmed actions again).
@@ -71,7 +75,7 @@ pub fn kitchen_task(scene: &Scene, start: &BTreeSet<Atom>) -> Result<KitchenTask
     ground_kitchen(&text)
 }
 
-fn ground_kitchen(problem: &str) -> Result<KitchenTask, String> {
+pub(crate) fn ground_kitchen(problem: &str) -> Result<KitchenTask, String> {
     let domain = parse_domain(crate::recipe::bundled::DOMAIN, "pddl/kitchen/domain.pddl")
         .map_err(|d| d.to_string())?;
     let parsed = parse_problem(problem, "console-kitchen.pddl").map_err(|d| d.to_string())?;
@@ -80,111 +84,6 @@ fn ground_kitchen(problem: &str) -> Result<KitchenTask, String> {
         task: Arc::new(grounded.task),
         problem: problem.to_string(),
     })
-}
-
-/// Where a session that ended without quitting stands, from its journal.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Resumed {
-    /// The kitchen's state: the last fresh kitchen's facts with every action confirmed
-    /// since applied to them.
-    pub facts: BTreeSet<String>,
-    /// Actions confirmed since that kitchen started.
-    pub confirmed: usize,
-    /// An action sent but neither confirmed nor failed: the robot may have done it.
-    pub in_flight: Option<String>,
-    /// Whether the last execution event was a stop.
-    pub stopped: bool,
-}
-
-/// Reads where execution stands from a session journal: `None` when no kitchen ran or
-/// the operator quit after it; otherwise the state that follows from what the robot
-/// confirmed. A journal whose actions do not apply is an error that says which line.
-pub fn resume_from_journal(path: &std::path::Path) -> Result<Option<Resumed>, String> {
-    let replay = crate::session::journal::replay(path)
-        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-    struct Run {
-        facts: BTreeSet<String>,
-        problem: String,
-        confirmed: Vec<(u64, String)>,
-        in_flight: Option<String>,
-        stopped: bool,
-    }
-    let mut run: Option<Run> = None;
-    for entry in &replay.entries {
-        match &entry.event {
-            Event::Other { name, payload } if name == KITCHEN_START => {
-                let facts = payload["facts"].as_array().map(|a| {
-                    a.iter()
-                        .filter_map(|f| f.as_str().map(str::to_string))
-                        .collect()
-                });
-                let problem = payload["problem"].as_str().map(str::to_string);
-                run = match (facts, problem) {
-                    (Some(facts), Some(problem)) => Some(Run {
-                        facts,
-                        problem,
-                        confirmed: Vec::new(),
-                        in_flight: None,
-                        stopped: false,
-                    }),
-                    _ => {
-                        return Err(format!(
-                            "{} entry {}: `{KITCHEN_START}` without its facts and problem",
-                            path.display(),
-                            entry.seq
-                        ));
-                    }
-                };
-            }
-            Event::Other { name, payload }
-                if name == "command" && payload["detail"].as_str() == Some("quit") =>
-            {
-                run = None;
-            }
-            Event::ActionSent { action, .. } => {
-                if let Some(run) = run.as_mut() {
-                    run.in_flight = Some(action.clone());
-                    run.stopped = false;
-                }
-            }
-            Event::ActionConfirmed { action, .. } => {
-                if let Some(run) = run.as_mut() {
-                    run.confirmed.push((entry.seq, action.clone()));
-                    run.in_flight = None;
-                }
-            }
-            Event::ActionFailed { .. } => {
-                if let Some(run) = run.as_mut() {
-                    run.in_flight = None;
-                }
-            }
-            Event::Stop { .. } => {
-                if let Some(run) = run.as_mut() {
-                    run.stopped = true;
-                }
-            }
-            _ => {}
-        }
-    }
-    let Some(run) = run else {
-        return Ok(None);
-    };
-    let kitchen = ground_kitchen(&run.problem)?;
-    let model = TaskModel::new(kitchen.task);
-    let mut facts = run.facts;
-    for (seq, text) in &run.confirmed {
-        let action = GroundAction::parse(text)
-            .ok_or_else(|| format!("{} entry {seq}: `{text}` is not an action", path.display()))?;
-        model
-            .apply(&action, &mut facts)
-            .map_err(|e| format!("{} entry {seq}: {e}", path.display()))?;
-    }
-    Ok(Some(Resumed {
-        facts,
-        confirmed: run.confirmed.len(),
-        in_flight: run.in_flight,
-        stopped: run.stopped,
-    }))
 }
 
 /// The session journal, shared by the console's events and the executor's
@@ -425,9 +324,15 @@ enum Order {
         action: usize,
         text: String,
         filled_in: bool,
+        /// Stops counted when it was approved: a later stop cancels it.
+        stops_before: u64,
     },
     Confirm,
-    Stop,
+    /// Carries a stop already counted by the gate (its number) to the driver, which
+    /// acts on it unless it already has.
+    Stop {
+        stop: u64,
+    },
     Mark {
         at: f64,
         reply: Sender<Result<String, String>>,
@@ -437,18 +342,21 @@ enum Order {
 /// A handle on the driver thread; dropping it ends the thread.
 pub struct ExecutionPort {
     orders: Sender<Order>,
+    gate: Arc<StopGate>,
 }
 
 impl ExecutionPort {
     /// Starts the driver thread (the kitchen itself starts with [`ExecutionPort::start`]).
     pub fn spawn(setup: ExecutionSetup, reports: Reporter) -> Self {
         let (orders, inbox) = channel();
+        let gate = Arc::new(StopGate::default());
+        let driver_gate = Arc::clone(&gate);
         // When the thread cannot start, the orders channel is closed and every order
         // reports that the kitchen is not running.
         let _driver = std::thread::Builder::new()
             .name("execution".into())
-            .spawn(move || Driver::new(setup, reports).run(inbox));
-        ExecutionPort { orders }
+            .spawn(move || Driver::new(setup, reports, driver_gate).run(inbox));
+        ExecutionPort { orders, gate }
     }
 
     /// Builds (or rebuilds) the kitchen from a task and its current atoms.
@@ -475,6 +383,7 @@ impl ExecutionPort {
             action,
             text: text.to_string(),
             filled_in,
+            stops_before: self.gate.stops(),
         };
         if self.orders.send(order).is_err() {
             reports.report(Report::ActionFailed {
@@ -490,10 +399,13 @@ impl ExecutionPort {
         let _ = self.orders.send(Order::Confirm);
     }
 
-    /// Stops the robot now.
+    /// Stops the robot: from the moment this returns nothing more is sent to it, even
+    /// an action approved before; the robot's acknowledgement comes as a report.
     pub fn stop(&self, reports: &Reporter) {
-        if self.orders.send(Order::Stop).is_err() {
-            reports.report(Report::Stopped);
+        let stop = self.gate.stop();
+        if self.orders.send(Order::Stop { stop }).is_err() {
+            // No driver: nothing can reach the robot, and nothing ever did from here.
+            reports.report(Report::Stopped { facts: None });
         }
     }
 
@@ -522,17 +434,20 @@ struct Watching {
     last_crop: f64,
 }
 
-/// A recording that goes on after its watch ended, until `until` (clock seconds).
+/// A recording that goes on after its watch ended: until it holds a frame stamped
+/// `until_ns` or later, or the clock passes `deadline` (seconds) without one.
 struct Tail {
     view: String,
     writer: RecordingWriter,
     open: OpenRecording,
-    until: f64,
+    until_ns: u64,
+    deadline: f64,
 }
 
 struct Driver {
     setup: ExecutionSetup,
     reports: Reporter,
+    gate: Arc<StopGate>,
     runner: Option<Runner<Box<dyn Robot>>>,
     /// (step, action) of each approved action of the runner's executor, by index.
     positions: Vec<(usize, usize)>,
@@ -546,9 +461,6 @@ struct Driver {
     tail: Option<Tail>,
     /// The last recording made while watching, which marks still label.
     last_recording: Option<OpenRecording>,
-    /// Recordings whose watched change had not truly happened when they ended (an
-    /// early detection); they get their ground-truth label when it does.
-    awaiting_truth: Vec<OpenRecording>,
     /// The network runtime of a rosbridge robot, made when it first connects.
     network: Option<tokio::runtime::Runtime>,
     /// Why the robot could not be reached, for the actions sent to it.
@@ -556,11 +468,12 @@ struct Driver {
 }
 
 impl Driver {
-    fn new(setup: ExecutionSetup, reports: Reporter) -> Self {
+    fn new(setup: ExecutionSetup, reports: Reporter, gate: Arc<StopGate>) -> Self {
         let next_index = setup.first_index;
         Driver {
             setup,
             reports,
+            gate,
             runner: None,
             positions: Vec::new(),
             reported_done: 0,
@@ -569,7 +482,6 @@ impl Driver {
             watching: None,
             tail: None,
             last_recording: None,
-            awaiting_truth: Vec::new(),
             network: None,
             robot_error: None,
         }
@@ -582,7 +494,6 @@ impl Driver {
                 Err(RecvTimeoutError::Timeout) => {}
                 Err(RecvTimeoutError::Disconnected) => {
                     self.close_recording();
-                    self.label_awaited_left_alone();
                     return;
                 }
             }
@@ -612,14 +523,16 @@ impl Driver {
                 action,
                 text,
                 filled_in,
-            } => self.execute(step, action, &text, filled_in),
+                stops_before,
+            } => self.execute(step, action, &text, filled_in, stops_before),
             Order::Confirm => self.input(Input::OperatorConfirmed),
-            Order::Stop => {
-                if self.runner.is_some() {
-                    self.input(Input::Stop);
+            Order::Stop { stop } => {
+                if let Some(runner) = self.runner.as_mut() {
+                    let result = runner.stop(stop);
+                    self.after(result);
                 } else {
                     // Nothing was ever started, so nothing moves.
-                    self.report(Report::Stopped);
+                    self.report(Report::Stopped { facts: None });
                 }
             }
             Order::Mark { at, reply } => {
@@ -633,7 +546,6 @@ impl Driver {
             self.next_index = runner.executor.next_index();
         }
         self.close_recording();
-        self.label_awaited_left_alone();
         let model = TaskModel::new(kitchen.task.clone());
         let problem = kitchen.problem;
         // A new kitchen ends what the old one was doing: the simulated kitchen is
@@ -670,13 +582,11 @@ impl Driver {
         )
         .starting_at(self.next_index)
         .with_recognisers(recognisers);
-        self.runner = Some(Runner::new(
-            executor,
-            robot,
-            Box::new(self.setup.clock.clone()),
-        ));
+        self.runner = Some(
+            Runner::new(executor, robot, Box::new(self.setup.clock.clone()))
+                .with_gate(Arc::clone(&self.gate)),
+        );
         self.positions.clear();
-        self.awaiting_truth.clear();
         self.reported_done = 0;
         self.reported_running = None;
         // The journal says where a fresh kitchen starts, so a replay knows which
@@ -715,8 +625,8 @@ impl Driver {
                 for fault in &self.setup.faults {
                     kitchen.inject(shifted(fault, now));
                 }
-                // Advance to now, so simulation time follows the session's clock.
-                kitchen.poll(now);
+                // Simulation time follows the session's clock from now on.
+                kitchen.start_at(now);
                 Ok(Box::new(kitchen))
             }
             RobotBackend::Rosbridge(config) => {
@@ -742,7 +652,14 @@ impl Driver {
         }
     }
 
-    fn execute(&mut self, step: usize, action: usize, text: &str, filled_in: bool) {
+    fn execute(
+        &mut self,
+        step: usize,
+        action: usize,
+        text: &str,
+        filled_in: bool,
+        stops_before: u64,
+    ) {
         let fail = |reason: String| {
             self.reports.report(Report::ActionFailed {
                 step,
@@ -760,6 +677,11 @@ impl Driver {
             };
             return fail(reason);
         };
+        if runner.executor.is_stopping() {
+            return fail(
+                "the robot has not acknowledged the stop yet: approve again once it has".into(),
+            );
+        }
         // The executor drops what a stop or failure left incomplete; so do we.
         let kept = runner.executor.confirmed_count();
         if matches!(
@@ -770,11 +692,24 @@ impl Driver {
             self.reported_done = self.reported_done.min(kept);
         }
         self.positions.push((step, action));
-        self.input(Input::Approved(PlannedAction {
+        let planned = PlannedAction {
             action: ground,
             step: Some(step),
             filled_in,
-        }));
+        };
+        let Some(runner) = self.runner.as_mut() else {
+            return;
+        };
+        match runner.approve(planned, stops_before) {
+            Ok((step, true)) => self.after(Ok(step)),
+            Ok((step, false)) => {
+                // Approved before a stop that came after it: cancelled by that stop,
+                // whose report puts the action back to waiting.
+                self.positions.pop();
+                self.after(Ok(step));
+            }
+            Err(error) => self.after(Err(error)),
+        }
     }
 
     fn input(&mut self, input: Input) {
@@ -794,11 +729,10 @@ impl Driver {
         if self
             .tail
             .as_ref()
-            .is_some_and(|t| clock_now(&self.setup.clock).as_secs_f64() >= t.until)
+            .is_some_and(|t| clock_now(&self.setup.clock).as_secs_f64() >= t.deadline)
         {
             self.finish_tail();
         }
-        self.label_awaited_truths();
     }
 
     /// Reports what an executor step changed and carries out its outputs.
@@ -815,13 +749,25 @@ impl Driver {
                     let now = runner.now();
                     runner.robot.stop(now);
                 }
-                self.report(Report::Stopped);
+                self.report(Report::Stopped { facts: None });
                 return;
             }
         };
         for event in &step.events {
             match event {
-                RobotEvent::Stopped { .. } => self.report(Report::Stopped),
+                // The executor turns the robot's acknowledgement into the safe-shutdown
+                // offer; a stop while nothing ran changes nothing but is worth a line.
+                RobotEvent::Stopped { .. }
+                    if !matches!(
+                        self.runner.as_ref().map(|r| r.executor.phase()),
+                        Some(Phase::Stopped { .. })
+                    ) =>
+                {
+                    self.report(Report::Log {
+                        error: false,
+                        text: "the robot reports a stop".into(),
+                    });
+                }
                 RobotEvent::Connection(state) => {
                     self.report(Report::Connection(connection_of(state)));
                 }
@@ -906,9 +852,12 @@ impl Driver {
                     });
                 }
             }
-            // The console offers the safe shutdown when the operator stops; completion
-            // shows as each action's done report.
-            Output::OfferSafeShutdown { .. } | Output::Completed => {}
+            // The robot acknowledged the stop: the console offers the safe shutdown from
+            // the world as it is now. Completion shows as each action's done report.
+            Output::OfferSafeShutdown { from } => self.report(Report::Stopped {
+                facts: Some(from.into_iter().collect()),
+            }),
+            Output::Completed => {}
             // Robot-facing outputs are carried out by the runner.
             Output::Send { .. } | Output::Finish { .. } | Output::StopRobot => {}
         }
@@ -1011,20 +960,50 @@ impl Driver {
         }
     }
 
-    /// Ends the watch; its recording goes on for [`RECORDING_TAIL_S`] seconds.
+    /// Ends the watch; its recording goes on for [`RECORDING_TAIL_S`] seconds of camera
+    /// time, and, when the simulator says the watched change is still to come (an
+    /// early detection), until that change and the tail after it are filmed: a label
+    /// is only ever written inside the frames recorded.
     fn end_watch(&mut self) {
         self.finish_tail();
         let Some(watching) = self.watching.take() else {
             return;
         };
         if let Some((writer, open)) = watching.recording {
+            let tail_ns = (RECORDING_TAIL_S * 1e9) as u64;
+            let last_ns = open.end_ns;
+            let until_ns = match self.change_to_come(&open) {
+                Some(change_ns) => change_ns.max(last_ns) + tail_ns,
+                None => last_ns + tail_ns,
+            };
+            let filmed_s = until_ns.saturating_sub(last_ns) as f64 / 1e9;
             self.tail = Some(Tail {
                 view: watching.view,
                 writer,
                 open,
-                until: clock_now(&self.setup.clock).as_secs_f64() + RECORDING_TAIL_S,
+                until_ns,
+                deadline: clock_now(&self.setup.clock).as_secs_f64() + filmed_s + TAIL_GRACE_S,
             });
         }
+    }
+
+    /// The stamp (ns) of the recording's watched change, when the simulator says it
+    /// happens after the recording's last frame if the kitchen is left as it is.
+    fn change_to_come(&self, open: &OpenRecording) -> Option<u64> {
+        let (_, start_ns) = open.start?;
+        let changes = self
+            .runner
+            .as_ref()?
+            .robot
+            .true_changes_left_alone(LEFT_ALONE_HORIZON);
+        changes
+            .iter()
+            .map(|c| (c, c.stamp.as_nanos() as u64))
+            .find(|(c, stamp)| {
+                c.ingredient == open.ingredient && c.vessel == open.vessel && *stamp >= start_ns
+            })
+            .map(|(_, stamp)| stamp)
+            .filter(|stamp| *stamp > open.end_ns)
     }
 
     /// Completes the recording of an ended watch.
@@ -1049,19 +1028,8 @@ impl Driver {
     fn finish_recording(&mut self, mut writer: RecordingWriter, open: OpenRecording) {
         let labels_path = self.setup.session_dir.join("labels.toml");
         let changes = self.true_changes();
-        match self.label_true_change(&open, &labels_path, &changes) {
-            Ok(true) => {}
-            Ok(false) => {
-                // The change is still to come: label it now with when the kitchen, as
-                // it is, makes it happen, and again once it has happened (later
-                // actions may change when).
-                let ahead = self.true_changes_left_alone();
-                if let Err(text) = self.label_true_change(&open, &labels_path, &ahead) {
-                    self.report(Report::Log { error: true, text });
-                }
-                self.awaiting_truth.push(open.clone());
-            }
-            Err(text) => self.report(Report::Log { error: true, text }),
+        if let Err(text) = self.label_true_change(&open, &labels_path, &changes) {
+            self.report(Report::Log { error: true, text });
         }
         if let Ok(labels) = LabelSet::load(&labels_path) {
             let mine: Vec<Label> = labels
@@ -1090,32 +1058,32 @@ impl Driver {
     }
 
     /// Labels the recording with the simulator's ground truth of the watched change
-    /// among `changes`, unless the operator labelled that state in it; a simulator
-    /// label written before is replaced when the truth moved. False when `changes`
-    /// hold no such change.
+    /// among `changes`, when it lies within the recording's frames, unless the operator
+    /// labelled that state in it; a simulator label written before is replaced when the
+    /// truth moved.
     fn label_true_change(
         &self,
         open: &OpenRecording,
         labels_path: &std::path::Path,
         changes: &[TrueChange],
-    ) -> Result<bool, String> {
+    ) -> Result<(), String> {
         let (Some(_), Some((_, start_ns))) = (self.runner.as_ref(), open.start) else {
-            return Ok(true);
+            return Ok(());
         };
         let truth = changes.iter().find(|c| {
             c.ingredient == open.ingredient
                 && c.vessel == open.vessel
-                && c.stamp.as_nanos() as u64 >= start_ns
+                && (start_ns..=open.end_ns).contains(&(c.stamp.as_nanos() as u64))
         });
         let Some(truth) = truth else {
-            return Ok(false);
+            return Ok(());
         };
         let mut labels = LabelSet::load(labels_path).map_err(|e| e.to_string())?;
         let stamp_ns = truth.stamp.as_nanos() as u64;
         if labels.for_recording(&open.name).iter().any(|l| {
             l.state == open.state && (l.source != LabelSource::Simulator || l.stamp_ns == stamp_ns)
         }) {
-            return Ok(true);
+            return Ok(());
         }
         labels
             .add(Label {
@@ -1129,7 +1097,7 @@ impl Driver {
             })
             .map_err(|(field, reason)| format!("label.{field}: {reason}"))?;
         labels.save(labels_path).map_err(|e| e.to_string())?;
-        Ok(true)
+        Ok(())
     }
 
     /// The robot's true changes so far (none for a real robot).
@@ -1140,54 +1108,12 @@ impl Driver {
             .unwrap_or_default()
     }
 
-    /// Labels the recordings still waiting for their true change, once it happened.
-    fn label_awaited_truths(&mut self) {
-        if self.awaiting_truth.is_empty() {
-            return;
-        }
-        let changes = self.true_changes();
-        self.label_awaited_from(&changes);
-    }
-
-    /// The kitchen is left as it is (the session quits, another kitchen replaces
-    /// it): a change still to come goes on without anyone watching, as an egg in a
-    /// pan off the burner goes on setting, so the recordings waiting for it keep the
-    /// label of when the simulator says it happens.
-    fn label_awaited_left_alone(&mut self) {
-        if self.awaiting_truth.is_empty() {
-            return;
-        }
-        let changes = self.true_changes_left_alone();
-        self.label_awaited_from(&changes);
-        self.awaiting_truth.clear();
-    }
-
-    /// The robot's true changes so far and to come if left as it is now.
-    fn true_changes_left_alone(&self) -> Vec<TrueChange> {
-        self.runner
-            .as_ref()
-            .map(|r| r.robot.true_changes_left_alone(LEFT_ALONE_HORIZON))
-            .unwrap_or_default()
-    }
-
-    fn label_awaited_from(&mut self, changes: &[TrueChange]) {
-        let labels_path = self.setup.session_dir.join("labels.toml");
-        let waiting = std::mem::take(&mut self.awaiting_truth);
-        for open in waiting {
-            match self.label_true_change(&open, &labels_path, changes) {
-                Ok(true) => {}
-                Ok(false) => self.awaiting_truth.push(open),
-                Err(text) => self.report(Report::Log { error: true, text }),
-            }
-        }
-    }
-
     /// Films an ended watch's view until its tail is over.
     fn tail_frame(&mut self, frame: &CameraFrame, now: f64) {
         let Some(tail) = self.tail.as_mut() else {
             return;
         };
-        if now >= tail.until {
+        if now >= tail.deadline {
             return self.finish_tail();
         }
         if frame.view != tail.view {
@@ -1208,6 +1134,9 @@ impl Driver {
                 error: true,
                 text: format!("recording stopped: {e}"),
             });
+            return self.finish_tail();
+        }
+        if stamp_ns >= tail.until_ns {
             self.finish_tail();
         }
     }
@@ -1696,6 +1625,54 @@ mod tests {
     }
 
     #[test]
+    fn an_early_detection_under_load_films_on_until_the_true_change_is_in_the_recording() {
+        let dir = tempfile::tempdir().unwrap();
+        let batches = Arc::new(Mutex::new(Vec::new()));
+        let shared = batches.clone();
+        // The slow recogniser declares at its sixth call, seconds of kitchen time
+        // before the butter truly melts.
+        let (_port, mut inbox) = heating_with(
+            dir.path(),
+            OneProbe(Box::new(move || {
+                Box::new(SlowWatch {
+                    batches: shared.clone(),
+                })
+            })),
+        );
+        let recorded = loop {
+            match next_report(&mut inbox) {
+                Report::Log { error: false, text } if text.starts_with("recorded ") => {
+                    break std::path::PathBuf::from(&text["recorded ".len()..]);
+                }
+                Report::Log { error: true, text } => panic!("{text}"),
+                _ => {}
+            }
+        };
+        let reader = crate::session::recording::RecordingReader::open(&recorded).unwrap();
+        let (first, last) = (reader.start_ns().unwrap(), reader.end_ns().unwrap());
+        let labels = LabelSet::load(&dir.path().join("labels.toml")).unwrap();
+        let name = format!(
+            "recordings/{}",
+            recorded.file_name().unwrap().to_string_lossy()
+        );
+        let mine = labels.for_recording(&name);
+        assert_eq!(mine.len(), 1, "the true change is labelled: {mine:?}");
+        let label = mine[0];
+        assert!(
+            (first..=last).contains(&label.stamp_ns),
+            "the label ({}) lies within the frames recorded ({first}..={last})",
+            label.stamp_ns
+        );
+        // And the recording goes on a little after it, to retrain from.
+        assert!(
+            last >= label.stamp_ns + 2_000_000_000,
+            "{last} vs {}",
+            label.stamp_ns
+        );
+        assert!((label.at_s - (label.stamp_ns - first) as f64 / 1e9).abs() < 1e-6);
+    }
+
+    #[test]
     fn a_session_names_its_robot_and_a_url_overrides_it() {
         let views = vec![ViewConfig {
             name: "pan".into(),
@@ -1774,7 +1751,7 @@ mod tests {
             std::thread::sleep(Duration::from_millis(5));
         }
         port.stop(&reporter);
-        while !matches!(next_report(&mut inbox), Report::Stopped) {}
+        while !matches!(next_report(&mut inbox), Report::Stopped { .. }) {}
         let journal = replay(&dir.path().join("journal.jsonl")).unwrap();
         assert!(
             !journal
@@ -1829,52 +1806,9 @@ mod tests {
         assert!(failed, "an impossible action must fail");
         // A stop is confirmed even with nothing running, and journalled.
         port.stop(&reporter);
-        assert!((0..4).any(|_| next_report(&mut inbox) == Report::Stopped));
+        assert!((0..4).any(|_| matches!(next_report(&mut inbox), Report::Stopped { .. })));
         let journal = replay(&dir.path().join("journal.jsonl")).unwrap();
         assert!(journal.resume_point().stopped);
-    }
-
-    #[test]
-    fn a_journal_left_without_quitting_resumes_at_the_confirmed_state() {
-        let dir = tempfile::tempdir().unwrap();
-        let journal_path = dir.path().join("journal.jsonl");
-        assert_eq!(resume_from_journal(&journal_path), Ok(None));
-        let (scene, init) = bundled_scene();
-        let task = kitchen_task(&scene, &init).unwrap();
-        let atoms: BTreeSet<String> = init.iter().map(ToString::to_string).collect();
-        let (reporter, mut inbox) = channel();
-        let port = ExecutionPort::spawn(setup(dir.path()), reporter.clone());
-        port.start(task, atoms.clone());
-        next_report(&mut inbox);
-        port.execute(0, 0, "(move-to stove sink)", false, &reporter);
-        port.execute(0, 1, "(open-tap arm1)", false, &reporter);
-        let mut done = 0;
-        while done < 2 {
-            if let Report::ActionDone { .. } = next_report(&mut inbox) {
-                done += 1;
-            }
-        }
-        drop(port);
-        let resumed = resume_from_journal(&journal_path)
-            .unwrap()
-            .expect("resumable");
-        assert_eq!(resumed.confirmed, 2);
-        assert_eq!(resumed.in_flight, None);
-        assert!(resumed.facts.contains("(tap-open)"));
-        assert!(
-            resumed.facts.contains("(robot-at sink)"),
-            "{:?}",
-            resumed.facts
-        );
-        assert!(!resumed.facts.contains("(robot-at stove)"));
-        // Quitting ends the run: the next opening starts from the scene.
-        SharedJournal::new(journal_path.clone())
-            .append(Event::Other {
-                name: "command".into(),
-                payload: serde_json::json!({"t": 1.0, "detail": "quit"}),
-            })
-            .unwrap();
-        assert_eq!(resume_from_journal(&journal_path), Ok(None));
     }
 
     #[test]

@@ -15,6 +15,7 @@
 //! no recogniser exists for it. The world state advances only by the effects of
 //! actions the robot confirmed. [`Runner`] wires an executor to a [`Robot`] and a clock.
 
+use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use serde_json::json;
@@ -269,7 +270,14 @@ pub enum Phase {
     WaitingForRobot { index: usize },
     /// Action `index` failed.
     Failed { index: usize, reason: String },
-    /// Stopped before action `index` completed.
+    /// The robot was told to stop and has not acknowledged it yet. `running` is the
+    /// action that was on the robot: if the robot reports it done before the
+    /// acknowledgement, it was done, and the world follows.
+    Stopping {
+        index: usize,
+        running: Option<ActionId>,
+    },
+    /// Stopped (and acknowledged by the robot) before action `index` completed.
     Stopped { index: usize },
     /// Every action confirmed.
     Completed,
@@ -361,9 +369,15 @@ impl Executor {
             Phase::Running { index, .. }
             | Phase::WaitingForRobot { index }
             | Phase::Failed { index, .. }
+            | Phase::Stopping { index, .. }
             | Phase::Stopped { index } => *index,
             Phase::Completed => self.plan.len(),
         }
+    }
+
+    /// True from the stop until the robot acknowledges it: nothing may be approved.
+    pub fn is_stopping(&self) -> bool {
+        matches!(self.phase, Phase::Stopping { .. })
     }
 
     /// Replaces the believed world state (the operator edited it) while nothing runs;
@@ -371,7 +385,7 @@ impl Executor {
     pub fn set_world(&mut self, world: AtomSet) -> bool {
         if matches!(
             self.phase,
-            Phase::Running { .. } | Phase::WaitingForRobot { .. }
+            Phase::Running { .. } | Phase::WaitingForRobot { .. } | Phase::Stopping { .. }
         ) {
             return false;
         }
@@ -452,6 +466,15 @@ impl Executor {
         now: Duration,
         action: PlannedAction,
     ) -> Result<Vec<Output>, ExecutorError> {
+        if let Phase::Stopping { index, .. } = self.phase {
+            // Until the robot acknowledges the stop, the world is not known: an approval
+            // now would run on a guess, so it is refused (the driver tells the operator).
+            self.note(
+                "approval-refused",
+                json!({"index": index, "action": action.action.to_string(), "why": "stopping"}),
+            )?;
+            return Ok(Vec::new());
+        }
         let ending = match &self.recognisers {
             Some(recognisers) => ending_for(&action.action, recognisers.as_ref()),
             None => ending_for(&action.action, &NoRecognisers),
@@ -558,9 +581,34 @@ impl Executor {
     }
 
     fn on_robot(&mut self, now: Duration, event: RobotEvent) -> Result<Vec<Output>, ExecutorError> {
+        if let Phase::Stopping { index, running } = self.phase {
+            return self.while_stopping(index, running, event);
+        }
         match event {
             RobotEvent::Done { id } if Some(id) == self.running_id() => self.on_done(now),
             RobotEvent::Failed { id, reason } if Some(id) == self.running_id() => self.fail(reason),
+            // The robot stopped by itself (its own emergency stop, a person at the arm):
+            // what ran did not complete, and the kitchen must be made safe as after ours.
+            RobotEvent::Stopped { .. }
+                if matches!(
+                    self.phase,
+                    Phase::Running { .. } | Phase::WaitingForRobot { .. }
+                ) =>
+            {
+                let index = self.confirmed_count();
+                self.record(Event::Stop {
+                    reason: "the robot stopped by itself".into(),
+                })?;
+                let mut out = Vec::new();
+                if let Some(id) = self.running_id() {
+                    out.push(Output::Unwatch { id });
+                }
+                self.phase = Phase::Stopped { index };
+                out.push(Output::OfferSafeShutdown {
+                    from: self.world.clone(),
+                });
+                Ok(out)
+            }
             RobotEvent::Connection(state) => {
                 let up = state.is_connected();
                 if up == self.connected {
@@ -586,6 +634,73 @@ impl Executor {
                 Ok(out)
             }
             // Progress, frames, stops and events about other actions change nothing here.
+            _ => Ok(Vec::new()),
+        }
+    }
+
+    /// What the robot reports between our stop and its acknowledgement: an action it
+    /// completed before the stop reached it still changed the kitchen.
+    fn while_stopping(
+        &mut self,
+        index: usize,
+        running: Option<ActionId>,
+        event: RobotEvent,
+    ) -> Result<Vec<Output>, ExecutorError> {
+        match event {
+            RobotEvent::Done { id } if Some(id) == running => {
+                let action = self.plan[index].action.clone();
+                let mut next_world = self.world.clone();
+                if let Err(reason) = self.model.apply(&action, &mut next_world) {
+                    let reason = format!(
+                        "the robot reported {action} done during the stop, but the known state does not allow it: {reason}"
+                    );
+                    self.record(Event::ActionFailed {
+                        index: self.first_index + index as u64,
+                        action: action.to_string(),
+                        reason,
+                    })?;
+                    self.phase = Phase::Stopping {
+                        index,
+                        running: None,
+                    };
+                    return Ok(Vec::new());
+                }
+                self.record(Event::ActionConfirmed {
+                    index: self.first_index + index as u64,
+                    action: action.to_string(),
+                })?;
+                self.world = next_world;
+                self.phase = Phase::Stopping {
+                    index: index + 1,
+                    running: None,
+                };
+                Ok(Vec::new())
+            }
+            RobotEvent::Failed { id, reason } if Some(id) == running => {
+                self.record(Event::ActionFailed {
+                    index: self.first_index + index as u64,
+                    action: self.plan[index].action.to_string(),
+                    reason,
+                })?;
+                self.phase = Phase::Stopping {
+                    index,
+                    running: None,
+                };
+                Ok(Vec::new())
+            }
+            RobotEvent::Stopped { id } => {
+                self.note(
+                    "stop-acknowledged",
+                    json!({
+                        "index": self.first_index + index as u64,
+                        "cancelled": id.is_some() && id == running,
+                    }),
+                )?;
+                self.phase = Phase::Stopped { index };
+                Ok(vec![Output::OfferSafeShutdown {
+                    from: self.world.clone(),
+                }])
+            }
             _ => Ok(Vec::new()),
         }
     }
@@ -742,14 +857,14 @@ impl Executor {
         Ok(Vec::new())
     }
 
+    /// The robot is told to stop; the safe shutdown is offered only when it has
+    /// acknowledged, from the world as it is then.
     fn on_stop(&mut self) -> Result<Vec<Output>, ExecutorError> {
-        let index = match &self.phase {
-            Phase::Running { index, .. }
-            | Phase::WaitingForRobot { index }
-            | Phase::Failed { index, .. } => *index,
-            Phase::Ready => 0,
-            Phase::Stopped { index } => *index,
-            Phase::Completed => self.plan.len(),
+        let index = self.confirmed_count();
+        let running = match self.phase {
+            Phase::Running { id, .. } => Some(id),
+            Phase::Stopping { running, .. } => running,
+            _ => None,
         };
         self.record(Event::Stop {
             reason: "operator".into(),
@@ -759,10 +874,8 @@ impl Executor {
             out.push(Output::Unwatch { id });
         }
         out.push(Output::StopRobot);
-        self.phase = Phase::Stopped { index };
-        out.push(Output::OfferSafeShutdown {
-            from: self.world.clone(),
-        });
+        self.pending_finish = false;
+        self.phase = Phase::Stopping { index, running };
         Ok(out)
     }
 
@@ -828,12 +941,52 @@ pub fn detection_vessel(action: &GroundAction) -> String {
     }
 }
 
+/// The operator's stops, counted, shared between whoever takes the operator's stop
+/// and the thread that talks to the robot.
+///
+/// A stop counts the moment [`StopGate::stop`] returns, before any queue carries it to
+/// the driver. The [`Runner`] turns each input into robot commands while holding the
+/// gate, and first acts on any stop it has not seen; approvals carry the count of stops
+/// they were given after. So once `stop` returns, nothing reaches the robot but the stop
+/// itself and what the operator approves afterwards, whatever the driver was doing.
+#[derive(Debug, Default)]
+pub struct StopGate {
+    stops: Mutex<u64>,
+}
+
+impl StopGate {
+    /// Counts a stop; returns the new count.
+    pub fn stop(&self) -> u64 {
+        let mut stops = self.hold();
+        *stops += 1;
+        *stops
+    }
+
+    /// Stops counted so far: an approval given now carries it.
+    pub fn stops(&self) -> u64 {
+        *self.hold()
+    }
+
+    fn hold(&self) -> std::sync::MutexGuard<'_, u64> {
+        // The count stays right even if a holder panicked: it is only ever incremented.
+        self.stops
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+    }
+}
+
 /// An executor wired to a robot and a clock: polls the robot, feeds its events to the
 /// executor and carries out the robot-facing outputs.
 pub struct Runner<R: Robot> {
     pub executor: Executor,
     pub robot: R,
     clock: Box<dyn Clock>,
+    gate: Arc<StopGate>,
+    /// Stops of the gate that are history for this runner: acted on, or counted
+    /// before it was made.
+    stops_seen: u64,
+    /// The latest stop of the gate this runner's executor was given.
+    stops_acted: u64,
 }
 
 /// What one [`Runner::step`] produced for the driver.
@@ -854,7 +1007,17 @@ impl<R: Robot> Runner<R> {
             executor,
             robot,
             clock,
+            gate: Arc::default(),
+            stops_seen: 0,
+            stops_acted: 0,
         }
+    }
+
+    /// Takes stops from `gate` (stops counted before now are history).
+    pub fn with_gate(mut self, gate: Arc<StopGate>) -> Self {
+        self.stops_seen = gate.stops();
+        self.gate = gate;
+        self
     }
 
     /// Time now.
@@ -862,31 +1025,93 @@ impl<R: Robot> Runner<R> {
         Duration::from_secs_f64(self.clock.now().max(0.0))
     }
 
-    /// Gives the executor an input and carries out what follows.
+    /// Gives the executor an input and carries out what follows. An [`Input::Stop`]
+    /// acts on the stops of the gate not acted on yet (or is one more, without a gate).
     pub fn input(&mut self, input: Input) -> Result<Step, ExecutorError> {
-        let now = self.now();
-        let outputs = self.executor.handle(now, input)?;
         let mut step = Step::default();
-        self.carry_out(outputs, &mut step)?;
+        let gate = Arc::clone(&self.gate);
+        let stops = gate.hold();
+        let caught_up = self.catch_up(*stops, &mut step)?;
+        if !(caught_up && matches!(input, Input::Stop)) {
+            self.transition(input, &mut step)?;
+        }
         Ok(step)
+    }
+
+    /// Acts on the gate's stop number `stop` (counted by [`StopGate::stop`]), unless the
+    /// executor already was: every stop reaches the robot and gets its acknowledgement,
+    /// also one counted before this runner was made.
+    pub fn stop(&mut self, stop: u64) -> Result<Step, ExecutorError> {
+        let mut step = Step::default();
+        let gate = Arc::clone(&self.gate);
+        let stops = gate.hold();
+        self.catch_up(*stops, &mut step)?;
+        if stop > self.stops_acted {
+            self.stops_acted = stop;
+            self.transition(Input::Stop, &mut step)?;
+        }
+        Ok(step)
+    }
+
+    /// Gives the executor an approval made after `stops_before` stops of the gate: one
+    /// made before a later stop is dropped, never sent. True when it was taken.
+    pub fn approve(
+        &mut self,
+        action: PlannedAction,
+        stops_before: u64,
+    ) -> Result<(Step, bool), ExecutorError> {
+        let mut step = Step::default();
+        let gate = Arc::clone(&self.gate);
+        let stops = gate.hold();
+        self.catch_up(*stops, &mut step)?;
+        if stops_before != *stops {
+            self.executor.note(
+                "approval-cancelled",
+                json!({"action": action.action.to_string(), "why": "a stop came after it"}),
+            )?;
+            return Ok((step, false));
+        }
+        self.transition(Input::Approved(action), &mut step)?;
+        Ok((step, true))
     }
 
     /// Polls the robot at the clock's time and advances the executor.
     pub fn step(&mut self) -> Result<Step, ExecutorError> {
         let now = self.now();
         let mut step = Step::default();
-        for event in self.robot.poll(now) {
+        // Polling the robot (the simulator renders its frames here) is the slow part and
+        // changes nothing the gate guards; only what follows from it holds the gate.
+        let events = self.robot.poll(now);
+        let gate = Arc::clone(&self.gate);
+        let stops = gate.hold();
+        self.catch_up(*stops, &mut step)?;
+        for event in events {
             if let RobotEvent::Frame(frame) = event {
                 step.frames.push(frame);
                 continue;
             }
-            let outputs = self.executor.handle(now, Input::Robot(event.clone()))?;
+            self.transition(Input::Robot(event.clone()), &mut step)?;
             step.events.push(event);
-            self.carry_out(outputs, &mut step)?;
         }
-        let outputs = self.executor.handle(now, Input::Tick)?;
-        self.carry_out(outputs, &mut step)?;
+        self.transition(Input::Tick, &mut step)?;
         Ok(step)
+    }
+
+    /// Acts on stops counted by the gate (`stops`, read while holding it) that the
+    /// executor has not seen; true when there were any.
+    fn catch_up(&mut self, stops: u64, step: &mut Step) -> Result<bool, ExecutorError> {
+        if stops == self.stops_seen {
+            return Ok(false);
+        }
+        self.stops_seen = stops;
+        self.stops_acted = stops;
+        self.transition(Input::Stop, step)?;
+        Ok(true)
+    }
+
+    fn transition(&mut self, input: Input, step: &mut Step) -> Result<(), ExecutorError> {
+        let outputs = self.executor.handle(self.now(), input)?;
+        self.carry_out(outputs, step)
     }
 
     fn carry_out(&mut self, outputs: Vec<Output>, step: &mut Step) -> Result<(), ExecutorError> {
@@ -1347,7 +1572,20 @@ mod tests {
             matches!(o, Output::Ask { .. })
         });
         let step = runner.input(Input::Stop).unwrap();
-        match step.outputs.last() {
+        // Nothing is offered until the robot acknowledges the stop.
+        assert!(
+            !step
+                .outputs
+                .iter()
+                .any(|o| matches!(o, Output::OfferSafeShutdown { .. })),
+            "{:?}",
+            step.outputs
+        );
+        assert!(runner.executor.is_stopping());
+        let outputs = run(&mut runner, &clock, 1.0, |o| {
+            matches!(o, Output::OfferSafeShutdown { .. })
+        });
+        match outputs.last() {
             Some(Output::OfferSafeShutdown { from }) => assert!(
                 from.contains("(stove-on frying-pan)"),
                 "the burner is known to be on"

@@ -13,6 +13,7 @@ pub mod execution;
 pub mod executor;
 pub mod labelling;
 pub mod recognition;
+pub mod resume;
 pub mod retrain;
 pub mod runtime;
 pub mod saved;

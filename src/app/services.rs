@@ -10,10 +10,11 @@ use super::clock::{Clock, SystemClock};
 use super::command::PlanMode;
 use super::effect::{Converted, Event, PlanRequest, Planned, Report, SavedSession};
 use super::execution::{
-    ExecutionPort, ExecutionSetup, KitchenTask, NoRecognition, Recognition, Resumed, RobotBackend,
-    SharedJournal, kitchen_task, resume_from_journal,
+    ExecutionPort, ExecutionSetup, KitchenTask, NoRecognition, Recognition, RobotBackend,
+    SharedJournal, kitchen_task,
 };
 use super::labelling::LabellingDesk;
+use super::resume::{Resumed, resume_from_journal};
 use super::runtime::{Reporter, Services};
 use super::state::{ActionStatus, PlanAction};
 use super::state::{LabellingView, Picture, PlanStep, RecipeView, SessionView};
@@ -277,31 +278,70 @@ impl KitchenServices {
         use super::state::Level;
         let mut state = initial_state(&self.setup);
         state.robot.backend = self.options.robot.name().to_string();
+        let loaded = super::saved::load(&self.setup.dir, self.setup.scene.as_ref());
+        let go_on = if loaded.calls.is_empty() {
+            "convert (c), then plan (p) to go on from here"
+        } else {
+            "plan (p) to go on from here"
+        };
         match &self.resumed {
             Ok(Some(resumed)) => {
-                state.world.advance(resumed.facts.iter().cloned());
+                let mut facts = resumed.facts.clone();
+                if facts.is_empty() {
+                    // The journal lost where the kitchen started: the scene is the only
+                    // guess, and it is shown as one.
+                    if let Some(scene) = &self.setup.scene {
+                        facts = scene.init.iter().map(ToString::to_string).collect();
+                    }
+                }
+                state.world.advance(facts);
                 let mut text = format!(
                     "resumed: the journal shows {} confirmed action(s); the world state follows from them",
                     resumed.confirmed
                 );
-                if let Some(action) = &resumed.in_flight {
+                if !resumed.quit_unsafe.is_empty() {
                     text.push_str(&format!(
-                        "; {action} was running when souschef ended: check the kitchen before going on"
+                        "; souschef was quit with the kitchen not safe ({})",
+                        resumed.quit_unsafe.join(", ")
                     ));
                 }
-                text.push_str("; plan (p) to go on from here");
-                state.message = Some((Level::Warn, text));
+                match &resumed.doubt {
+                    Some(why) => {
+                        state.world.doubt = Some(why.clone());
+                        state.overlay =
+                            super::state::Overlay::Confirm(super::state::Question::Doubt {
+                                why: why.clone(),
+                            });
+                        state.message = Some((Level::Error, format!("{text}; but {why}")));
+                    }
+                    None => {
+                        text.push_str(&format!("; {go_on}"));
+                        state.message = Some((Level::Warn, text));
+                    }
+                }
             }
             Ok(None) => {}
             Err(error) => {
-                state.message = Some((
-                    Level::Error,
-                    format!("the journal cannot be replayed, starting from the scene: {error}"),
-                ));
+                // Confirmed actions do not apply: the world cannot be known from the
+                // journal, so it is in doubt, never the scene's as if nothing happened.
+                let why = format!("the journal cannot be replayed: {error}");
+                if let Some(scene) = &self.setup.scene {
+                    state
+                        .world
+                        .advance(scene.init.iter().map(ToString::to_string));
+                }
+                state.world.doubt = Some(why.clone());
+                state.overlay = super::state::Overlay::Confirm(super::state::Question::Doubt {
+                    why: why.clone(),
+                });
+                state.message = Some((Level::Error, why));
             }
         }
-        let loaded = super::saved::load(&self.setup.dir, self.setup.scene.as_ref());
-        super::saved::apply(loaded, &mut state, self.resumed().is_some());
+        super::saved::apply(
+            loaded,
+            &mut state,
+            self.resumed.is_err() || self.resumed().is_some(),
+        );
         state
     }
 
@@ -334,6 +374,11 @@ impl KitchenServices {
             Ok(_) => false,
             Err(_) => true,
         }
+    }
+
+    /// True once a plan gave the kitchen a task to run.
+    fn has_sim_task(&self) -> bool {
+        self.sim.lock().is_ok_and(|sim| sim.task.is_some())
     }
 
     /// Makes `task` (from `atoms`) the kitchen the next approved action runs in.
@@ -483,7 +528,7 @@ impl Services for KitchenServices {
         // A plan from the scene starts a fresh kitchen; a re-plan keeps the running one
         // unless the recipe brought new objects the kitchen does not know.
         let objects_changed = self.sim_objects_changed(&scene);
-        let restart = request.start.is_none() || objects_changed;
+        let restart = request.start.is_none() || objects_changed || !self.has_sim_task();
         if restart {
             let task = kitchen_task(&scene, &start)?;
             self.set_sim_task(task, start_facts.clone());
@@ -498,7 +543,14 @@ impl Services for KitchenServices {
 
     fn plan_safe_shutdown(&self, start: &[String]) -> Result<PlanStep, String> {
         let scene = self.scene()?.clone();
+        let start_facts: BTreeSet<String> = start.iter().cloned().collect();
         let start = parse_atoms(start)?;
+        // After a crash no kitchen runs yet: the shutdown runs in one that starts from
+        // the world it was planned from.
+        if !self.has_sim_task() {
+            let task = kitchen_task(&scene, &start)?;
+            self.set_sim_task(task, start_facts);
+        }
         let steps = [StepGoal {
             kind: StepKind::End,
             function_goal: Vec::new(),
@@ -527,15 +579,16 @@ impl Services for KitchenServices {
     }
 
     fn stop(&self, reports: Reporter) {
-        let running = self.sim.lock().is_ok_and(|sim| sim.port.is_some());
-        if running {
-            if let Err(text) = self.with_sim(&reports, |port| port.stop(&reports)) {
-                reports.report(Report::Log { error: true, text });
-                reports.report(Report::Stopped);
-            }
-        } else {
+        // A stop never starts a kitchen: it goes to the driver that runs, if any. A
+        // poisoned lock must not keep the stop from the robot either.
+        let sim = self
+            .sim
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        match &sim.port {
+            Some(port) => port.stop(&reports),
             // Nothing was ever started, so nothing moves.
-            reports.report(Report::Stopped);
+            None => reports.report(Report::Stopped { facts: None }),
         }
     }
 

@@ -131,6 +131,9 @@ pub enum Question {
     ConfirmState { target: String, reason: String },
     /// An action failed: re-plan from the observed state?
     ReplanAfterFailure { reason: String },
+    /// The world shown may not be the kitchen's (the journal lost events, an action's
+    /// outcome is unknown): plan the safe shutdown from it?
+    Doubt { why: String },
 }
 
 impl Question {
@@ -148,6 +151,10 @@ impl Question {
             Question::ReplanAfterFailure { reason } => {
                 format!("{reason}. Re-plan from the observed state?")
             }
+            Question::Doubt { why } => format!(
+                "{why}. Plan the safe shutdown from the world shown? Otherwise check the kitchen, \
+                 correct the world and accept-world"
+            ),
         }
     }
 }
@@ -332,6 +339,8 @@ pub struct PlanView {
     pub initial_state: Vec<String>,
     /// True when the sequence, the mode or the world changed since the plan was made.
     pub stale: bool,
+    /// The step that is the safe shutdown, when one was planned.
+    pub safe_shutdown_step: Option<usize>,
 }
 
 impl PlanView {
@@ -364,6 +373,9 @@ pub struct WorldView {
     pub before: BTreeSet<String>,
     /// True when the operator edited the state since the last plan.
     pub edited: bool,
+    /// Why the facts may not be the kitchen's; until the operator accepts the world,
+    /// only the safe shutdown may be planned and run.
+    pub doubt: Option<String>,
 }
 
 impl WorldView {
@@ -464,6 +476,8 @@ pub enum ExecMode {
     Step,
     /// Actions run without asking until a step that waits on the food.
     Auto,
+    /// The robot was told to stop and has not acknowledged it: nothing can be approved.
+    Stopping,
     /// Stopped: nothing runs until the operator approves again.
     Stopped,
 }
@@ -475,6 +489,7 @@ impl ExecMode {
             ExecMode::Manual => "manual",
             ExecMode::Step => "step",
             ExecMode::Auto => "auto",
+            ExecMode::Stopping => "STOPPING",
             ExecMode::Stopped => "STOPPED",
         }
     }

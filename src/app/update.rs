@@ -218,6 +218,8 @@ impl App {
                 }
             }
             Command::Convert => self.convert(out),
+            Command::Plan | Command::Replan | Command::ReplanFromState if !self.world_trusted() => {
+            }
             Command::Plan => self.plan(0, None, out),
             Command::Replan => {
                 let from = self.state.selected_step;
@@ -250,20 +252,31 @@ impl App {
             Command::ToggleFact(fact) => self.toggle_fact(fact),
             Command::MoveObject(text) => self.move_object(text),
             Command::Approve => {
+                if !self.may_approve() {
+                    return;
+                }
                 if self.state.exec == ExecMode::Stopped {
                     self.state.exec = ExecMode::Manual;
                 }
                 self.approve_next(out);
             }
             Command::ApproveStep => {
+                if !self.may_approve() {
+                    return;
+                }
                 self.state.exec = ExecMode::Step;
                 self.approve_next(out);
             }
             Command::Auto => {
+                if !self.may_approve() {
+                    return;
+                }
                 self.state.exec = ExecMode::Auto;
                 self.say("auto: running until the next step that waits on the food");
                 self.approve_next(out);
             }
+            Command::SafeShutdown => self.plan_safe_shutdown(out),
+            Command::AcceptWorld => self.accept_world(out),
             Command::ConfirmChange => match self.running_action() {
                 Some((step, action)) => out.push(Effect::ConfirmChange { step, action }),
                 None => self.warn("no action is waiting on the food"),
@@ -334,26 +347,38 @@ impl App {
         *value = (*value as isize + delta).clamp(0, max) as usize;
     }
 
+    /// The stop goes out before anything else this update produces (the journal line of
+    /// the command included), so that nothing journalled after it was sent after it. The
+    /// safe shutdown is offered once the robot has acknowledged, from the world then.
     fn stop(&mut self, out: &mut Vec<Effect>) {
-        self.state.exec = ExecMode::Stopped;
-        out.push(Effect::Stop);
-        self.log(Level::Warn, "STOP: the robot was told to stop");
-        let has_world = !self.state.world.facts.is_empty();
-        if has_world && self.state.screen == Screen::Main {
-            self.state.overlay = Overlay::Confirm(Question::SafeShutdown);
-        } else if matches!(self.state.overlay, Overlay::Confirm(_)) {
+        out.insert(0, Effect::Stop);
+        if self.state.exec != ExecMode::Stopped {
+            self.state.exec = ExecMode::Stopping;
+        }
+        self.log(
+            Level::Warn,
+            "STOP: the robot was told to stop; waiting for it to acknowledge",
+        );
+        if matches!(self.state.overlay, Overlay::Confirm(_)) {
             self.state.overlay = Overlay::None;
         }
+    }
+
+    /// False, with a warning, while a stop is not acknowledged.
+    fn may_approve(&mut self) -> bool {
+        if self.state.exec == ExecMode::Stopping {
+            self.warn("the robot has not acknowledged the stop yet: approve once it has");
+            return false;
+        }
+        true
     }
 
     fn answer(&mut self, question: Question, yes: bool, out: &mut Vec<Effect>) {
         self.state.overlay = Overlay::None;
         match (question, yes) {
             (Question::Quit { .. }, true) => self.force_quit(out),
-            (Question::SafeShutdown, true) => {
-                let start = self.state.world.facts.iter().cloned().collect();
-                self.say("planning the safe shutdown");
-                out.push(Effect::PlanSafeShutdown { start });
+            (Question::SafeShutdown | Question::Doubt { .. }, true) => {
+                self.plan_safe_shutdown(out);
             }
             (Question::ConfirmState { .. }, true) => match self.running_action() {
                 Some((step, action)) => out.push(Effect::ConfirmChange { step, action }),
@@ -372,29 +397,96 @@ impl App {
     }
 
     fn quit(&mut self, out: &mut Vec<Effect>) {
+        let unsafe_now = self.kitchen_not_safe();
         let reason = if self.state.robot.moving {
-            Some("The robot is moving")
+            Some("The robot is moving".to_string())
+        } else if !unsafe_now.is_empty() {
+            Some(format!(
+                "The kitchen is not safe ({}); souschef reopens it as it is",
+                unsafe_now.join(", ")
+            ))
         } else if self.state.session.unsaved {
-            Some("There are unsaved changes")
+            Some("There are unsaved changes".to_string())
         } else {
             None
         };
         match reason {
-            Some(reason) => {
-                self.state.overlay = Overlay::Confirm(Question::Quit {
-                    reason: reason.to_string(),
-                });
-            }
+            Some(reason) => self.state.overlay = Overlay::Confirm(Question::Quit { reason }),
             None => self.force_quit(out),
         }
     }
 
+    /// What keeps the kitchen from being left (none when no kitchen is shown).
+    fn kitchen_not_safe(&self) -> Vec<String> {
+        if self.state.world.facts.is_empty() {
+            return Vec::new();
+        }
+        super::world::unsafe_conditions(&self.state.world.facts)
+    }
+
+    /// Quits for good. The journal's `quit` line is what ends the run for the next
+    /// opening; it is written only here, when the quit takes effect.
     fn force_quit(&mut self, out: &mut Vec<Effect>) {
         if self.state.robot.moving {
-            out.push(Effect::Stop);
+            out.insert(0, Effect::Stop);
         }
+        self.record(
+            out,
+            super::resume::QUIT_EVENT,
+            json!({"kitchen_not_safe": self.kitchen_not_safe()}),
+        );
         self.state.quit = true;
         out.push(Effect::Quit);
+    }
+
+    fn plan_safe_shutdown(&mut self, out: &mut Vec<Effect>) {
+        if self.state.robot.moving {
+            self.warn("an action is running: stop first, then plan the safe shutdown");
+            return;
+        }
+        if self.state.world.facts.is_empty() {
+            self.warn("there is no world state to make safe: plan first");
+            return;
+        }
+        let start = self.state.world.facts.iter().cloned().collect();
+        self.say("planning the safe shutdown");
+        out.push(Effect::PlanSafeShutdown { start });
+    }
+
+    /// The operator checked the kitchen: the world shown is the kitchen's. Journalled
+    /// with the facts, so that a later opening starts from them.
+    fn accept_world(&mut self, out: &mut Vec<Effect>) {
+        if self.state.robot.moving {
+            self.warn("an action is running: the world changes with it");
+            return;
+        }
+        let facts: Vec<String> = self.state.world.facts.iter().cloned().collect();
+        self.record(
+            out,
+            super::resume::ACCEPT_WORLD_EVENT,
+            json!({"facts": facts, "doubt": self.state.world.doubt}),
+        );
+        self.state.world.doubt = None;
+        self.state.world.edited = true;
+        self.mark_plan_stale();
+        self.say(
+            "the world shown is now taken as the kitchen's: replan-from-state (R) goes on from it",
+        );
+    }
+
+    /// False, with the reason, while the world is in doubt.
+    fn world_trusted(&mut self) -> bool {
+        match &self.state.world.doubt {
+            Some(why) => {
+                let text = format!(
+                    "{why}: only the safe shutdown may run (safe-shutdown); or check the kitchen, \
+                     correct the world and accept-world"
+                );
+                self.warn(text);
+                false
+            }
+            None => true,
+        }
     }
 
     fn save(&mut self, out: &mut Vec<Effect>) {
@@ -685,6 +777,13 @@ impl App {
             self.warn(format!("{text} is still running"));
             return;
         }
+        let at_safe_shutdown = self.state.plan.current().map(|(step, _)| step)
+            == self.state.plan.safe_shutdown_step
+            && self.state.plan.safe_shutdown_step.is_some();
+        if !at_safe_shutdown && !self.world_trusted() {
+            self.state.exec = ExecMode::Manual;
+            return;
+        }
         if self.state.plan.stale {
             self.warn("the plan is stale (the sequence, mode or state changed): re-plan first");
             self.state.exec = ExecMode::Manual;
@@ -837,6 +936,7 @@ impl App {
                     .retain(|s| s.status() == super::state::StepStatus::Done);
                 plan.steps.push(step);
                 plan.stale = false;
+                plan.safe_shutdown_step = Some(plan.steps.len() - 1);
                 self.state.selected_step = plan.steps.len() - 1;
                 self.say(match n {
                     0 => "safe shutdown: nothing to do, the kitchen is already safe".to_string(),
@@ -878,7 +978,7 @@ impl App {
                     self.state.recognition.last_target = self.state.recognition.target.take();
                 }
                 self.report_progress(format!("done: {text}"));
-                if self.state.exec != ExecMode::Stopped {
+                if !matches!(self.state.exec, ExecMode::Stopped | ExecMode::Stopping) {
                     self.continue_execution(step, out);
                 }
             }
@@ -902,8 +1002,15 @@ impl App {
                     self.state.overlay = Overlay::Confirm(Question::ReplanAfterFailure { reason });
                 }
             }
-            Report::Stopped => {
+            Report::Stopped { facts } => {
+                self.state.exec = ExecMode::Stopped;
                 self.state.robot.moving = false;
+                if let Some(facts) = facts {
+                    let facts: std::collections::BTreeSet<String> = facts.into_iter().collect();
+                    if facts != self.state.world.facts {
+                        self.state.world.advance(facts);
+                    }
+                }
                 for step in &mut self.state.plan.steps {
                     for action in &mut step.actions {
                         if action.status == ActionStatus::Running {
@@ -913,6 +1020,13 @@ impl App {
                 }
                 self.log(Level::Warn, "the robot stopped");
                 self.record(out, "stopped", json!({}));
+                let has_world = !self.state.world.facts.is_empty();
+                if has_world
+                    && self.state.screen == Screen::Main
+                    && !matches!(self.state.overlay, Overlay::Confirm(_))
+                {
+                    self.state.overlay = Overlay::Confirm(Question::SafeShutdown);
+                }
             }
             Report::Connection(connection) => {
                 self.state.robot.connection = connection;
@@ -1029,6 +1143,7 @@ impl App {
             plan.steps.extend(planned.steps);
         }
         self.state.world.edited = false;
+        self.state.plan.safe_shutdown_step = None;
         let failed = self
             .state
             .plan

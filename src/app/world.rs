@@ -31,6 +31,33 @@ fn subject_of(fact: &str) -> String {
     }
 }
 
+/// What keeps the kitchen in `facts` from the end condition (burners off, tap closed,
+/// hands free), in the operator's words; empty when it is safe to leave.
+pub fn unsafe_conditions(facts: &BTreeSet<String>) -> Vec<String> {
+    crate::recipe::goals::end_condition()
+        .iter()
+        .filter(|literal| !literal.holds_in(|atom| facts.contains(&atom.to_string())))
+        .map(|literal| {
+            let args: Vec<&str> = literal.atom.args.iter().map(String::as_str).collect();
+            match (literal.atom.predicate.as_str(), args.as_slice()) {
+                ("arm-free", [arm]) => {
+                    let held = facts.iter().find_map(|fact| match words(fact).as_slice() {
+                        ["holding", holder, object] if holder == arm => Some(object.to_string()),
+                        _ => None,
+                    });
+                    match held {
+                        Some(object) => format!("{arm} holds {object}"),
+                        None => format!("{arm} is not free"),
+                    }
+                }
+                ("stove-on", [vessel]) => format!("the burner under the {vessel} is on"),
+                ("tap-open", []) => "the tap is open".to_string(),
+                _ => format!("{literal} does not hold"),
+            }
+        })
+        .collect()
+}
+
 /// Groups facts by subject; `removed` facts are listed in their group too, so a
 /// vanished fact shows where it was. Groups of objects at a spot come first, by spot.
 pub fn group_facts(facts: &BTreeSet<String>, removed: &BTreeSet<String>) -> Vec<FactGroup> {
@@ -104,6 +131,32 @@ pub fn display_order(facts: &BTreeSet<String>) -> Vec<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn unsafe_conditions_name_what_keeps_the_kitchen_from_its_end() {
+        let facts: BTreeSet<String> = [
+            "(arm-free arm2)",
+            "(holding arm1 small-bowl)",
+            "(stove-on frying-pan)",
+            "(tap-open)",
+        ]
+        .iter()
+        .map(ToString::to_string)
+        .collect();
+        assert_eq!(
+            unsafe_conditions(&facts),
+            [
+                "arm1 holds small-bowl",
+                "the burner under the frying-pan is on",
+                "the tap is open"
+            ]
+        );
+        let safe: BTreeSet<String> = ["(arm-free arm1)", "(arm-free arm2)"]
+            .iter()
+            .map(ToString::to_string)
+            .collect();
+        assert!(unsafe_conditions(&safe).is_empty());
+    }
 
     fn set(facts: &[&str]) -> BTreeSet<String> {
         facts.iter().map(|s| s.to_string()).collect()

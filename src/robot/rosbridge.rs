@@ -140,6 +140,8 @@ impl RosbridgeRobot {
             events: event_tx,
             state: state.clone(),
             inflight: None,
+            lost: None,
+            stop_owed: false,
         };
         let task = runtime.spawn(link.run());
         Ok(RosbridgeRobot {
@@ -266,6 +268,11 @@ struct Link {
     events: mpsc::UnboundedSender<RobotEvent>,
     state: Arc<Mutex<ConnectionState>>,
     inflight: Option<Inflight>,
+    /// The goal whose outcome a lost link hid: the robot may still be carrying it out.
+    lost: Option<Inflight>,
+    /// A stop asked while the link was down: delivered, and only then acknowledged,
+    /// once the link is back.
+    stop_owed: bool,
 }
 
 type Socket =
@@ -342,12 +349,36 @@ impl Link {
                 id,
                 reason: "cannot finish the action: the robot is not connected".into(),
             }),
-            Request::Stop => self.emit(RobotEvent::Stopped { id: None }),
+            // With no goal of ours on the robot, nothing of ours moves: that is
+            // acknowledged at once. A goal whose outcome the lost link hid may still
+            // run: the stop is owed until it reaches the robot, and the console keeps
+            // showing that it is on its way.
+            Request::Stop if self.lost.is_none() => self.emit(RobotEvent::Stopped { id: None }),
+            Request::Stop => self.stop_owed = true,
+        }
+    }
+
+    /// What a stop owed from a link outage sends now that the link is back: the end of
+    /// the goal whose outcome was lost, if any.
+    fn owed_stop_messages(&mut self) -> Vec<Value> {
+        if !self.stop_owed {
+            return Vec::new();
+        }
+        match self.lost.take() {
+            Some(lost) => vec![self.end_message(&lost.wire_id, "stop")],
+            None => match &self.config.command {
+                CommandChannel::Topic { command_topic, .. } => vec![json!({
+                    "op": "publish", "topic": command_topic,
+                    "msg": {"data": json!({"command": "stop"}).to_string()},
+                })],
+                _ => Vec::new(),
+            },
         }
     }
 
     fn lose_inflight(&mut self, reason: &str) {
         if let Some(inflight) = self.inflight.take() {
+            self.lost = Some(inflight.clone());
             self.emit(RobotEvent::Failed {
                 id: inflight.id,
                 reason: format!("the connection was lost before the robot confirmed the action ({reason}); its outcome is unknown"),
@@ -356,10 +387,16 @@ impl Link {
     }
 
     async fn session(&mut self, mut socket: Socket) -> Ended {
-        for message in self.setup_messages() {
+        let mut opening = self.setup_messages();
+        opening.extend(self.owed_stop_messages());
+        for message in opening {
             if let Err(err) = socket.send(Message::text(message.to_string())).await {
                 return Ended::Lost(format!("sending to {}: {err}", self.config.url));
             }
+        }
+        // The owed stop reached the robot: that is its acknowledgement.
+        if std::mem::take(&mut self.stop_owed) {
+            self.emit(RobotEvent::Stopped { id: None });
         }
         loop {
             tokio::select! {
@@ -418,6 +455,8 @@ impl Link {
     fn request_messages(&mut self, request: Request) -> Vec<Value> {
         match request {
             Request::Execute { id, action } => {
+                // A new goal supersedes the one a lost link hid.
+                self.lost = None;
                 if let Some(busy) = &self.inflight {
                     self.emit(RobotEvent::Failed {
                         id,
@@ -467,6 +506,13 @@ impl Link {
                 vec![self.end_message(&wire_id, "finish")]
             }
             Request::Stop => {
+                // A goal whose outcome a lost link hid may still run: end it too.
+                if let Some(lost) = self.lost.take()
+                    && self.inflight.is_none()
+                {
+                    self.emit(RobotEvent::Stopped { id: None });
+                    return vec![self.end_message(&lost.wire_id, "stop")];
+                }
                 let Some(inflight) = self.inflight.as_mut() else {
                     self.emit(RobotEvent::Stopped { id: None });
                     return match &self.config.command {
@@ -714,6 +760,11 @@ impl Link {
                 id: inflight.id,
                 reason: with_default(note, "the robot reported a failure"),
             });
+        }
+        // The action ended as the stop reached the robot, which then has nothing to
+        // cancel and answers nothing more: this outcome is the stop's acknowledgement.
+        if inflight.stopping {
+            self.emit(RobotEvent::Stopped { id: None });
         }
     }
 }

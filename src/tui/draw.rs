@@ -642,7 +642,7 @@ fn draw_status(frame: &mut Frame, state: &AppState, ui: &Ui, area: Rect) {
         robot.backend.as_str()
     };
     let moving = if robot.moving { " moving" } else { "" };
-    let exec_style = if state.exec == ExecMode::Stopped {
+    let exec_style = if matches!(state.exec, ExecMode::Stopped | ExecMode::Stopping) {
         t.stop
     } else {
         t.status_bar

@@ -29,6 +29,10 @@ use super::{
 /// ROS stamp of the simulation's time zero (2023-11-14 22:13:20 UTC), so that frame
 /// stamps look like a robot's.
 pub const DEFAULT_EPOCH: Duration = Duration::from_secs(1_700_000_000);
+/// The most camera time a late poll still films; older frames are dropped. Ten seconds
+/// is half a second of a kitchen run twenty times faster than real time: a machine busy
+/// for a moment loses no frame, and a console left idle for an hour does not film it.
+pub const MAX_FRAME_BACKLOG: Duration = Duration::from_secs(10);
 
 /// Settings of a simulated kitchen.
 #[derive(Debug, Clone)]
@@ -157,6 +161,16 @@ impl SimKitchen {
         };
         kitchen.sync_physics();
         kitchen
+    }
+
+    /// Starts the kitchen's clock at `t`, in the state it was built in: a kitchen made
+    /// when a session has run for a while begins then, instead of living through (and
+    /// filming) all the time before.
+    pub fn start_at(&mut self, t: Duration) {
+        if self.running.is_none() && self.physics.now < t {
+            self.physics.now = t;
+            self.next_frame = self.next_frame.max(t);
+        }
     }
 
     /// Injects a fault.
@@ -301,6 +315,7 @@ impl SimKitchen {
 
     /// Runs the world from the physics' time to `t`, emitting what happens on the way.
     fn run_until(&mut self, t: Duration) {
+        self.drop_frames_behind(t);
         loop {
             let now = self.physics.now;
             let mut next = t;
@@ -325,6 +340,21 @@ impl SimKitchen {
             if next >= t && !self.due_at(t) {
                 break;
             }
+        }
+    }
+
+    /// A camera keeps no backlog: when the kitchen is polled late (run many times faster
+    /// than real time on a busy machine), the frames older than [`MAX_FRAME_BACKLOG`]
+    /// are never taken, so catching up costs a bounded time whatever the delay.
+    fn drop_frames_behind(&mut self, t: Duration) {
+        if self.config.fps <= 0.0 {
+            return;
+        }
+        let behind = t.saturating_sub(self.next_frame);
+        if behind > MAX_FRAME_BACKLOG {
+            let step = 1.0 / self.config.fps;
+            let skipped = ((behind - MAX_FRAME_BACKLOG).as_secs_f64() / step).ceil();
+            self.next_frame += Duration::from_secs_f64(skipped * step);
         }
     }
 
@@ -773,6 +803,30 @@ mod tests {
         assert_eq!(frames(&sim.poll(now + Duration::from_millis(4950))), 0);
         let back = frames(&sim.poll(now + Duration::from_millis(5950)));
         assert!((19..=21).contains(&back), "10 Hz on two views: {back}");
+    }
+
+    #[test]
+    fn a_kitchen_started_late_films_only_from_its_start_and_a_late_poll_drops_old_frames() {
+        let mut sim = kitchen(10.0);
+        sim.start_at(Duration::from_secs(3600));
+        let frames = |events: &[RobotEvent]| {
+            events
+                .iter()
+                .filter(|e| matches!(e, RobotEvent::Frame(_)))
+                .count()
+        };
+        // An hour of idle console before the kitchen started is not filmed.
+        let first = sim.poll(Duration::from_secs(3601));
+        assert!(frames(&first) <= 2 * 11, "{} frames", frames(&first));
+        // Polled ten minutes late: only the last ten seconds are filmed.
+        let late = sim.poll(Duration::from_secs(4201));
+        let views = 2;
+        let most = views * (MAX_FRAME_BACKLOG.as_secs() as usize * 10 + 1);
+        assert!(
+            (1..=most).contains(&frames(&late)),
+            "{} frames after a late poll",
+            frames(&late)
+        );
     }
 
     #[test]
