@@ -64,7 +64,13 @@ fn new_check_label_info_and_export() {
     assert!(out.status.success(), "{}", text(&out));
     let dir = work.path().join("sessions/butter-sunny-side-up");
     let session = Session::open(&dir).unwrap();
-    assert_eq!(session.config.scene, "all-in-kitchen");
+    // The bundled scene of the recipe is copied in, so the session opens anywhere.
+    assert_eq!(session.config.scene, "scene.pddl");
+    let scene = std::fs::read_to_string(dir.join("scene.pddl")).unwrap();
+    assert!(
+        scene.contains("(define (problem butter-sunny-side-up-all-in-kitchen)"),
+        "{scene}"
+    );
     assert_eq!(session.view_of("frying-pan").unwrap().topic, TOPIC);
     assert!(dir.join("journal.jsonl").is_file() && dir.join("recordings").is_dir());
     // A second `new` refuses to overwrite it.

@@ -26,6 +26,7 @@ use crate::recipe::{self, Scene};
 use crate::recipe::{Atom, StepGoal, StepKind};
 use crate::robot::sim::{Fault, SimConfig};
 use crate::session::journal::Event as JournalEvent;
+use crate::session::{LoadError, LoadedSession, Session, SessionConfig, SessionError};
 
 /// What could not be done, for the operator.
 #[derive(Debug, thiserror::Error)]
@@ -34,67 +35,61 @@ pub enum ServiceError {
     Read { path: PathBuf, message: String },
     #[error("{0}")]
     Scene(String),
+    /// The session directory cannot be opened as its `session.toml` describes it.
+    #[error(transparent)]
+    Load(#[from] LoadError),
 }
 
 /// A session as the console opens it: its directory, recipe and scene.
 #[derive(Debug, Clone)]
 pub struct SessionSetup {
     pub dir: PathBuf,
+    /// The session's name: `name` in `session.toml`, else the directory's name.
     pub name: String,
     pub recipe: String,
-    /// The bundled recipe whose scenes this session uses (its directory name).
+    /// The recipe whose bundled scenes a bare scene name picks (the session's name).
     pub recipe_name: String,
+    /// The scene as the operator sees it named (`all-in-kitchen`, `scene`).
     pub scene_name: String,
     pub scene: Option<Scene>,
 }
 
 impl SessionSetup {
-    /// Opens the session in `dir`: `recipe.md` (or `recipe.txt`) and the scene of the
-    /// recipe of the same name (`person-set` unless `scene_name` says otherwise).
+    /// Opens the session in `dir` as its `session.toml` describes it (name, recipe,
+    /// scene); `scene`, when given (the command line's `--scene`), replaces its scene.
+    pub fn load(dir: &Path, scene: Option<&str>) -> Result<SessionSetup, ServiceError> {
+        Ok(Self::from_loaded(&LoadedSession::load_with_scene(
+            dir, scene,
+        )?))
+    }
+
+    /// Opens the session in `dir` with the scene `scene_name` instead of the one its
+    /// `session.toml` names. A directory without `session.toml` (a scratch directory
+    /// holding a recipe) opens with the defaults of a new session.
     pub fn open(dir: &Path, scene_name: &str) -> Result<SessionSetup, ServiceError> {
-        let name = dir.file_name().map_or_else(
-            || dir.display().to_string(),
-            |n| n.to_string_lossy().into_owned(),
-        );
-        let recipe_path = ["recipe.md", "recipe.txt"]
-            .iter()
-            .map(|f| dir.join(f))
-            .find(|p| p.exists())
-            .ok_or_else(|| ServiceError::Read {
-                path: dir.join("recipe.md"),
-                message: "the session has no recipe.md".to_string(),
-            })?;
-        let recipe = std::fs::read_to_string(&recipe_path).map_err(|e| ServiceError::Read {
-            path: recipe_path.clone(),
-            message: e.to_string(),
-        })?;
-        let scene_file = dir.join("scene.pddl");
-        let scene = if scene_file.exists() {
-            let text = std::fs::read_to_string(&scene_file).map_err(|e| ServiceError::Read {
-                path: scene_file.clone(),
-                message: e.to_string(),
-            })?;
-            Some(
-                Scene::parse(&text, &scene_file.display().to_string())
-                    .map_err(|e| ServiceError::Scene(e.to_string()))?,
-            )
-        } else {
-            match recipe::bundled::scene_text(&name, scene_name) {
-                Some(text) => Some(
-                    Scene::parse(text, &recipe::bundled::scene_file_name(&name, scene_name))
-                        .map_err(|e| ServiceError::Scene(e.to_string()))?,
-                ),
-                None => None,
+        match LoadedSession::load_with_scene(dir, Some(scene_name)) {
+            Ok(loaded) => Ok(Self::from_loaded(&loaded)),
+            Err(LoadError::Session(SessionError::NotASession { .. })) => {
+                let session = Session::unconfigured(dir, SessionConfig::new(scene_name));
+                Ok(Self::from_loaded(&LoadedSession::resolve(
+                    session,
+                    Some(scene_name),
+                )?))
             }
-        };
-        Ok(SessionSetup {
-            dir: dir.to_path_buf(),
-            recipe_name: name.clone(),
-            name,
-            recipe,
-            scene_name: scene_name.to_string(),
-            scene,
-        })
+            Err(err) => Err(err.into()),
+        }
+    }
+
+    /// The console's view of a session the loader read.
+    pub fn from_loaded(loaded: &LoadedSession) -> SessionSetup {
+        SessionSetup {
+            dir: loaded.dir().to_path_buf(),
+            name: loaded.name.clone(),
+            recipe: loaded.recipe.clone(),
+            recipe_name: loaded.name.clone(),
+            scene_name: loaded.scene.short_name(),
+            scene: Some(loaded.scene.scene.clone()),
+        }
     }
 
     /// The recipe pane's view of the recipe.

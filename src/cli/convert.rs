@@ -11,6 +11,8 @@ use souschef::llm::conversion::{BackendChoice, Converter, Overrides, RecipeConve
 use souschef::llm::convert::DEFAULT_ATTEMPTS;
 use souschef::llm::eval::compare;
 use souschef::recipe::{Scene, bundled, offline};
+use souschef::session::LoadedSession;
+use souschef::session::directory::SESSION_FILE;
 
 #[derive(clap::Args)]
 pub struct ConvertArgs {
@@ -59,6 +61,19 @@ pub struct EvalConvertArgs {
     /// Print the result as JSON.
     #[arg(long)]
     json: bool,
+}
+
+/// The session directory `recipe` is or lies in (one with a session.toml).
+fn session_of(recipe: &Path) -> Option<PathBuf> {
+    let dir = if recipe.is_dir() {
+        recipe.to_path_buf()
+    } else {
+        recipe
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())?
+            .to_path_buf()
+    };
+    dir.join(SESSION_FILE).is_file().then_some(dir)
 }
 
 /// The recipe file, its name (for bundled scenes) and the session directory of its cache.
@@ -126,13 +141,46 @@ pub fn run(args: ConvertArgs) -> anyhow::Result<ExitCode> {
         args.model.as_deref(),
         args.base_url.as_deref(),
     );
-    let (file, name, session) = locate(&args.recipe)?;
-    let recipe = std::fs::read_to_string(&file)
-        .with_context(|| format!("cannot read the recipe {}", file.display()))?;
-    let scene = load_scene(args.scene.as_deref(), &name)?;
-    let mut converter = Converter::from_config(&section, &origin, &wanted)?
-        .with_scene(scene)
-        .with_cache(session.join("llm"), args.replay);
+    let (converter, recipe) = match session_of(&args.recipe) {
+        // A session converts with what its session.toml names: its recipe, its scene
+        // (unless --scene says otherwise), its backend (unless --backend does), its cache.
+        Some(dir) => {
+            let loaded = match LoadedSession::load_with_scene(&dir, args.scene.as_deref()) {
+                Ok(loaded) => loaded,
+                Err(err) => {
+                    eprintln!("error: {err}");
+                    return Ok(ExitCode::from(super::EXIT_BAD_INPUT));
+                }
+            };
+            let recipe = if args.recipe.is_dir() {
+                loaded.recipe.clone()
+            } else {
+                std::fs::read_to_string(&args.recipe)
+                    .with_context(|| format!("cannot read the recipe {}", args.recipe.display()))?
+            };
+            let conversion = &loaded.config().conversion;
+            let wanted = Overrides {
+                backend: wanted.backend.or_else(|| Some(conversion.backend.clone())),
+                model: wanted.model.or_else(|| conversion.model.clone()),
+                base_url: wanted.base_url,
+            };
+            let converter = Converter::from_config(&section, &origin, &wanted)?
+                .with_scene(Some(loaded.scene.scene.clone()))
+                .with_cache(loaded.session.llm_dir(), args.replay);
+            (converter, recipe)
+        }
+        None => {
+            let (file, name, session) = locate(&args.recipe)?;
+            let recipe = std::fs::read_to_string(&file)
+                .with_context(|| format!("cannot read the recipe {}", file.display()))?;
+            let scene = load_scene(args.scene.as_deref(), &name)?;
+            let converter = Converter::from_config(&section, &origin, &wanted)?
+                .with_scene(scene)
+                .with_cache(session.join("llm"), args.replay);
+            (converter, recipe)
+        }
+    };
+    let mut converter = converter;
     if let Some(attempts) = args.attempts {
         converter = converter.with_attempts(attempts).context("--attempts")?;
     }

@@ -12,6 +12,8 @@ use serde_json::json;
 use souschef::recipe::bundled::{self, SCENE_NAMES};
 use souschef::recipe::plan::{Kitchen, Mode, PlanConfig, PlanError, RecipePlan};
 use souschef::recipe::{Atom, Scene, StepGoal, compile_goals, parse_sequence};
+use souschef::session::LoadedSession;
+use souschef::session::directory::SESSION_FILE;
 
 use super::EXIT_BAD_INPUT;
 
@@ -31,9 +33,10 @@ pub struct PlanArgs {
     /// The function sequence: one `name(arg, ...)` per line.
     functions: PathBuf,
     /// A bundled scene (`person-set`, `all-in-kitchen`, or `RECIPE.SCENE`) or a scene
-    /// file; bundled names pick the scene of the recipe named by FUNCTIONS_FILE.
-    #[arg(long, default_value = "person-set")]
-    scene: String,
+    /// file; bundled names pick the scene of the recipe named by FUNCTIONS_FILE. Default:
+    /// the scene of the session FUNCTIONS_FILE lies in, else `person-set`.
+    #[arg(long)]
+    scene: Option<String>,
     /// A kitchen domain file instead of the bundled one.
     #[arg(long)]
     domain: Option<PathBuf>,
@@ -92,6 +95,23 @@ fn load_scene(arg: &str, functions: &Path) -> anyhow::Result<(Scene, String)> {
     let scene = Scene::parse(text, &file)?;
     let name = scene.name.clone();
     Ok((scene, name))
+}
+
+/// The scene to plan in: a functions file inside a session directory plans in the
+/// session's scene (or the one `--scene` names instead); any other in `--scene`'s, by
+/// default `person-set`.
+fn scene_for(arg: Option<&str>, functions: &Path) -> anyhow::Result<(Scene, String)> {
+    let session_dir = functions
+        .parent()
+        .filter(|dir| dir.join(SESSION_FILE).is_file());
+    match session_dir {
+        Some(dir) => {
+            let loaded = LoadedSession::load_with_scene(dir, arg)?;
+            let name = loaded.scene.scene.name.clone();
+            Ok((loaded.scene.scene, name))
+        }
+        None => load_scene(arg.unwrap_or("person-set"), functions),
+    }
 }
 
 /// Writes a file atomically: a temporary file beside it, then a rename.
@@ -212,7 +232,7 @@ pub fn run(args: PlanArgs) -> anyhow::Result<ExitCode> {
         Ok(k) => k,
         Err(err) => return bad(err.into()),
     };
-    let (scene, scene_name) = match load_scene(&args.scene, &args.functions) {
+    let (scene, scene_name) = match scene_for(args.scene.as_deref(), &args.functions) {
         Ok(found) => found,
         Err(err) => return bad(err),
     };

@@ -10,13 +10,15 @@ use anyhow::Context;
 use souschef::app::App;
 use souschef::app::clock::{Clock, ScaledClock};
 use souschef::app::execution::RobotBackend;
+use souschef::app::execution::resume_from_journal;
 use souschef::app::recognition::SessionRecognition;
 use souschef::app::services::{
     KitchenServices, ServiceOptions, SessionSetup, bundled_session_dir, data_root,
 };
 use souschef::app::state::{Level, LogEntry};
 use souschef::headless::{Script, run_blocking};
-use souschef::session::directory::Session;
+use souschef::session::LoadedSession;
+use souschef::session::directory::JOURNAL_FILE;
 use souschef::tui::keymap::{Keymap, user_keymap_path};
 use souschef::tui::terminal::run_console;
 use souschef::tui::{Theme, Ui};
@@ -69,14 +71,16 @@ pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
         None => bundled_session_dir(&data_root())
             .context("cannot prepare the bundled example session")?,
     };
-    let scene = args.scene.as_deref().unwrap_or("person-set");
-    let setup = match SessionSetup::open(&dir, scene) {
-        Ok(setup) => setup,
+    // One reading of the session for everything below: name, recipe, scene (`--scene`
+    // replaces session.toml's), views, robot and probes.
+    let loaded = match LoadedSession::load_with_scene(&dir, args.scene.as_deref()) {
+        Ok(loaded) => loaded,
         Err(err) => {
             eprintln!("error: {err}");
             return Ok(ExitCode::from(super::EXIT_BAD_INPUT));
         }
     };
+    let setup = SessionSetup::from_loaded(&loaded);
     let clock: Arc<dyn Clock> = Arc::new(ScaledClock::new(args.speed));
     let checker = setup.checker();
     let mut options = ServiceOptions {
@@ -84,20 +88,9 @@ pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
         ..ServiceOptions::default()
     };
     options.sim.seed = args.seed;
-    let session = if dir.join("session.toml").exists() {
-        match Session::open(&dir) {
-            Ok(session) => Some(session),
-            Err(err) => {
-                eprintln!("error: {err}");
-                return Ok(ExitCode::from(super::EXIT_BAD_INPUT));
-            }
-        }
-    } else {
-        None
-    };
-    let config = session.as_ref().map(|s| &s.config);
-    let section = config.and_then(|c| c.robot.as_ref());
-    let views = config.map_or(&[][..], |c| c.views.as_slice());
+    let config = loaded.config();
+    let section = config.robot.as_ref();
+    let views = config.views.as_slice();
     let robot = match args.robot.as_deref() {
         // `--robot sim` wins over the session's robot.
         Some("sim") => Ok(RobotBackend::Simulated),
@@ -115,28 +108,55 @@ pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
         eprintln!("error: --speed applies to the simulated kitchen only, not to a real robot");
         return Ok(ExitCode::from(super::EXIT_BAD_INPUT));
     }
-    let mut notes = Vec::new();
-    if session.is_some() {
-        match SessionRecognition::open(&dir) {
-            Ok(recognition) => {
-                notes.extend(
-                    recognition
-                        .unusable()
-                        .iter()
-                        .map(|why| format!("no recogniser: {why}")),
-                );
-                options.recognition = Arc::new(recognition);
-            }
-            Err(err) => notes.push(format!("no recognisers: {err}")),
+    let mut notes = vec![(Level::Info, format!("scene: {}", loaded.scene.describe()))];
+    match SessionRecognition::open(&dir) {
+        Ok(recognition) => {
+            notes.extend(
+                recognition
+                    .unusable()
+                    .iter()
+                    .map(|why| (Level::Warn, format!("no recogniser: {why}"))),
+            );
+            options.recognition = Arc::new(recognition);
         }
+        Err(err) => notes.push((Level::Warn, format!("no recognisers: {err}"))),
+    }
+    for unfinished in loaded.unfinished_recordings() {
+        eprintln!("warning: {unfinished}");
+        notes.push((Level::Warn, unfinished));
     }
     let services = Arc::new(KitchenServices::with_options(setup, options));
     let mut state = services.opening_state();
-    for note in notes {
+    let unreadable = loaded.unreadable_probes();
+    if !unreadable.is_empty() {
+        // A step waiting on a probe that cannot be read would wait for ever. Refuse, unless
+        // an earlier run may have left the kitchen going: then the console must open so
+        // that the operator can shut it down safely.
+        let kitchen_may_be_live =
+            services.resumed().is_some() || resume_from_journal(&dir.join(JOURNAL_FILE)).is_err();
+        for problem in &unreadable {
+            eprintln!("error: {problem}");
+        }
+        if !kitchen_may_be_live {
+            eprintln!(
+                "error: {}: not opened: a step waiting on an unreadable probe would never end",
+                dir.display()
+            );
+            return Ok(ExitCode::from(super::EXIT_BAD_INPUT));
+        }
+        let text = format!(
+            "{} probe file(s) cannot be read, and the journal shows an unfinished run: \
+             shut the kitchen down safely, then fix them: {}",
+            unreadable.len(),
+            unreadable.join("; ")
+        );
+        notes.push((Level::Error, text));
+    }
+    for (level, text) in notes {
         state.log.push(LogEntry {
             at: 0.0,
-            level: Level::Warn,
-            text: note,
+            level,
+            text,
         });
     }
     let app = App::new(state, clock, checker);

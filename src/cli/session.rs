@@ -4,15 +4,20 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::Context;
-use souschef::recipe::bundled;
+use std::collections::BTreeMap;
+
+use souschef::recipe::{Scene, bundled, offline};
 use souschef::robot::sim::physics::VesselKind;
 use souschef::robot::sim::render::{self, Renderer};
 use souschef::robot::sim::view_topic;
 use souschef::session::directory::GazeRegion;
+use souschef::session::directory::{PROBES_DIR, SESSION_FILE};
 use souschef::session::image::EncodedImage;
 use souschef::session::labelling::{self, LabelRequest, Mirror};
 use souschef::session::labels::{Label, LabelSet, LabelSource};
+use souschef::session::loader::bundled_scene_list;
 use souschef::session::recording::RecordingReader;
+use souschef::session::scaffold;
 use souschef::session::{SceneRef, Session, SessionConfig, Severity, ViewConfig};
 
 use super::EXIT_BAD_INPUT;
@@ -33,7 +38,9 @@ pub struct NewArgs {
     #[arg(long)]
     recipe: PathBuf,
     /// A bundled scene (`all-in-kitchen`, `person-set`, or `RECIPE.SCENE` for another
-    /// recipe's), or a .pddl file (copied into the session). Default: `all-in-kitchen`.
+    /// recipe's) or a .pddl file; either is copied into the session as scene.pddl.
+    /// Default: the bundled `all-in-kitchen` scene of NAME, else an `all-in-kitchen` scene
+    /// written from the recipe's cooking functions.
     #[arg(long)]
     scene: Option<String>,
     /// Where sessions live.
@@ -161,18 +168,85 @@ fn simulator_views() -> Vec<ViewConfig> {
         .collect()
 }
 
-fn bundled_scene_exists(recipe: &str, scene: &str) -> bool {
-    bundled::scene_text(recipe, scene).is_some()
+/// The scene a new session gets, as text for its `scene.pddl`, and how it was chosen.
+struct ChosenScene {
+    text: String,
+    scene: Scene,
+    why: String,
 }
 
-fn bundled_scene_list() -> String {
-    let mut names = Vec::new();
-    for recipe in bundled::RECIPES {
-        for scene in bundled::SCENE_NAMES {
-            names.push(format!("{recipe}.{scene}"));
+fn choose_scene(name: &str, arg: Option<&str>, recipe: &str) -> Result<ChosenScene, String> {
+    let bundled_scene = |recipe_name: &str, scene_name: &str| {
+        bundled::scene_text(recipe_name, scene_name).map(|text| {
+            let file = bundled::scene_file_name(recipe_name, scene_name);
+            let copied = format!(
+                "; Copied by `souschef session new` from the bundled scene {recipe_name}.{scene_name}.\n{text}"
+            );
+            Scene::parse(text, &file).map(|scene| (copied, scene))
+        })
+    };
+    match arg {
+        Some(path) if path.ends_with(".pddl") || Path::new(path).is_file() => {
+            let text =
+                std::fs::read_to_string(path).map_err(|err| format!("--scene {path}: {err}"))?;
+            let scene = Scene::parse(&text, path).map_err(|err| format!("--scene: {err}"))?;
+            Ok(ChosenScene {
+                text,
+                scene,
+                why: format!("copied from {path}"),
+            })
         }
+        Some(value) => {
+            let (recipe_name, scene_name) = value.split_once('.').unwrap_or((name, value));
+            match bundled_scene(recipe_name, scene_name) {
+                Some(Ok((text, scene))) => Ok(ChosenScene {
+                    text,
+                    scene,
+                    why: format!("copied from the bundled scene {recipe_name}.{scene_name}"),
+                }),
+                Some(Err(err)) => Err(err.to_string()),
+                None => Err(format!(
+                    "--scene {value}: no bundled scene `{scene_name}` for the recipe \
+                     `{recipe_name}`; give a .pddl file or one of: {}",
+                    bundled_scene_list()
+                )),
+            }
+        }
+        None => match bundled_scene(name, "all-in-kitchen") {
+            Some(Ok((text, scene))) => Ok(ChosenScene {
+                text,
+                scene,
+                why: format!(
+                    "copied from the bundled scene {name}.all-in-kitchen, the one written for \
+                     this recipe"
+                ),
+            }),
+            Some(Err(err)) => Err(err.to_string()),
+            None => {
+                let written = scaffold::scene_from_recipe(name, recipe)
+                    .map_err(|err| format!("{err}; give --scene NAME|FILE"))?;
+                let mut why = "written from the recipe's cooking functions as an \
+                               `all-in-kitchen` scene (everything on the worktop, fetched by \
+                               the robot), because no bundled scene is written for this \
+                               recipe and that scene assumes nothing about what was set out \
+                               by the stove"
+                    .to_string();
+                if !written.unmapped.is_empty() {
+                    why.push_str(&format!(
+                        "; the offline converter could not read {} sentence(s), whose objects \
+                         may be missing from the scene: {}",
+                        written.unmapped.len(),
+                        written.unmapped.join("; ")
+                    ));
+                }
+                Ok(ChosenScene {
+                    text: written.text,
+                    scene: written.scene,
+                    why,
+                })
+            }
+        },
     }
-    names.join(", ")
 }
 
 fn session_new(args: NewArgs) -> anyhow::Result<ExitCode> {
@@ -193,44 +267,68 @@ fn session_new(args: NewArgs) -> anyhow::Result<ExitCode> {
         Err(err) => return bad_input(format!("{}: {err}", args.recipe.display())),
     };
     let dir = args.dir.join(name);
-    let scene_arg = args.scene.unwrap_or_else(|| "all-in-kitchen".into());
-    let mut scene_copy = None;
-    let scene = if scene_arg.ends_with(".pddl") {
-        let text = match std::fs::read_to_string(&scene_arg) {
-            Ok(text) => text,
-            Err(err) => return bad_input(format!("--scene {scene_arg}: {err}")),
-        };
-        scene_copy = Some(text);
-        "scene.pddl".to_string()
-    } else {
-        let (recipe, scene) = scene_arg
-            .split_once('.')
-            .unwrap_or((name, scene_arg.as_str()));
-        if !bundled_scene_exists(recipe, scene) {
-            return bad_input(format!(
-                "--scene {scene_arg}: no bundled scene `{scene}` for recipe `{recipe}`; give a \
-                 .pddl file or one of: {}",
-                bundled_scene_list()
-            ));
-        }
-        scene_arg.clone()
+    if dir.join(SESSION_FILE).exists() {
+        return failed(format!("{}: already exists", dir.display()));
+    }
+    let chosen = match choose_scene(name, args.scene.as_deref(), &recipe_text) {
+        Ok(chosen) => chosen,
+        Err(message) => return bad_input(message),
     };
-    let mut config = SessionConfig::new(&scene);
+    // The bundled probes for the states the recipe waits on, as read against this scene.
+    let calls = offline::convert(&recipe_text, Some(&chosen.scene)).calls;
+    let mut probes = BTreeMap::new();
+    let mut by_eye = Vec::new();
+    for waited in scaffold::waited_states(&calls) {
+        match scaffold::bundled_probe_for(&waited) {
+            Some(probe) => {
+                probes.insert(waited.state.clone(), probe);
+            }
+            None => by_eye.push(waited.state.clone()),
+        }
+    }
+    // The scene and the probes go in first: session.toml, written last, names them.
+    let write = |path: PathBuf, text: &str| {
+        if let Some(parent) = path.parent() {
+            std::fs::create_dir_all(parent)
+                .with_context(|| format!("creating {}", parent.display()))?;
+        }
+        souschef::session::fs::write_atomic(&path, text.as_bytes())
+            .with_context(|| format!("writing {}", path.display()))
+    };
+    write(dir.join(scaffold::SCENE_FILE), &chosen.text)?;
+    let mut config = SessionConfig::new(scaffold::SCENE_FILE);
     config.name = Some(name.to_string());
-    // Probes are named after states, which are not known before conversion: none yet.
     config.views = simulator_views();
+    for (state, probe) in &probes {
+        let relative = PathBuf::from(PROBES_DIR).join(probe.file);
+        write(dir.join(&relative), probe.text)?;
+        config.probes.insert(state.clone(), relative);
+    }
     let session = match Session::create(&dir, config, &recipe_text) {
         Ok(session) => session,
         Err(err) => return failed(err),
     };
-    if let Some(text) = scene_copy {
-        let path = session.dir().join("scene.pddl");
-        souschef::session::fs::write_atomic(&path, text.as_bytes())
-            .with_context(|| format!("writing {}", path.display()))?;
-    }
     println!("created session {} in {}", name, session.dir().display());
+    println!("  scene: {}: {}", scaffold::SCENE_FILE, chosen.why);
+    for (state, probe) in &probes {
+        println!(
+            "  probe: `{state}` is recognised by the bundled probe {} ({} of {} in the {})",
+            probe.file, probe.state, probe.ingredient, probe.vessel
+        );
+    }
+    if !by_eye.is_empty() {
+        println!(
+            "  no bundled probe for {}: the console asks you to confirm these by eye (or \
+             train a probe: souschef train)",
+            by_eye
+                .iter()
+                .map(|s| format!("`{s}`"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
     println!(
-        "next: souschef convert, then souschef session check {}",
+        "next: souschef run --session {} (c converts, p plans, a approves)",
         session.dir().display()
     );
     Ok(ExitCode::SUCCESS)
@@ -241,7 +339,7 @@ fn session_check(args: CheckArgs) -> anyhow::Result<ExitCode> {
         Ok(session) => session,
         Err(err) => return bad_input(err),
     };
-    let findings = session.check(&bundled_scene_exists);
+    let findings = session.check();
     let errors = findings
         .iter()
         .filter(|f| f.severity == Severity::Error)

@@ -308,6 +308,15 @@ impl Session {
         Ok(Self { dir, config })
     }
 
+    /// A directory without `session.toml` seen as a session with `config` (a scratch
+    /// directory holding a recipe); nothing is written.
+    pub fn unconfigured(dir: impl AsRef<Path>, config: SessionConfig) -> Self {
+        Self {
+            dir: dir.as_ref().to_path_buf(),
+            config,
+        }
+    }
+
     /// Creates a session directory with its configuration, the recipe text, an empty
     /// journal and labels file, and the recordings, probes and cache directories.
     pub fn create(
@@ -454,13 +463,13 @@ impl Session {
         Journal::open(self.journal_path())
     }
 
-    /// Reports what is missing or inconsistent in the directory. Reads everything, changes
-    /// nothing. `scene_exists` says whether a bundled scene exists (the caller knows the
-    /// bundled scenes).
-    pub fn check(&self, scene_exists: &dyn Fn(&str, &str) -> bool) -> Vec<Finding> {
+    /// Reports what is missing or inconsistent in the directory: everything that would
+    /// stop `souschef run` from opening it or make a run go wrong is an error. Reads
+    /// everything, changes nothing.
+    pub fn check(&self) -> Vec<Finding> {
         let mut findings = Findings::default();
         self.check_texts(&mut findings);
-        self.check_scene(&mut findings, scene_exists);
+        self.check_scene(&mut findings);
         self.check_plan_and_journal(&mut findings);
         let spans = self.check_recordings(&mut findings);
         self.check_labels(&mut findings, &spans);
@@ -494,19 +503,22 @@ impl Session {
         }
     }
 
-    fn check_scene(&self, findings: &mut Findings, scene_exists: &dyn Fn(&str, &str) -> bool) {
-        match self.scene() {
-            SceneRef::File(path) if !path.is_file() => {
-                findings.error(SESSION_FILE, format!("scene: no file {}", path.display()))
-            }
-            SceneRef::File(_) => {}
-            SceneRef::Bundled { recipe, scene } if !scene_exists(&recipe, &scene) => findings
-                .error(
-                    SESSION_FILE,
-                    format!("scene: no bundled scene `{scene}` for recipe `{recipe}`"),
-                ),
-            SceneRef::Bundled { .. } => {}
+    fn check_scene(&self, findings: &mut Findings) {
+        if let Err(err) = super::loader::configured_scene(self) {
+            let file = match &err {
+                super::loader::LoadError::SceneFile { path, .. } => self.relative(path),
+                _ => SESSION_FILE.to_string(),
+            };
+            findings.error(&file, strip_file(&err.to_string(), &file, &self.dir));
         }
+    }
+
+    /// `path` relative to the session directory when it lies inside it.
+    fn relative(&self, path: &Path) -> String {
+        path.strip_prefix(&self.dir)
+            .unwrap_or(path)
+            .display()
+            .to_string()
     }
 
     fn check_plan_and_journal(&self, findings: &mut Findings) {
@@ -526,7 +538,16 @@ impl Session {
         match journal::replay(&self.journal_path()) {
             Ok(replay) => {
                 for problem in &replay.problems {
-                    findings.error(JOURNAL_FILE, problem.to_string());
+                    let lost = if problem.message.ends_with("line skipped") {
+                        ": what it recorded is lost, so the kitchen state after it cannot be \
+                         trusted on resume"
+                    } else {
+                        ""
+                    };
+                    findings.error(JOURNAL_FILE, format!("{problem}{lost}"));
+                }
+                for gap in journal_sequence_gaps(&self.journal_path()) {
+                    findings.error(JOURNAL_FILE, gap);
                 }
                 if let Some(torn) = &replay.torn_tail {
                     findings.warning(
@@ -545,6 +566,12 @@ impl Session {
 
     fn check_recordings(&self, findings: &mut Findings) -> BTreeMap<String, RecordingSpan> {
         let mut spans = BTreeMap::new();
+        for unfinished in super::loader::unfinished_recordings(self) {
+            let (file, message) = unfinished
+                .split_once(": ")
+                .unwrap_or((RECORDINGS_DIR, unfinished.as_str()));
+            findings.error(file, message);
+        }
         let recordings = match self.recordings() {
             Ok(recordings) => recordings,
             Err(err) => {
@@ -627,15 +654,28 @@ impl Session {
 
     fn check_probes(&self, findings: &mut Findings) {
         let mut referenced = BTreeSet::new();
-        for (state, probe) in &self.config.probes {
-            let path = self.dir.join(probe);
-            if !path.is_file() {
-                findings.warning(
-                    &probe.display().to_string(),
-                    format!("missing: the probe for `{state}` is not trained yet (souschef train)"),
-                );
+        for entry in super::loader::probe_entries(self) {
+            let file = entry.file.display().to_string();
+            match &entry.status {
+                super::loader::ProbeStatus::NotTrained => findings.warning(
+                    &file,
+                    format!(
+                        "missing: the probe for `{}` is not trained yet (souschef train); \
+                         until it is, that state is confirmed by eye",
+                        entry.state
+                    ),
+                ),
+                super::loader::ProbeStatus::Unreadable(_) => {
+                    let problem = entry.problem().unwrap_or_default();
+                    let message = problem
+                        .strip_prefix(&format!("{file}: "))
+                        .unwrap_or(&problem)
+                        .to_string();
+                    findings.error(&file, message);
+                }
+                super::loader::ProbeStatus::Ready { .. } => {}
             }
-            referenced.insert(path);
+            referenced.insert(self.dir.join(&entry.file));
         }
         let Ok(entries) = std::fs::read_dir(self.probes_dir()) else {
             return;
@@ -654,6 +694,76 @@ impl Session {
             );
         }
     }
+}
+
+/// `message` without a leading `FILE: ` (the finding names the file already).
+fn strip_file(message: &str, file: &str, dir: &Path) -> String {
+    let absolute = format!("{}: ", dir.join(file).display());
+    message
+        .strip_prefix(&absolute)
+        .or_else(|| message.strip_prefix(&format!("{file}: ")))
+        .unwrap_or(message)
+        .to_string()
+}
+
+/// Lines of the journal whose `seq` does not follow the line before: lines deleted or
+/// lost (a gap), repeated or out of order. Lines that are not JSON are reported by the
+/// replay itself and skipped here, so a gap they explain is not counted twice.
+pub fn journal_sequence_gaps(path: &Path) -> Vec<String> {
+    let Ok(bytes) = std::fs::read(path) else {
+        return Vec::new();
+    };
+    let mut problems = Vec::new();
+    // (line, seq) of the last readable line, and whether unreadable lines came after it.
+    let mut last: Option<(usize, u64)> = None;
+    let mut unreadable_since = 0usize;
+    let lines: Vec<&[u8]> = bytes.split(|&b| b == b'\n').collect();
+    for (index, line) in lines.iter().enumerate() {
+        let number = index + 1;
+        if line.iter().all(u8::is_ascii_whitespace) {
+            continue;
+        }
+        let seq = serde_json::from_slice::<serde_json::Value>(line)
+            .ok()
+            .and_then(|v| v.get("seq").and_then(serde_json::Value::as_u64));
+        let Some(seq) = seq else {
+            unreadable_since += 1;
+            continue;
+        };
+        let expected = last.map_or(0, |(_, s)| s + 1);
+        let after = match last {
+            Some((line, previous)) => format!("seq {previous} on line {line}"),
+            None => "the start of the journal".to_string(),
+        };
+        if seq > expected {
+            let missing = seq - expected;
+            let range = if missing == 1 {
+                format!("seq {expected}")
+            } else {
+                format!("seq {expected} to {}", seq - 1)
+            };
+            // Unreadable lines in between are reported by the replay, one each.
+            if (unreadable_since as u64) < missing {
+                let unreadable = if unreadable_since > 0 {
+                    format!(" ({unreadable_since} of them on unreadable lines)")
+                } else {
+                    String::new()
+                };
+                problems.push(format!(
+                    "line {number}: seq {seq} follows {after}: {missing} event(s) missing \
+                     ({range}){unreadable}; lines were deleted or lost, so the kitchen state \
+                     after them cannot be trusted on resume"
+                ));
+            }
+        } else if seq < expected {
+            problems.push(format!(
+                "line {number}: seq {seq} after {after}: the line is repeated or out of order"
+            ));
+        }
+        last = Some((number, seq.max(last.map_or(0, |(_, s)| s))));
+        unreadable_since = 0;
+    }
+    problems
 }
 
 /// What `check` needs to know of a recording to check labels against it.
