@@ -504,13 +504,27 @@ impl Session {
     }
 
     fn check_scene(&self, findings: &mut Findings) {
-        if let Err(err) = super::loader::configured_scene(self) {
-            let file = match &err {
-                super::loader::LoadError::SceneFile { path, .. } => self.relative(path),
-                _ => SESSION_FILE.to_string(),
-            };
-            findings.error(&file, strip_file(&err.to_string(), &file, &self.dir));
-        }
+        use super::loader::LoadError;
+        let Err(err) = super::loader::configured_scene(self) else {
+            return;
+        };
+        let (file, message) = match &err {
+            LoadError::SceneFile { path, reason } => (
+                self.relative(path),
+                format!("cannot read the scene: {reason}"),
+            ),
+            // `FILE:LINE:COLUMN: problem` becomes `LINE:COLUMN: problem` under FILE.
+            LoadError::SceneSyntax { path, message } => {
+                let prefix = format!("{}:", path.display());
+                let at = message.strip_prefix(&prefix).unwrap_or(message);
+                (self.relative(path), at.to_string())
+            }
+            other => (
+                SESSION_FILE.to_string(),
+                strip_file(&other.to_string(), SESSION_FILE, &self.dir),
+            ),
+        };
+        findings.error(&file, message);
     }
 
     /// `path` relative to the session directory when it lies inside it.

@@ -143,13 +143,21 @@ pub enum LoadError {
         /// What is wrong and what would work.
         reason: String,
     },
-    /// The scene file cannot be read or is not a scene.
-    #[error("{path}: {reason}")]
+    /// The scene file cannot be read.
+    #[error("{path}: cannot read the scene: {reason}")]
     SceneFile {
         /// The scene file.
         path: PathBuf,
-        /// What is wrong (with line and column for a malformed scene).
+        /// What is wrong.
         reason: String,
+    },
+    /// The scene file is not a kitchen scene.
+    #[error("{message}")]
+    SceneSyntax {
+        /// The scene file.
+        path: PathBuf,
+        /// What is wrong, as `FILE:LINE:COLUMN: problem`.
+        message: String,
     },
 }
 
@@ -301,20 +309,20 @@ fn override_scene(session: &Session, value: &str) -> Result<SessionScene, LoadEr
 
 fn parse_bundled(text: &str, recipe: &str, scene: &str) -> Result<Scene, LoadError> {
     let file = bundled::scene_file_name(recipe, scene);
-    Scene::parse(text, &file).map_err(|err| LoadError::SceneFile {
-        path: PathBuf::from(file),
-        reason: err.to_string(),
+    Scene::parse(text, &file).map_err(|err| LoadError::SceneSyntax {
+        path: PathBuf::from(&file),
+        message: err.to_string(),
     })
 }
 
 fn read_scene_file(path: &Path) -> Result<Scene, LoadError> {
     let text = std::fs::read_to_string(path).map_err(|err| LoadError::SceneFile {
         path: path.to_path_buf(),
-        reason: format!("cannot read the scene: {err}"),
+        reason: err.to_string(),
     })?;
-    Scene::parse(&text, &path.display().to_string()).map_err(|err| LoadError::SceneFile {
+    Scene::parse(&text, &path.display().to_string()).map_err(|err| LoadError::SceneSyntax {
         path: path.to_path_buf(),
-        reason: format!("not a kitchen scene: {err}"),
+        message: err.to_string(),
     })
 }
 
