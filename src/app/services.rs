@@ -726,6 +726,47 @@ mod tests {
     }
 
     #[test]
+    fn a_renamed_copy_opens_with_the_name_and_scene_of_its_session_toml() {
+        let dir = tempfile::tempdir().unwrap();
+        let session = dir.path().join("s1");
+        std::fs::create_dir(&session).unwrap();
+        for file in ["recipe.md", "functions.txt", "session.toml"] {
+            std::fs::copy(bundled_session().join(file), session.join(file)).unwrap();
+        }
+        let setup = SessionSetup::load(&session, None).unwrap();
+        assert_eq!(setup.name, "butter-sunny-side-up");
+        assert_eq!(setup.session_view().name, "butter-sunny-side-up");
+        assert_eq!(setup.recipe_view().title, "butter-sunny-side-up");
+        assert_eq!(setup.scene_name, "all-in-kitchen");
+        let scene = setup.scene.as_ref().unwrap();
+        assert_eq!(scene.name, "butter-sunny-side-up-all-in-kitchen");
+        let services = KitchenServices::new(setup);
+        let planned = services
+            .plan(&PlanRequest {
+                calls: vec!["pour(butter, frying-pan)".into()],
+                mode: PlanMode::Stepwise,
+                from_step: 0,
+                start: None,
+            })
+            .unwrap();
+        assert!(
+            planned
+                .initial_state
+                .contains(&"(at frying-pan kitchen)".to_string()),
+            "{:?}",
+            planned.initial_state
+        );
+        // The command line's scene wins, explicitly.
+        let chosen = SessionSetup::load(&session, Some("person-set")).unwrap();
+        assert_eq!(
+            chosen.scene.unwrap().name,
+            "butter-sunny-side-up-person-set"
+        );
+        let err = SessionSetup::load(&session, Some("nowhere")).unwrap_err();
+        assert!(err.to_string().starts_with("--scene nowhere:"), "{err}");
+    }
+
+    #[test]
     fn the_bundled_session_opens_with_its_scene() {
         let setup = SessionSetup::open(&bundled_session(), "person-set").unwrap();
         assert_eq!(setup.name, "butter-sunny-side-up");

@@ -1097,6 +1097,46 @@ melt = "probes/melt.json"
     }
 
     #[test]
+    fn journal_sequence_gaps_name_the_line_and_what_is_missing() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join(JOURNAL_FILE);
+        let line = |seq: u64| {
+            format!(
+                "{{\"seq\":{seq},\"at\":\"2026-05-06T07:08:09Z\",\"kind\":\"stop\",\"reason\":\"x\"}}"
+            )
+        };
+        let write = |lines: &[String]| std::fs::write(&path, lines.join("\n") + "\n").unwrap();
+        write(&[line(0), line(1), line(2)]);
+        assert!(journal_sequence_gaps(&path).is_empty());
+        write(&[line(0), line(1), line(4), line(5), line(5)]);
+        assert_eq!(
+            journal_sequence_gaps(&path),
+            [
+                "line 3: seq 4 follows seq 1 on line 2: 2 event(s) missing (seq 2 to 3); lines \
+                 were deleted or lost, so the kitchen state after them cannot be trusted on resume",
+                "line 5: seq 5 after seq 5 on line 4: the line is repeated or out of order",
+            ]
+        );
+        write(&[line(2), line(3)]);
+        assert!(
+            journal_sequence_gaps(&path)[0]
+                .starts_with("line 1: seq 2 follows the start of the journal: 2 event(s) missing"),
+            "{:?}",
+            journal_sequence_gaps(&path)
+        );
+        // An unreadable line is reported by the replay; the gap it leaves is not again.
+        write(&[line(0), "{\"seq\":1,\"at\"".to_string(), line(2)]);
+        assert!(journal_sequence_gaps(&path).is_empty());
+        write(&[line(0), "garbage".to_string(), line(3)]);
+        assert!(
+            journal_sequence_gaps(&path)[0]
+                .contains("2 event(s) missing (seq 1 to 2) (1 of them on unreadable lines)"),
+            "{:?}",
+            journal_sequence_gaps(&path)
+        );
+    }
+
+    #[test]
     fn scene_references_resolve() {
         let dir = Path::new("sessions/omelette");
         let mut session = Session {

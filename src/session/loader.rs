@@ -407,3 +407,163 @@ pub fn unfinished_recordings(session: &Session) -> Vec<String> {
         })
         .collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn bundled_session() -> PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("sessions/butter-sunny-side-up")
+    }
+
+    /// A copy of the bundled session's configuration and recipe under `name`.
+    fn copy_as(root: &Path, name: &str) -> PathBuf {
+        let dir = root.join(name);
+        std::fs::create_dir_all(&dir).unwrap();
+        for file in ["recipe.md", "session.toml"] {
+            std::fs::copy(bundled_session().join(file), dir.join(file)).unwrap();
+        }
+        dir
+    }
+
+    fn set(dir: &Path, from: &str, to: &str) {
+        let path = dir.join(SESSION_FILE);
+        let text = std::fs::read_to_string(&path).unwrap().replace(from, to);
+        std::fs::write(path, text).unwrap();
+    }
+
+    #[test]
+    fn a_copy_under_another_name_reads_the_name_and_scene_of_its_session_toml() {
+        let root = tempfile::tempdir().unwrap();
+        let dir = copy_as(root.path(), "s1");
+        let loaded = LoadedSession::load(&dir).unwrap();
+        assert_eq!(loaded.name, "butter-sunny-side-up");
+        assert_eq!(
+            loaded.scene.scene.name,
+            "butter-sunny-side-up-all-in-kitchen"
+        );
+        assert_eq!(
+            loaded.scene.describe(),
+            "butter-sunny-side-up.all-in-kitchen (bundled)"
+        );
+        assert!(loaded.recipe.contains("butter"));
+        assert_eq!(loaded.config().views.len(), 2);
+        // Not trained yet is no error: those states are confirmed by eye.
+        assert!(
+            loaded
+                .probes
+                .iter()
+                .all(|p| p.status == ProbeStatus::NotTrained)
+        );
+        assert!(loaded.unreadable_probes().is_empty());
+
+        let chosen = LoadedSession::load_with_scene(&dir, Some("person-set")).unwrap();
+        assert_eq!(chosen.scene.scene.name, "butter-sunny-side-up-person-set");
+        assert!(chosen.scene.overridden);
+        let other =
+            LoadedSession::load_with_scene(&dir, Some("poached-egg.all-in-kitchen")).unwrap();
+        assert_eq!(other.scene.scene.name, "poached-egg-all-in-kitchen");
+    }
+
+    #[test]
+    fn what_cannot_be_opened_names_the_file_and_the_field() {
+        let root = tempfile::tempdir().unwrap();
+        let dir = copy_as(root.path(), "s1");
+        let err = LoadedSession::load_with_scene(&dir, Some("garden")).unwrap_err();
+        assert!(
+            err.to_string()
+                .starts_with("--scene garden: `garden` is not a bundled scene"),
+            "{err}"
+        );
+
+        set(
+            &dir,
+            "name = \"butter-sunny-side-up\"",
+            "name = \"omelette\"",
+        );
+        let err = LoadedSession::load(&dir).unwrap_err().to_string();
+        let toml = dir.join(SESSION_FILE).display().to_string();
+        assert!(
+            err.starts_with(&format!(
+                "{toml}: scene: no bundled scene `all-in-kitchen` for the recipe `omelette`"
+            )),
+            "{err}"
+        );
+        assert!(err.contains("butter-sunny-side-up.all-in-kitchen"), "{err}");
+
+        set(
+            &dir,
+            "scene = \"all-in-kitchen\"",
+            "scene = \"kitchen.pddl\"",
+        );
+        let err = LoadedSession::load(&dir).unwrap_err().to_string();
+        assert!(err.contains("kitchen.pddl: cannot read the scene"), "{err}");
+        std::fs::write(
+            dir.join("kitchen.pddl"),
+            "(define (problem k) (:domain bakery))",
+        )
+        .unwrap();
+        let err = LoadedSession::load(&dir).unwrap_err().to_string();
+        assert!(
+            err.contains("kitchen.pddl:1:21: scene is for domain `bakery`"),
+            "{err}"
+        );
+
+        std::fs::write(dir.join("recipe.md"), " \n").unwrap();
+        let err = LoadedSession::load(&dir).unwrap_err().to_string();
+        assert!(err.ends_with("recipe.md: the recipe is empty"), "{err}");
+    }
+
+    #[test]
+    fn an_unreadable_probe_is_told_apart_from_one_not_trained_yet() {
+        let root = tempfile::tempdir().unwrap();
+        let dir = copy_as(root.path(), "s1");
+        std::fs::create_dir_all(dir.join("probes")).unwrap();
+        std::fs::write(
+            dir.join("probes/melted-butter.json"),
+            "{\"not\": \"a probe\"",
+        )
+        .unwrap();
+        std::fs::copy(
+            bundled_session().join("probes/cooked-egg.json"),
+            dir.join("probes/cooked-egg.json"),
+        )
+        .unwrap();
+        let loaded = LoadedSession::load(&dir).unwrap();
+        let status: Vec<(&str, &ProbeStatus)> = loaded
+            .probes
+            .iter()
+            .map(|p| (p.state.as_str(), &p.status))
+            .collect();
+        assert_eq!(
+            status[0],
+            (
+                "cooked-egg",
+                &ProbeStatus::Ready {
+                    ingredient: Some("egg".into()),
+                    trained_state: "cooked-egg".into()
+                }
+            )
+        );
+        assert_eq!(
+            loaded.unreadable_probes(),
+            [
+                "probes/melted-butter.json: not a probe file: EOF while parsing an object at line 1 \
+              column 17; the state `melt` has no recogniser: retrain it (souschef train), \
+              restore the file, or remove `melt` from [probes] in session.toml to confirm it \
+              by eye"
+            ]
+        );
+        // Valid JSON that is no probe is no better.
+        std::fs::write(
+            dir.join("probes/melted-butter.json"),
+            "{\"not\": \"a probe\"}",
+        )
+        .unwrap();
+        let problems = LoadedSession::load(&dir).unwrap().unreadable_probes();
+        assert!(
+            problems[0].contains("not a probe file: missing field"),
+            "{problems:?}"
+        );
+    }
+}
