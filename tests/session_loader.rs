@@ -3,16 +3,21 @@
 //! makes a self-contained session for a recipe nobody bundled, which then cooks in the
 //! simulated kitchen; and `session check` fails on whatever `run` refuses to open.
 
-mod bundled_session;
-
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-use bundled_session::bundled_session;
 use souschef::session::Session;
 use souschef::session::journal::{Event, replay};
 use souschef::session::labels::LabelSet;
 use souschef::session::recording::{RecordingOptions, RecordingWriter};
+
+/// The bundled butter sunny-side-up session in the source tree.
+fn bundled_session() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("sessions/butter-sunny-side-up")
+}
+
+/// How a test spoils a session copy.
+type Spoil = Box<dyn FnOnce(&Path)>;
 
 /// The kitchen runs this many times faster than real time in the cooking runs.
 const SPEED: &str = "10";
@@ -395,7 +400,7 @@ fn set_scene(dir: &Path, scene: &str) {
 #[test]
 fn session_check_fails_on_whatever_run_refuses_to_open() {
     let root = tempfile::tempdir().unwrap();
-    let cases: [(&str, Box<dyn FnOnce(&Path)>, &str); 4] = [
+    let cases: [(&str, Spoil, &str); 4] = [
         (
             "unknown-scene",
             Box::new(|dir: &Path| set_scene(dir, "kitchen-table")),
