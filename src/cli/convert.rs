@@ -27,7 +27,8 @@ pub struct ConvertArgs {
     /// The API base URL (OpenAI-compatible servers: up to and including /v1).
     #[arg(long)]
     base_url: Option<String>,
-    /// A bundled scene name (person-set, all-in-kitchen) or a scene file.
+    /// A bundled scene name (person-set, all-in-kitchen) or a scene file (default: a
+    /// session's scene from its session.toml, else the recipe's bundled person-set).
     #[arg(long)]
     scene: Option<String>,
     /// Attempts: the first reply and the feedback turns.

@@ -37,7 +37,8 @@ pub struct RunArgs {
     /// The bundled key bindings to start from: default or vim.
     #[arg(long)]
     keymap: Option<String>,
-    /// The scene the session starts in: person-set or all-in-kitchen.
+    /// Replaces the scene session.toml names, for this run: a bundled scene (person-set,
+    /// all-in-kitchen, RECIPE.SCENE) or a .pddl file.
     #[arg(long)]
     scene: Option<String>,
     /// Use no colours (as a non-empty NO_COLOR does).
