@@ -591,9 +591,9 @@ fn session_check_reports_unfinished_recordings_labels_outside_them_and_broken_jo
     has("keep it with `mv recordings/take-2.mcap.partial recordings/take-2.mcap`");
     has("journal.jsonl: line 3 (byte ");
     has("not JSON");
-    has("journal.jsonl: line 5: seq 5 follows seq 3 on line 4: 1 event(s) missing (seq 4)");
-    // The line that is not JSON is the missing seq 2, reported once, not again as a gap.
-    assert!(!errors.iter().any(|e| e.contains("(seq 2)")), "{errors:#?}");
+    has("the event it held is lost, so the kitchen state after it cannot be trusted on resume");
+    has("journal.jsonl: line 5 (byte ");
+    has("seq 5 where 4 was due: 1 event(s) before this line are missing, so the kitchen state");
 
     // The console says the same about the unfinished recording when it opens.
     let out = run_script(root.path(), &dir, "quit\nyes\n", "1");

@@ -552,16 +552,12 @@ impl Session {
         match journal::replay(&self.journal_path()) {
             Ok(replay) => {
                 for problem in &replay.problems {
-                    let lost = if problem.message.ends_with("line skipped") {
-                        ": what it recorded is lost, so the kitchen state after it cannot be \
-                         trusted on resume"
+                    let lost = if problem.loses_events() {
+                        ", so the kitchen state after it cannot be trusted on resume"
                     } else {
                         ""
                     };
                     findings.error(JOURNAL_FILE, format!("{problem}{lost}"));
-                }
-                for gap in journal_sequence_gaps(&self.journal_path()) {
-                    findings.error(JOURNAL_FILE, gap);
                 }
                 if let Some(torn) = &replay.torn_tail {
                     findings.warning(
@@ -718,66 +714,6 @@ fn strip_file(message: &str, file: &str, dir: &Path) -> String {
         .or_else(|| message.strip_prefix(&format!("{file}: ")))
         .unwrap_or(message)
         .to_string()
-}
-
-/// Lines of the journal whose `seq` does not follow the line before: lines deleted or
-/// lost (a gap), repeated or out of order. Lines that are not JSON are reported by the
-/// replay itself and skipped here, so a gap they explain is not counted twice.
-pub fn journal_sequence_gaps(path: &Path) -> Vec<String> {
-    let Ok(bytes) = std::fs::read(path) else {
-        return Vec::new();
-    };
-    let mut problems = Vec::new();
-    // (line, seq) of the last readable line, and whether unreadable lines came after it.
-    let mut last: Option<(usize, u64)> = None;
-    let mut unreadable_since = 0usize;
-    let lines: Vec<&[u8]> = bytes.split(|&b| b == b'\n').collect();
-    for (index, line) in lines.iter().enumerate() {
-        let number = index + 1;
-        if line.iter().all(u8::is_ascii_whitespace) {
-            continue;
-        }
-        let seq = serde_json::from_slice::<serde_json::Value>(line)
-            .ok()
-            .and_then(|v| v.get("seq").and_then(serde_json::Value::as_u64));
-        let Some(seq) = seq else {
-            unreadable_since += 1;
-            continue;
-        };
-        let expected = last.map_or(0, |(_, s)| s + 1);
-        let after = match last {
-            Some((line, previous)) => format!("seq {previous} on line {line}"),
-            None => "the start of the journal".to_string(),
-        };
-        if seq > expected {
-            let missing = seq - expected;
-            let range = if missing == 1 {
-                format!("seq {expected}")
-            } else {
-                format!("seq {expected} to {}", seq - 1)
-            };
-            // Unreadable lines in between are reported by the replay, one each.
-            if (unreadable_since as u64) < missing {
-                let unreadable = if unreadable_since > 0 {
-                    format!(" ({unreadable_since} of them on unreadable lines)")
-                } else {
-                    String::new()
-                };
-                problems.push(format!(
-                    "line {number}: seq {seq} follows {after}: {missing} event(s) missing \
-                     ({range}){unreadable}; lines were deleted or lost, so the kitchen state \
-                     after them cannot be trusted on resume"
-                ));
-            }
-        } else if seq < expected {
-            problems.push(format!(
-                "line {number}: seq {seq} after {after}: the line is repeated or out of order"
-            ));
-        }
-        last = Some((number, seq.max(last.map_or(0, |(_, s)| s))));
-        unreadable_since = 0;
-    }
-    problems
 }
 
 /// What `check` needs to know of a recording to check labels against it.
@@ -1093,46 +1029,6 @@ melt = "probes/melt.json"
         assert!(
             err.to_string().contains("robot.url: `http://robot`"),
             "{err}"
-        );
-    }
-
-    #[test]
-    fn journal_sequence_gaps_name_the_line_and_what_is_missing() {
-        let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join(JOURNAL_FILE);
-        let line = |seq: u64| {
-            format!(
-                "{{\"seq\":{seq},\"at\":\"2026-05-06T07:08:09Z\",\"kind\":\"stop\",\"reason\":\"x\"}}"
-            )
-        };
-        let write = |lines: &[String]| std::fs::write(&path, lines.join("\n") + "\n").unwrap();
-        write(&[line(0), line(1), line(2)]);
-        assert!(journal_sequence_gaps(&path).is_empty());
-        write(&[line(0), line(1), line(4), line(5), line(5)]);
-        assert_eq!(
-            journal_sequence_gaps(&path),
-            [
-                "line 3: seq 4 follows seq 1 on line 2: 2 event(s) missing (seq 2 to 3); lines \
-                 were deleted or lost, so the kitchen state after them cannot be trusted on resume",
-                "line 5: seq 5 after seq 5 on line 4: the line is repeated or out of order",
-            ]
-        );
-        write(&[line(2), line(3)]);
-        assert!(
-            journal_sequence_gaps(&path)[0]
-                .starts_with("line 1: seq 2 follows the start of the journal: 2 event(s) missing"),
-            "{:?}",
-            journal_sequence_gaps(&path)
-        );
-        // An unreadable line is reported by the replay; the gap it leaves is not again.
-        write(&[line(0), "{\"seq\":1,\"at\"".to_string(), line(2)]);
-        assert!(journal_sequence_gaps(&path).is_empty());
-        write(&[line(0), "garbage".to_string(), line(3)]);
-        assert!(
-            journal_sequence_gaps(&path)[0]
-                .contains("2 event(s) missing (seq 1 to 2) (1 of them on unreadable lines)"),
-            "{:?}",
-            journal_sequence_gaps(&path)
         );
     }
 
