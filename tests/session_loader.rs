@@ -480,7 +480,12 @@ fn a_broken_probe_does_not_lock_the_operator_out_of_a_kitchen_left_running() {
 }
 
 fn record(path: &Path, frames: usize) {
-    let mut writer = RecordingWriter::create(path, RecordingOptions::default()).unwrap();
+    // Small chunks, so that the front half of the file holds whole chunks of frames.
+    let options = RecordingOptions {
+        chunk_size: 1024,
+        ..RecordingOptions::default()
+    };
+    let mut writer = RecordingWriter::create(path, options).unwrap();
     let start: i64 = 1_760_000_000_000_000_000;
     for i in 0..frames {
         let pixels = vec![i as u8; 8 * 6 * 3];
@@ -549,6 +554,7 @@ fn session_check_reports_unfinished_recordings_labels_outside_them_and_broken_jo
         &cut[..cut.len() / 2],
     )
     .unwrap();
+    std::fs::write(dir.join("recordings/take-3.mcap.partial"), b"\x89MCAP0\r\n").unwrap();
     // A journal with a line that is not JSON and a line deleted.
     let line =
         |seq: u64, body: &str| format!("{{\"seq\":{seq},\"at\":\"2026-05-06T07:08:09Z\",{body}}}");
@@ -589,6 +595,12 @@ fn session_check_reports_unfinished_recordings_labels_outside_them_and_broken_jo
     );
     has("recordings/take-2.mcap.partial: a recording that was never finished");
     has("keep it with `mv recordings/take-2.mcap.partial recordings/take-2.mcap`");
+    has("s readable)");
+    has(
+        "recordings/take-3.mcap.partial: a recording that was never finished (no frame in it \
+         can be read); souschef was ending or crashed while it recorded. Unless souschef is \
+         running on this session now, delete it",
+    );
     has("journal.jsonl: line 3 (byte ");
     has("not JSON");
     has("the event it held is lost, so the kitchen state after it cannot be trusted on resume");

@@ -384,26 +384,29 @@ pub fn unfinished_recordings(session: &Session) -> Vec<String> {
         .map(|path| {
             let file = path.file_name().unwrap_or_default().to_string_lossy();
             let finished = file.trim_end_matches(".partial");
-            let readable = match super::recording::RecordingReader::open(path) {
-                Ok(reader) => {
-                    let seconds = match (reader.start_ns(), reader.end_ns()) {
-                        (Some(a), Some(b)) => b.saturating_sub(a) as f64 / 1e9,
-                        _ => 0.0,
-                    };
-                    format!(
-                        "{} frame(s), {seconds:.1} s readable",
-                        reader.message_count()
-                    )
-                }
-                Err(err) => format!("nothing readable: {err}"),
+            let frames = super::recording::RecordingReader::open(path).map(|reader| {
+                let seconds = match (reader.start_ns(), reader.end_ns()) {
+                    (Some(a), Some(b)) => b.saturating_sub(a) as f64 / 1e9,
+                    _ => 0.0,
+                };
+                (reader.message_count(), seconds)
+            });
+            let what_to_do = match frames {
+                Ok((count, seconds)) if count > 0 => format!(
+                    "{count} frame(s), {seconds:.1} s readable); souschef was ending or crashed \
+                     while it recorded. Unless souschef is running on this session now, keep \
+                     it with `mv {RECORDINGS_DIR}/{file} {RECORDINGS_DIR}/{finished}` (a \
+                     cut-short recording is read up to its last whole record) or delete it"
+                ),
+                Ok(_) => "no frame in it can be read); souschef was ending or crashed while \
+                          it recorded. Unless souschef is running on this session now, delete it"
+                    .to_string(),
+                Err(err) => format!(
+                    "it cannot be read: {err}); unless souschef is running on this session \
+                     now, delete it"
+                ),
             };
-            format!(
-                "{RECORDINGS_DIR}/{file}: a recording that was never finished ({readable}); \
-                 souschef was ending or crashed while it recorded. Unless souschef is running \
-                 on this session now, keep it with `mv {RECORDINGS_DIR}/{file} \
-                 {RECORDINGS_DIR}/{finished}` (souschef reads a cut-short recording up to \
-                 its last whole record) or delete it"
-            )
+            format!("{RECORDINGS_DIR}/{file}: a recording that was never finished ({what_to_do}")
         })
         .collect()
 }
