@@ -10,8 +10,8 @@ use anyhow::Context;
 use souschef::app::App;
 use souschef::app::clock::{Clock, ScaledClock};
 use souschef::app::execution::RobotBackend;
-use souschef::app::resume::resume_from_journal;
 use souschef::app::recognition::SessionRecognition;
+use souschef::app::resume::resume_from_journal;
 use souschef::app::services::{
     KitchenServices, ServiceOptions, SessionSetup, bundled_session_dir, data_root,
 };

@@ -29,10 +29,6 @@ use super::{
 /// ROS stamp of the simulation's time zero (2023-11-14 22:13:20 UTC), so that frame
 /// stamps look like a robot's.
 pub const DEFAULT_EPOCH: Duration = Duration::from_secs(1_700_000_000);
-/// The most camera time a late poll still films; older frames are dropped. Ten seconds
-/// is half a second of a kitchen run twenty times faster than real time: a machine busy
-/// for a moment loses no frame, and a console left idle for an hour does not film it.
-pub const MAX_FRAME_BACKLOG: Duration = Duration::from_secs(10);
 
 /// Settings of a simulated kitchen.
 #[derive(Debug, Clone)]
@@ -315,7 +311,6 @@ impl SimKitchen {
 
     /// Runs the world from the physics' time to `t`, emitting what happens on the way.
     fn run_until(&mut self, t: Duration) {
-        self.drop_frames_behind(t);
         loop {
             let now = self.physics.now;
             let mut next = t;
@@ -340,21 +335,6 @@ impl SimKitchen {
             if next >= t && !self.due_at(t) {
                 break;
             }
-        }
-    }
-
-    /// A camera keeps no backlog: when the kitchen is polled late (run many times faster
-    /// than real time on a busy machine), the frames older than [`MAX_FRAME_BACKLOG`]
-    /// are never taken, so catching up costs a bounded time whatever the delay.
-    fn drop_frames_behind(&mut self, t: Duration) {
-        if self.config.fps <= 0.0 {
-            return;
-        }
-        let behind = t.saturating_sub(self.next_frame);
-        if behind > MAX_FRAME_BACKLOG {
-            let step = 1.0 / self.config.fps;
-            let skipped = ((behind - MAX_FRAME_BACKLOG).as_secs_f64() / step).ceil();
-            self.next_frame += Duration::from_secs_f64(skipped * step);
         }
     }
 
@@ -806,7 +786,7 @@ mod tests {
     }
 
     #[test]
-    fn a_kitchen_started_late_films_only_from_its_start_and_a_late_poll_drops_old_frames() {
+    fn a_kitchen_started_late_films_only_from_its_start() {
         let mut sim = kitchen(10.0);
         sim.start_at(Duration::from_secs(3600));
         let frames = |events: &[RobotEvent]| {
@@ -817,15 +797,10 @@ mod tests {
         };
         // An hour of idle console before the kitchen started is not filmed.
         let first = sim.poll(Duration::from_secs(3601));
-        assert!(frames(&first) <= 2 * 11, "{} frames", frames(&first));
-        // Polled ten minutes late: only the last ten seconds are filmed.
-        let late = sim.poll(Duration::from_secs(4201));
-        let views = 2;
-        let most = views * (MAX_FRAME_BACKLOG.as_secs() as usize * 10 + 1);
         assert!(
-            (1..=most).contains(&frames(&late)),
-            "{} frames after a late poll",
-            frames(&late)
+            (2..=2 * 11).contains(&frames(&first)),
+            "{} frames",
+            frames(&first)
         );
     }
 
