@@ -4,13 +4,16 @@
 //! converter.
 
 pub mod bundled;
+pub mod clause;
 pub mod compile;
 pub mod explain;
 pub mod function;
 pub mod goals;
+pub mod lexicon;
 pub mod offline;
 pub mod plan;
 pub mod scene;
+pub mod segment;
 pub mod sequence;
 mod sexpr;
 

@@ -1,38 +1,47 @@
-//! The offline converter: a deterministic, rule-based reading of recipes written in
-//! short imperative sentences ("Melt the butter in the frying pan.").
+//! The offline converter: a small language front end for recipes as people write them.
 //!
-//! It is not a language model and does not pretend to understand free prose. Each
-//! sentence is split into clauses at `then` / `and` + verb; each clause's verb phrase
-//! picks a cooking function ("bring ... to the boil" -> `boil`, "melt" -> `pour` + `heat`,
-//! "saute" -> `stir-fry`, "whisk ... and ..." -> `mix`); its noun phrases are resolved to
-//! objects through a lexicon (the scene's objects, synonyms, plurals, `it`); and
-//! "until ..." / "for N minutes" become target states. Steps the functions need but
-//! recipes leave out are made explicit: an ingredient is poured into the vessel it is
-//! heated in, and cooking in the pot is boiling. Every sentence it cannot map is
-//! reported with its position and the reason, never dropped.
+//! Reading goes in three stages. [`segment`](super::segment) cuts the recipe into
+//! sentences (list markers, headings, ingredient lists, wrapped prose);
+//! [`clause`](super::clause) cuts each sentence into clauses and reads each into a frame
+//! (verb, objects, destination, tool, heat, time, end state) with the words of the
+//! [`lexicon`](super::lexicon); this module interprets the frames in order while it
+//! keeps track of the kitchen: where each ingredient is, which burners are lit, what has
+//! been heated, and what "it", "them" and "the pan" last referred to. The steps the
+//! domain makes certain come from that state, not from phrasings: an ingredient is
+//! poured into the vessel it is heated in when it is not there yet, cooking in the pot
+//! is boiling, "turn on the stove" lights the burner of the vessel the next step heats,
+//! and "once the water boils" is a boil when nothing has boiled the water yet.
+//!
+//! It is not a language model. What it cannot map is reported with its line and column
+//! and a suggestion, never dropped; sentences that are not instructions (titles,
+//! chatter, ingredient lists) are kept aside with a note.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::fmt;
+use std::sync::OnceLock;
 
 use super::Span;
-use super::function::{CookingFunction, Kind};
-use super::scene::Scene;
+use super::clause::{self, Frame, Mention, Nouns, Role, Slot};
+use super::function::{CookingFunction, Kind, closest};
+use super::lexicon::{Level, Lexicon, Meaning};
+use super::scene::{BURNER_VESSELS, DOMAIN_CONSTANTS, Scene};
+use super::segment::{self, SentenceKind};
 use super::sequence::FunctionCall;
 
 /// How the converter names itself wherever a model name would be shown.
 pub const NAME: &str = "rule-based";
 /// A one-line description for operators.
-pub const DESCRIPTION: &str =
-    "the offline rule-based converter (fixed verb and noun rules, no language model)";
+pub const DESCRIPTION: &str = "the offline rule-based converter (a lexicon of recipe words and the kitchen's state, no language model)";
 
-/// A sentence (or clause) the rules could not turn into functions.
+/// A sentence (or clause) the converter could not turn into functions, or one it kept
+/// aside because it is not an instruction.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Unmapped {
-    /// Where the sentence starts in the recipe text.
+    /// Where the problem is in the recipe text.
     pub span: Span,
-    /// The sentence or clause as written.
+    /// The sentence as written.
     pub text: String,
-    /// Why no function was produced.
+    /// Why no function was produced, and what to do about it.
     pub reason: String,
 }
 
@@ -51,8 +60,11 @@ impl fmt::Display for Unmapped {
 pub struct OfflineConversion {
     /// The calls, in recipe order.
     pub calls: Vec<FunctionCall>,
-    /// The sentences it could not map.
+    /// What it could not map (errors).
     pub unmapped: Vec<Unmapped>,
+    /// What it kept aside as not being an instruction (headings, chatter, ingredient
+    /// lists), with why.
+    pub skipped: Vec<Unmapped>,
 }
 
 impl OfflineConversion {
@@ -60,141 +72,6 @@ impl OfflineConversion {
     pub fn to_text(&self) -> String {
         self.calls.iter().map(|c| format!("{c}\n")).collect()
     }
-}
-
-/// Converts `recipe` with the scene's objects (or a built-in kitchen lexicon without one).
-pub fn convert(recipe: &str, scene: Option<&Scene>) -> OfflineConversion {
-    let mut converter = Converter::new(scene);
-    for (line_index, line) in recipe.lines().enumerate() {
-        for (column, sentence) in sentences(line) {
-            converter.sentence(Span::new(line_index + 1, column), sentence);
-        }
-    }
-    converter.out
-}
-
-/// Splits a line into sentences with their 1-based start columns; markdown headings and
-/// list markers are left out.
-fn sentences(line: &str) -> Vec<(usize, &str)> {
-    let trimmed = line.trim_start();
-    if trimmed.is_empty() || trimmed.starts_with('#') || trimmed.starts_with("```") {
-        return Vec::new();
-    }
-    let mut out = Vec::new();
-    let mut start = 0;
-    let bytes: Vec<(usize, char)> = line.char_indices().collect();
-    for (i, &(at, c)) in bytes.iter().enumerate() {
-        let next_is_space = bytes.get(i + 1).is_none_or(|&(_, n)| n.is_whitespace());
-        if matches!(c, '.' | '!' | '?' | ';') && next_is_space {
-            push_sentence(line, start, at, &mut out);
-            start = at + c.len_utf8();
-        }
-    }
-    push_sentence(line, start, line.len(), &mut out);
-    out
-}
-
-fn push_sentence<'a>(line: &'a str, start: usize, end: usize, out: &mut Vec<(usize, &'a str)>) {
-    let piece = &line[start..end];
-    let lead = piece.len() - piece.trim_start().len();
-    let mut text = piece.trim();
-    // List markers: "1.", "2)", "-", "*".
-    text = text.trim_start_matches(['-', '*', '•']).trim_start();
-    if text.chars().any(|c| c.is_alphabetic()) {
-        let column = line[..start + lead].chars().count() + 1;
-        out.push((column, text));
-    }
-}
-
-/// A word of a clause, lower-cased, with punctuation and possessives removed.
-fn words(text: &str) -> Vec<String> {
-    text.replace(',', " , ")
-        .split(|c: char| c.is_whitespace() || c == ':' || c == '(' || c == ')')
-        .map(|w| {
-            if w == "," {
-                return w.to_string();
-            }
-            let w = w.trim_matches(|c: char| !c.is_alphanumeric() && c != '-' && c != '\'');
-            let w = w.to_lowercase().replace('é', "e");
-            let w = w.strip_suffix("'s").map(str::to_string).unwrap_or(w);
-            w.trim_matches('\'').to_string()
-        })
-        .filter(|w| !w.is_empty())
-        .collect()
-}
-
-/// The verbs the rules know, by what they do.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Verb {
-    /// Put the ingredient into a vessel.
-    Put,
-    /// Heat it (melt has its own default state).
-    Heat { melt: bool },
-    /// Cook it; `fry` becomes stir-frying when a tool is named.
-    Cook { fry: bool },
-    /// Boil it (bring to the boil, simmer, poach).
-    Boil,
-    /// Stir it (swirl has its own default state).
-    Stir { swirl: bool },
-    /// Stir-fry it (saute, toss).
-    StirFry,
-    /// Mix two ingredients (whisk, beat, combine).
-    Mix,
-    /// Light, adjust or switch off a burner.
-    Turn,
-    /// Lower or raise the heat.
-    Level(&'static str),
-    /// `let` / `leave` / `keep`: the real verb follows, or it is a heat.
-    Let,
-}
-
-fn verb_of(word: &str) -> Option<Verb> {
-    Some(match word {
-        "put" | "add" | "pour" | "place" | "crack" | "break" | "slide" | "slip" | "drop"
-        | "transfer" | "move" | "tip" | "return" | "tip-in" => Verb::Put,
-        "heat" | "warm" | "reheat" => Verb::Heat { melt: false },
-        "melt" => Verb::Heat { melt: true },
-        "cook" => Verb::Cook { fry: false },
-        "fry" | "pan-fry" => Verb::Cook { fry: true },
-        "boil" | "bring" | "simmer" | "poach" | "blanch" => Verb::Boil,
-        "stir" => Verb::Stir { swirl: false },
-        "swirl" => Verb::Stir { swirl: true },
-        "saute" | "sauté" | "stir-fry" | "toss" => Verb::StirFry,
-        "whisk" | "beat" | "mix" | "combine" | "blend" => Verb::Mix,
-        "turn" | "switch" | "light" | "ignite" | "shut" => Verb::Turn,
-        "lower" | "reduce" => Verb::Level("low"),
-        "raise" | "increase" => Verb::Level("high"),
-        "let" | "leave" | "keep" | "allow" => Verb::Let,
-        _ => return None,
-    })
-}
-
-/// Words that may come before the verb without changing it.
-fn is_lead_word(word: &str) -> bool {
-    matches!(
-        word,
-        "then"
-            | "next"
-            | "now"
-            | "finally"
-            | "first"
-            | "gently"
-            | "quickly"
-            | "briskly"
-            | "carefully"
-            | "slowly"
-            | "immediately"
-            | "and"
-            | "afterwards"
-            | "lastly"
-    )
-}
-
-/// One entry of the noun lexicon.
-#[derive(Debug, Clone)]
-struct Noun {
-    name: String,
-    kind: Kind,
 }
 
 /// The objects known when no scene is given: the bundled recipes' kitchen.
@@ -218,174 +95,99 @@ const BUILTIN_OBJECTS: &[(&str, Kind)] = &[
     ("wooden-spatula", Kind::Tool),
 ];
 
-/// Synonyms: a phrase and the object names it may stand for, in order of preference
-/// (the first that the scene has wins).
-const SYNONYMS: &[(&str, &[&str])] = &[
-    ("pan", &["frying-pan"]),
-    ("skillet", &["frying-pan"]),
-    ("frypan", &["frying-pan"]),
-    ("fry pan", &["frying-pan"]),
-    ("saucepan", &["pot"]),
-    ("sauce pan", &["pot"]),
-    ("oil", &["salad-oil", "oil"]),
-    ("vegetable oil", &["salad-oil"]),
-    ("cooking oil", &["salad-oil"]),
-    ("eggs", &["egg"]),
-    ("mixture", &["egg-mixture"]),
-    ("egg mixture", &["egg-mixture"]),
-    ("beaten egg", &["egg-mixture"]),
-    ("beaten eggs", &["egg-mixture"]),
-    ("spatula", &["spatula", "wooden-spatula", "turner"]),
-    ("turner", &["spatula", "wooden-spatula"]),
-    ("wooden spoon", &["wooden-spatula", "wooden-spoon", "spoon"]),
-    ("wooden spatula", &["wooden-spatula", "spatula"]),
-    ("mixing bowl", &["bowl"]),
-    ("florets", &["broccoli"]),
-    ("broccoli florets", &["broccoli"]),
-];
-
-/// Nouns that name the burner of a vessel rather than an object.
-fn is_burner_word(word: &str) -> bool {
-    matches!(
-        word,
-        "burner" | "stove" | "heat" | "flame" | "hob" | "fire" | "cooker"
-    )
+fn builtin_lexicon() -> &'static Lexicon {
+    static LEXICON: OnceLock<Lexicon> = OnceLock::new();
+    LEXICON.get_or_init(Lexicon::builtin)
 }
 
-struct Lexicon {
-    phrases: BTreeMap<Vec<String>, Noun>,
-    longest: usize,
+/// Converts `recipe` with the scene's objects (or a built-in kitchen without one) and
+/// the built-in lexicon.
+pub fn convert(recipe: &str, scene: Option<&Scene>) -> OfflineConversion {
+    convert_with(recipe, scene, builtin_lexicon())
 }
 
-impl Lexicon {
-    fn new(scene: Option<&Scene>) -> Lexicon {
-        let mut objects: Vec<(String, Kind)> = match scene {
-            Some(scene) => scene
-                .objects()
-                .map(|(n, k)| (n.to_string(), k))
-                .chain(
-                    super::scene::DOMAIN_CONSTANTS
-                        .iter()
-                        .map(|(n, k)| (n.to_string(), *k)),
-                )
-                .collect(),
-            None => BUILTIN_OBJECTS
-                .iter()
-                .map(|(n, k)| (n.to_string(), *k))
-                .collect(),
-        };
-        objects.retain(|(_, k)| {
-            matches!(
-                k,
-                Kind::Ingredient | Kind::Mixture | Kind::Vessel | Kind::Tool
-            )
-        });
-        let kind_of: BTreeMap<String, Kind> = objects.iter().cloned().collect();
-        let mut phrases = BTreeMap::new();
-        for (name, kind) in &objects {
-            let key: Vec<String> = name.split('-').map(str::to_string).collect();
-            phrases.insert(
-                key,
-                Noun {
-                    name: name.clone(),
-                    kind: *kind,
-                },
-            );
-        }
-        for (phrase, candidates) in SYNONYMS {
-            let key: Vec<String> = phrase.split(' ').map(str::to_string).collect();
-            if phrases.contains_key(&key) {
-                continue;
-            }
-            if let Some((name, kind)) = candidates
-                .iter()
-                .find_map(|c| kind_of.get(*c).map(|k| (c.to_string(), *k)))
-            {
-                phrases.insert(key, Noun { name, kind });
-            }
-        }
-        let longest = phrases.keys().map(Vec::len).max().unwrap_or(1);
-        Lexicon { phrases, longest }
+/// Converts `recipe` with the scene's objects (or a built-in kitchen) and `lexicon`.
+pub fn convert_with(recipe: &str, scene: Option<&Scene>, lexicon: &Lexicon) -> OfflineConversion {
+    let mut reader = Reader::new(scene, lexicon);
+    for sentence in segment::sentences(recipe) {
+        reader.sentence(&sentence);
     }
+    reader.finish()
+}
 
-    /// The noun starting at `words[at]`, with how many words it spans.
-    fn noun_at(&self, words: &[String], at: usize) -> Option<(Noun, usize)> {
-        for len in (1..=self.longest.min(words.len() - at)).rev() {
-            let mut key: Vec<String> = words[at..at + len].to_vec();
-            if let Some(noun) = self.phrases.get(&key) {
-                return Some((noun.clone(), len));
-            }
-            if let Some(last) = key.last_mut()
-                && let Some(singular) = singular(last)
-            {
-                *last = singular;
-                if let Some(noun) = self.phrases.get(&key) {
-                    return Some((noun.clone(), len));
-                }
-            }
-        }
-        None
-    }
-
-    fn first_of_kind(&self, kind: Kind, preferred: &[&str]) -> Option<String> {
-        let names: Vec<&Noun> = self.phrases.values().filter(|n| n.kind == kind).collect();
-        preferred
+/// The objects of the kitchen the recipe is read against.
+fn kitchen_objects(scene: Option<&Scene>) -> Vec<(String, Kind)> {
+    let mut objects: Vec<(String, Kind)> = match scene {
+        Some(scene) => scene
+            .objects()
+            .map(|(n, k)| (n.to_string(), k))
+            .chain(DOMAIN_CONSTANTS.iter().map(|(n, k)| (n.to_string(), *k)))
+            .collect(),
+        None => BUILTIN_OBJECTS
             .iter()
-            .find_map(|p| names.iter().find(|n| n.name == *p).map(|n| n.name.clone()))
-            .or_else(|| names.first().map(|n| n.name.clone()))
-    }
+            .map(|(n, k)| (n.to_string(), *k))
+            .collect(),
+    };
+    objects.retain(|(_, k)| {
+        matches!(
+            k,
+            Kind::Ingredient | Kind::Mixture | Kind::Vessel | Kind::Tool
+        )
+    });
+    objects
 }
 
-fn singular(word: &str) -> Option<String> {
-    if let Some(stem) = word.strip_suffix("oes") {
-        return Some(format!("{stem}o"));
-    }
-    if let Some(stem) = word.strip_suffix("ies") {
-        return Some(format!("{stem}y"));
-    }
-    word.strip_suffix('s')
-        .filter(|s| !s.ends_with('s') && s.len() > 1)
-        .map(str::to_string)
+fn is_burner_vessel(vessel: &str) -> bool {
+    BURNER_VESSELS.contains(&vessel)
 }
 
-/// A clause read into its parts.
-#[derive(Debug, Default)]
-struct Clause {
-    verb: Option<Verb>,
-    verb_word: String,
-    particles: Vec<String>,
-    ingredients: Vec<String>,
-    vessels: Vec<String>,
-    tools: Vec<String>,
-    it_patient: bool,
-    it_vessel: bool,
-    burner: bool,
-    to_the_boil: bool,
-    duration: Option<String>,
-    until: Option<Vec<String>>,
-    mixture_name: Option<String>,
-}
-
-struct Converter {
-    lexicon: Lexicon,
-    kinds: BTreeMap<String, Kind>,
-    location: BTreeMap<String, String>,
-    current_ingredient: Option<String>,
-    current_vessel: Option<String>,
-    hot_vessel: Option<String>,
-    /// Where the sentence being read starts: every call it produces points there.
+/// A call being built; a stove call may wait for its vessel until a later step shows
+/// which burner is meant.
+#[derive(Debug, Clone)]
+struct Pending {
+    function: CookingFunction,
+    /// The arguments; a stove call's vessel is empty while unknown.
+    args: Vec<String>,
     span: Span,
+    text: String,
+}
+
+struct Reader<'a> {
+    lexicon: &'a Lexicon,
+    nouns: Nouns,
+    kinds: BTreeMap<String, Kind>,
+    /// Where each ingredient is.
+    location: BTreeMap<String, String>,
+    /// Ingredients heated (cooked, boiled, ...) since they were last put somewhere.
+    heated: BTreeSet<String>,
+    /// Burners lit, by vessel.
+    lit: BTreeSet<String>,
+    last_ingredient: Option<String>,
+    last_group: Vec<String>,
+    last_vessel: Option<String>,
+    last_mixture: Option<String>,
+    /// The vessel last heated or lit.
+    last_hot: Option<String>,
+    calls: Vec<Pending>,
+    /// Where the sentence being read starts and its text.
+    span: Span,
+    text: String,
     out: OfflineConversion,
 }
 
-impl Converter {
-    fn new(scene: Option<&Scene>) -> Converter {
-        let lexicon = Lexicon::new(scene);
-        let kinds = lexicon
-            .phrases
-            .values()
-            .map(|n| (n.name.clone(), n.kind))
-            .collect();
+/// What a clause could not do.
+struct Problem {
+    span: Span,
+    reason: String,
+}
+
+type Step = Result<(), Problem>;
+
+impl<'a> Reader<'a> {
+    fn new(scene: Option<&Scene>, lexicon: &'a Lexicon) -> Reader<'a> {
+        let objects = kitchen_objects(scene);
+        let nouns = Nouns::new(&objects, lexicon);
+        let kinds = objects.iter().cloned().collect();
         let mut location = BTreeMap::new();
         if let Some(scene) = scene {
             for atom in &scene.init {
@@ -394,711 +196,1246 @@ impl Converter {
                 }
             }
         }
-        Converter {
+        Reader {
             lexicon,
+            nouns,
             kinds,
             location,
-            current_ingredient: None,
-            current_vessel: None,
-            hot_vessel: None,
+            heated: BTreeSet::new(),
+            lit: BTreeSet::new(),
+            last_ingredient: None,
+            last_group: Vec::new(),
+            last_vessel: None,
+            last_mixture: None,
+            last_hot: None,
+            calls: Vec::new(),
             span: Span::new(1, 1),
+            text: String::new(),
             out: OfflineConversion::default(),
         }
     }
 
-    fn sentence(&mut self, span: Span, text: &str) {
-        self.span = span;
-        let all = words(text);
-        let all = strip_leading_condition(&all);
-        for clause in split_clauses(&all) {
-            if let Err(reason) = self.clause(&clause) {
+    fn finish(mut self) -> OfflineConversion {
+        for call in &self.calls {
+            if call.args.iter().any(String::is_empty) {
                 self.out.unmapped.push(Unmapped {
-                    span,
-                    text: text.to_string(),
-                    reason,
+                    span: call.span,
+                    text: call.text.clone(),
+                    reason: format!(
+                        "`{}`: which burner is meant? The recipe heats nothing on the stove \
+                         after it; name the vessel (\"turn on the burner under the pot\")",
+                        call.function
+                    ),
                 });
+                continue;
+            }
+            let args: Vec<&str> = call.args.iter().map(String::as_str).collect();
+            let mut made = FunctionCall::new(call.function, &args);
+            made.span = call.span;
+            self.out.calls.push(made);
+        }
+        self.out.unmapped.sort_by_key(|u| u.span);
+        self.out
+    }
+
+    fn skip(&mut self, span: Span, reason: &str) {
+        self.out.skipped.push(Unmapped {
+            span,
+            text: self.text.clone(),
+            reason: reason.to_string(),
+        });
+    }
+
+    fn sentence(&mut self, sentence: &segment::Sentence) {
+        self.span = sentence.span;
+        self.text = sentence.text.clone();
+        match sentence.kind {
+            SentenceKind::Heading => {
+                self.skip(sentence.span, "a heading, not a step");
                 return;
             }
+            SentenceKind::IngredientLine => {
+                self.ingredient_line(sentence);
+                return;
+            }
+            SentenceKind::Step => {}
         }
-    }
-
-    fn emit(&mut self, function: CookingFunction, args: &[&str]) {
-        let mut call = FunctionCall::new(function, args);
-        call.span = self.span;
-        self.out.calls.push(call);
-    }
-
-    fn read(&self, words: &[String]) -> Clause {
-        let mut clause = Clause::default();
-        // The state part: "until ..." to the end.
-        let until_at = words.iter().position(|w| w == "until" || w == "till");
-        let (main, until) = match until_at {
-            Some(at) => (&words[..at], Some(words[at + 1..].to_vec())),
-            None => (words, None),
-        };
-        clause.until = until;
-        let mut i = 0;
-        while i < main.len() {
-            let word = main[i].as_str();
-            if clause.verb.is_none() {
-                if is_lead_word(word) {
-                    i += 1;
+        let clauses = clause::clauses(&sentence.tokens, self.lexicon);
+        let frames: Vec<Frame> = clauses
+            .iter()
+            .map(|c| clause::read(c, self.lexicon, &self.nouns))
+            .collect();
+        let before = self.calls.len();
+        let mut fronted: Vec<Frame> = Vec::new();
+        let mut problems = 0;
+        let mut chatter = 0;
+        let mut index = 0;
+        while index < frames.len() {
+            let frame = &frames[index];
+            index += 1;
+            match frame.role {
+                Role::Fronted => {
+                    fronted.push(frame.clone());
                     continue;
                 }
-                // Imperative sentences start with their verb; anything else is not ours.
-                let Some(verb) = verb_of(word) else {
-                    clause.verb_word = word.to_string();
-                    return clause;
-                };
-                clause.verb = Some(verb);
-                clause.verb_word = word.to_string();
-                i += 1;
-                continue;
-            } else if clause.verb == Some(Verb::Let)
-                && let Some(verb) = verb_of(word).filter(|v| *v != Verb::Let)
-            {
-                clause.verb = Some(verb);
-                clause.verb_word = word.to_string();
-                i += 1;
-                continue;
-            }
-            if word == "for"
-                && let Some((duration, used)) = duration_at(main, i + 1)
-            {
-                clause.duration = Some(duration);
-                i += 1 + used;
-                continue;
-            }
-            if (word == "to" || word == "into")
-                && main.get(i + 1).is_some_and(|w| w == "the" || w == "a")
-                && main.get(i + 2).is_some_and(|w| w == "boil")
-            {
-                clause.to_the_boil = true;
-                i += 3;
-                continue;
-            }
-            if word == "half"
-                && main.get(i + 1).is_some_and(|w| w == "a")
-                && let Some((duration, used)) = duration_at(main, i)
-            {
-                clause.duration = Some(duration);
-                i += used;
-                continue;
-            }
-            if matches!(word, "it" | "them" | "this") {
-                let after_preposition = i > 0
-                    && matches!(
-                        main[i - 1].as_str(),
-                        "in" | "into" | "to" | "onto" | "inside"
-                    );
-                if after_preposition {
-                    clause.it_vessel = true;
-                } else {
-                    clause.it_patient = true;
+                Role::Condition => {
+                    self.condition(frame);
+                    continue;
                 }
-                i += 1;
-                continue;
+                Role::Manner | Role::Until => {
+                    // Only reached when no instruction came before; it stands alone.
+                }
+                Role::Main => {}
             }
-            if is_burner_word(word) {
-                clause.burner = true;
-                i += 1;
-                continue;
+            let mut main = frame.clone();
+            for extra in fronted.drain(..) {
+                merge(&mut main, &extra);
             }
-            if let Some((noun, used)) = self.lexicon.noun_at(main, i) {
-                let into_mixture = i > 0 && matches!(main[i - 1].as_str(), "into" | "make")
-                    || i > 1 && main[i - 2] == "into";
-                match noun.kind {
-                    Kind::Mixture if into_mixture => clause.mixture_name = Some(noun.name),
-                    Kind::Ingredient | Kind::Mixture
-                        if !clause.ingredients.contains(&noun.name) =>
-                    {
-                        clause.ingredients.push(noun.name)
+            while let Some(next) = frames.get(index)
+                && matches!(next.role, Role::Manner | Role::Until)
+            {
+                merge(&mut main, next);
+                if next.role == Role::Until && main.until.is_none() {
+                    main.until = next.until.clone();
+                }
+                index += 1;
+            }
+            match self.instruction(&main) {
+                Ok(true) => {}
+                Ok(false) => chatter += 1,
+                Err(problem) => {
+                    problems += 1;
+                    self.out.unmapped.push(Unmapped {
+                        span: problem.span,
+                        text: self.text.clone(),
+                        reason: problem.reason,
+                    });
+                }
+            }
+        }
+        if self.calls.len() == before && problems == 0 && chatter > 0 {
+            self.skip(
+                sentence.span,
+                "not an instruction (no cooking verb); nothing for the robot to do",
+            );
+        }
+    }
+
+    fn ingredient_line(&mut self, sentence: &segment::Sentence) {
+        let clauses = clause::clauses(&sentence.tokens, self.lexicon);
+        for c in &clauses {
+            let frame = clause::read(c, self.lexicon, &self.nouns);
+            self.mention(&frame);
+            for unknown in &frame.unknown {
+                if frame.mentions.is_empty() {
+                    self.skip(
+                        unknown.span,
+                        &format!(
+                            "an ingredient list names {:?}, which the kitchen does not have; {}",
+                            unknown.words,
+                            self.kitchen_has(Kind::Ingredient)
+                        ),
+                    );
+                    return;
+                }
+            }
+        }
+        self.skip(sentence.span, "an ingredient list, not a step");
+    }
+
+    /// Remembers what a clause mentions for later "it" and "them".
+    fn mention(&mut self, frame: &Frame) {
+        for (_, mention) in &frame.mentions {
+            if let Mention::Object { name, kind, .. } = mention {
+                match kind {
+                    Kind::Ingredient | Kind::Mixture => {
+                        self.last_ingredient = Some(name.clone());
+                        self.last_group = vec![name.clone()];
                     }
-                    Kind::Vessel => clause.vessels.push(noun.name),
-                    Kind::Tool => clause.tools.push(noun.name),
+                    Kind::Vessel => self.last_vessel = Some(name.clone()),
                     _ => {}
                 }
-                i += used;
-                continue;
             }
-            if clause.verb.is_some() {
-                clause.particles.push(word.to_string());
-            }
-            i += 1;
         }
-        clause
     }
 
-    fn clause(&mut self, words: &[String]) -> Result<(), String> {
-        let clause = self.read(words);
-        let Some(verb) = clause.verb else {
-            return Err(format!(
-                "no cooking function for {:?} (the rules know put, add, pour, heat, melt, \
-                 cook, fry, boil, bring ... to the boil, stir, saute, whisk, mix, turn on/off, \
-                 lower the heat)",
-                clause.verb_word
-            ));
+    /// Interprets a main clause. Ok(false) when it is not an instruction at all.
+    fn instruction(&mut self, frame: &Frame) -> Result<bool, Problem> {
+        let Some(verb) = frame.verb.clone() else {
+            return self.verbless(frame);
         };
-        if !clause.it_vessel
-            && let Some(v) = clause.vessels.first()
+        if let Some(unknown) = frame
+            .unknown
+            .iter()
+            .find(|u| matches!(u.slot, Slot::Object | Slot::Into | Slot::With))
         {
-            self.current_vessel = Some(v.clone());
+            let kind = match unknown.slot {
+                Slot::Into => Kind::Vessel,
+                Slot::With => Kind::Tool,
+                _ => Kind::Ingredient,
+            };
+            let wanted = if unknown.slot == Slot::With && self.with_ingredient_verb(verb.meaning) {
+                Kind::Ingredient
+            } else {
+                kind
+            };
+            return Err(self.unknown_object(&unknown.words, unknown.span, wanted));
         }
-        match verb {
-            Verb::Put => self.put(&clause),
-            Verb::Heat { melt } => self.heat(&clause, melt),
-            Verb::Let => self.heat(&clause, false),
-            Verb::Cook { fry } => {
-                if fry && !clause.tools.is_empty() {
-                    self.stir_fry(&clause)
-                } else {
-                    self.cook(&clause)
+        let step = match verb.meaning {
+            Meaning::Put => self.put(frame),
+            Meaning::Fill => self.fill(frame),
+            Meaning::Heat => self.heat(frame, None),
+            Meaning::Melt => self.heat(frame, Some("melt")),
+            Meaning::Wait => {
+                if frame.until.is_none() && frame.duration.is_none() {
+                    self.mention(frame);
+                    return Ok(false);
                 }
+                self.heat(frame, None)
             }
-            Verb::Boil => self.boil(&clause),
-            Verb::Stir { swirl } => self.stir(&clause, swirl),
-            Verb::StirFry => self.stir_fry(&clause),
-            Verb::Mix => self.mix(&clause),
-            Verb::Turn => self.turn(&clause),
-            Verb::Level(level) => self.level(&clause, level),
-        }
+            Meaning::Cook | Meaning::Fry => self.cook(frame),
+            Meaning::Boil => self.boil(frame),
+            Meaning::Stir => self.stir(frame, false),
+            Meaning::Swirl => self.stir(frame, true),
+            Meaning::StirFry => self.stir_fry(frame),
+            Meaning::Mix => self.mix(frame),
+            Meaning::Turn
+            | Meaning::TurnOn
+            | Meaning::TurnOff
+            | Meaning::Lower
+            | Meaning::Raise
+            | Meaning::Set
+            | Meaning::Remove => self.stove(frame),
+            Meaning::Preheat => self.preheat(frame),
+        };
+        step.map(|()| true)
     }
 
-    /// The ingredients a clause acts on: those named, or the current one for `it`.
-    fn patients(&self, clause: &Clause) -> Result<Vec<String>, String> {
-        if !clause.ingredients.is_empty() {
-            return Ok(clause.ingredients.clone());
-        }
-        match &self.current_ingredient {
-            Some(current) => Ok(vec![current.clone()]),
-            None => Err(format!(
-                "`{}` names no ingredient of the kitchen and none came before",
-                clause.verb_word
-            )),
-        }
+    fn with_ingredient_verb(&self, meaning: Meaning) -> bool {
+        matches!(meaning, Meaning::Fill | Meaning::Mix | Meaning::Put)
     }
 
-    /// The vessel a clause works in: named, `in it`, or the current one.
-    fn vessel(&self, clause: &Clause) -> Option<String> {
-        if clause.it_vessel {
-            return self.current_vessel.clone();
-        }
-        clause
-            .vessels
+    /// A clause without a verb of the lexicon: a fragment ("Butter in pan", "Egg in",
+    /// "Stove off"), a verb the robot lacks ("Serve at once"), or not an instruction.
+    fn verbless(&mut self, frame: &Frame) -> Result<bool, Problem> {
+        let ingredients = self.ingredients_in(frame, Slot::Object);
+        let into = frame.in_slot(Slot::Into).next().is_some() || frame.has_particle("in");
+        let fragment_start = frame
+            .mentions
             .first()
-            .cloned()
-            .or_else(|| self.current_vessel.clone())
+            .is_some_and(|(s, _)| *s == Slot::Object);
+        if fragment_start && !ingredients.is_empty() && into && frame.unknown.is_empty() {
+            return self.put(frame).map(|()| true);
+        }
+        let burner_first = matches!(frame.mentions.first(), Some((_, Mention::Burner { .. })));
+        if burner_first
+            && (frame.has_particle("off") || frame.has_particle("on") || frame.level.is_some())
+        {
+            return self.stove(frame).map(|()| true);
+        }
+        self.mention(frame);
+        let Some((word, span)) = frame.first_word.clone() else {
+            return Ok(false);
+        };
+        if self.looks_like_a_verb(frame, &word) {
+            return Err(Problem {
+                span,
+                reason: self.unknown_verb(&word),
+            });
+        }
+        Ok(false)
     }
 
-    /// Pours `ingredient` into `vessel` unless it is already there; water is never
-    /// poured (the planner fetches it from the tap).
+    /// Whether the first word of a verbless clause is used as a verb ("Serve at once",
+    /// "Drain the broccoli", "Enjoy") rather than starting a title or a remark.
+    fn looks_like_a_verb(&self, frame: &Frame, word: &str) -> bool {
+        let not_a_verb = word.chars().next().is_some_and(|c| c.is_ascii_digit())
+            || clause::number(word).is_some()
+            || word.ends_with("ed")
+            || self.nouns.at(&[word], 0).is_some()
+            || self.lexicon.is_burner(word)
+            || self.lexicon.is_amount(word)
+            || matches!(
+                word,
+                "i" | "you"
+                    | "we"
+                    | "he"
+                    | "she"
+                    | "they"
+                    | "it"
+                    | "this"
+                    | "these"
+                    | "that"
+                    | "there"
+                    | "here"
+                    | "my"
+                    | "our"
+                    | "your"
+                    | "the"
+                    | "a"
+                    | "an"
+                    | "but"
+                    | "or"
+                    | "so"
+                    | "if"
+                    | "because"
+                    | "today"
+                    | "hi"
+                    | "hello"
+                    | "hey"
+                    | "yes"
+                    | "no"
+                    | "wow"
+                    | "note"
+                    | "tip"
+                    | "tips"
+                    | "yum"
+                    | "perfect"
+                    | "easy"
+                    | "simple"
+                    | "quick"
+                    | "classic"
+                    | "best"
+                    | "how"
+                    | "why"
+                    | "what"
+                    | "makes"
+                    | "serves"
+                    | "for"
+                    | "of"
+                    | "not"
+                    | "nothing"
+                    | "everyone"
+            );
+        if not_a_verb {
+            return false;
+        }
+        let position = frame.words.iter().position(|w| w == word).unwrap_or(0);
+        let Some(next) = frame.words.get(position + 1) else {
+            return true;
+        };
+        matches!(
+            next.as_str(),
+            "the"
+                | "a"
+                | "an"
+                | "it"
+                | "them"
+                | "your"
+                | "some"
+                | "with"
+                | "at"
+                | "in"
+                | "into"
+                | "on"
+                | "onto"
+                | "for"
+                | "until"
+                | "immediately"
+                | "off"
+                | "out"
+                | "up"
+                | "down"
+                | "over"
+                | "to"
+                | "from"
+                | "and"
+                | "all"
+                | "everything"
+                | "this"
+                | "these"
+                | "hot"
+                | "warm"
+                | "right"
+                | "away"
+        ) || next.ends_with("ly")
+            || self.nouns.at(&[next.as_str()], 0).is_some()
+    }
+
+    fn unknown_verb(&self, word: &str) -> String {
+        let suggestion = closest(word, self.lexicon.verb_words())
+            .map(|w| format!("did you mean \"{w}\"? "))
+            .unwrap_or_default();
+        format!(
+            "no cooking function for {word:?}: {suggestion}the robot can put, pour, fill, heat, \
+             melt, cook, fry, boil, simmer, stir, stir-fry, whisk, mix, and turn the stove on, \
+             up, down or off; do this step yourself and leave it out, write it with one of \
+             those verbs, or add the verb to the lexicon (prompts/lexicon.txt)"
+        )
+    }
+
+    fn kitchen_has(&self, kind: Kind) -> String {
+        let names = match kind {
+            Kind::Ingredient => {
+                let mut n = self.nouns.names_of(Kind::Ingredient);
+                n.extend(self.nouns.names_of(Kind::Mixture));
+                n
+            }
+            other => self.nouns.names_of(other),
+        };
+        let what = match kind {
+            Kind::Ingredient | Kind::Mixture => "ingredients",
+            Kind::Vessel => "vessels",
+            Kind::Tool => "tools",
+            _ => "objects",
+        };
+        if names.is_empty() {
+            format!("the kitchen has no {what}")
+        } else {
+            format!("the kitchen's {what} are {}", names.join(", "))
+        }
+    }
+
+    fn unknown_object(&self, words: &str, span: Span, kind: Kind) -> Problem {
+        let head = words.split(' ').next_back().unwrap_or(words);
+        let candidates = match kind {
+            Kind::Ingredient => {
+                let mut n = self.nouns.names_of(Kind::Ingredient);
+                n.extend(self.nouns.names_of(Kind::Mixture));
+                n
+            }
+            other => self.nouns.names_of(other),
+        };
+        let suggestion = closest(head, candidates.iter().map(String::as_str))
+            .map(|c| format!("did you mean `{c}`? "))
+            .unwrap_or_default();
+        Problem {
+            span,
+            reason: format!(
+                "the kitchen has no {words:?}: {suggestion}{}; add it to the scene \
+                 (`{} - {}` under :objects) or change the recipe",
+                self.kitchen_has(kind),
+                words.replace(' ', "-"),
+                kind
+            ),
+        }
+    }
+
+    // ---- resolving what a clause names ----
+
+    /// The ingredients named in `slot`; "it"/"them" stand for the last mentioned.
+    fn ingredients_in(&self, frame: &Frame, slot: Slot) -> Vec<String> {
+        let mut out: Vec<String> = Vec::new();
+        for mention in frame.in_slot(slot) {
+            match mention {
+                Mention::Object { name, kind, .. }
+                    if matches!(kind, Kind::Ingredient | Kind::Mixture) =>
+                {
+                    let _ = kind;
+                    if !out.contains(name) {
+                        out.push(name.clone());
+                    }
+                }
+                Mention::Pronoun { plural, .. } => {
+                    let group = if *plural && self.last_group.len() > 1 {
+                        self.last_group.clone()
+                    } else {
+                        self.last_ingredient.iter().cloned().collect()
+                    };
+                    for name in group {
+                        if !out.contains(&name) {
+                            out.push(name);
+                        }
+                    }
+                }
+                _ => {}
+            }
+        }
+        out
+    }
+
+    /// The vessels named in `slot`; with `pronoun_is_vessel`, "it" is the last vessel.
+    fn vessels_in(&self, frame: &Frame, slot: Slot, pronoun_is_vessel: bool) -> Vec<String> {
+        let mut out = Vec::new();
+        for mention in frame.in_slot(slot) {
+            match mention {
+                Mention::Object { name, kind, .. } if *kind == Kind::Vessel => {
+                    out.push(name.clone())
+                }
+                Mention::Pronoun { .. } if pronoun_is_vessel => {
+                    out.extend(self.last_vessel.clone())
+                }
+                _ => {}
+            }
+        }
+        out
+    }
+
+    fn tools_in(&self, frame: &Frame) -> Vec<String> {
+        frame
+            .mentions
+            .iter()
+            .filter_map(|(_, m)| match m {
+                Mention::Object { name, kind, .. } if *kind == Kind::Tool => Some(name.clone()),
+                _ => None,
+            })
+            .collect()
+    }
+
+    /// The ingredients a clause acts on: those named, else the last mentioned one.
+    fn patients(&self, frame: &Frame) -> Vec<String> {
+        let named = self.ingredients_in(frame, Slot::Object);
+        if !named.is_empty() {
+            return named;
+        }
+        self.last_ingredient.iter().cloned().collect()
+    }
+
+    fn need_patients(&self, frame: &Frame) -> Result<Vec<String>, Problem> {
+        let patients = self.patients(frame);
+        if patients.is_empty() {
+            return Err(self.problem(
+                frame,
+                format!(
+                    "`{}` names no ingredient and none came before; name it ({})",
+                    verb_word(frame),
+                    self.kitchen_has(Kind::Ingredient)
+                ),
+            ));
+        }
+        Ok(patients)
+    }
+
+    fn problem(&self, frame: &Frame, reason: String) -> Problem {
+        Problem {
+            span: frame.verb.as_ref().map_or(frame.span, |v| v.span),
+            reason,
+        }
+    }
+
+    /// The vessel a clause heats in: named, else where the ingredient is (on a burner),
+    /// else the last vessel on a burner, else `default`.
+    fn heating_vessel(
+        &self,
+        frame: &Frame,
+        ingredient: &str,
+        default: &str,
+    ) -> Result<String, Problem> {
+        if let Some(vessel) = self.vessels_in(frame, Slot::Into, true).first() {
+            if !is_burner_vessel(vessel) {
+                return Err(self.problem(
+                    frame,
+                    format!(
+                        "the {vessel} has no burner under it: heating happens in the {}",
+                        BURNER_VESSELS.join(" or the ")
+                    ),
+                ));
+            }
+            return Ok(vessel.clone());
+        }
+        if let Some(vessel) = self
+            .location
+            .get(ingredient)
+            .filter(|v| is_burner_vessel(v))
+        {
+            return Ok(vessel.clone());
+        }
+        if let Some(vessel) = self.last_vessel.as_ref().filter(|v| is_burner_vessel(v)) {
+            return Ok(vessel.clone());
+        }
+        Ok(default.to_string())
+    }
+
+    // ---- emitting ----
+
+    fn emit(&mut self, function: CookingFunction, args: &[&str]) {
+        self.calls.push(Pending {
+            function,
+            args: args.iter().map(|a| a.to_string()).collect(),
+            span: self.span,
+            text: self.text.clone(),
+        });
+    }
+
+    /// A vessel's burner is now known to be the one used: stove calls waiting for a
+    /// vessel take it.
+    fn burner_known(&mut self, vessel: &str) {
+        if !is_burner_vessel(vessel) {
+            return;
+        }
+        let mut lit = false;
+        for call in &mut self.calls {
+            if let Some(last) = call.args.last_mut()
+                && last.is_empty()
+            {
+                *last = vessel.to_string();
+                lit = call.function != CookingFunction::TurnOffStove;
+            }
+        }
+        if lit {
+            self.lit.insert(vessel.to_string());
+        }
+    }
+
+    /// Pours `ingredient` into `vessel` unless it is there; water is fetched by the
+    /// planner, never poured unless the recipe says so.
     fn ensure_in(&mut self, ingredient: &str, vessel: &str) {
-        if ingredient == "water" || self.location.get(ingredient).is_some_and(|v| v == vessel) {
+        if self.location.get(ingredient).is_some_and(|v| v == vessel) {
+            return;
+        }
+        if ingredient == "water" && self.location.get(ingredient).is_none() {
+            self.location
+                .insert(ingredient.to_string(), vessel.to_string());
             return;
         }
         self.emit(CookingFunction::Pour, &[ingredient, vessel]);
-        self.location
-            .insert(ingredient.to_string(), vessel.to_string());
+        self.put_into(ingredient, vessel);
     }
 
-    fn put(&mut self, clause: &Clause) -> Result<(), String> {
-        let patients = self.patients(clause)?;
-        let vessel = self.vessel(clause).ok_or_else(|| {
-            format!(
-                "`{}` says into what nowhere in the recipe so far",
-                clause.verb_word
-            )
-        })?;
+    fn put_into(&mut self, ingredient: &str, vessel: &str) {
+        self.location
+            .insert(ingredient.to_string(), vessel.to_string());
+        self.heated.remove(ingredient);
+        self.burner_known(vessel);
+    }
+
+    /// The heat named in passing, as a `set-stove` of `vessel`.
+    fn apply_level(&mut self, frame: &Frame, vessel: &str) {
+        if let Some(level) = frame.level
+            && is_burner_vessel(vessel)
+        {
+            self.emit(CookingFunction::SetStove, &[level.name(), vessel]);
+            self.lit.insert(vessel.to_string());
+            self.last_hot = Some(vessel.to_string());
+        }
+    }
+
+    fn heated_in(&mut self, ingredient: &str, vessel: &str) {
+        self.heated.insert(ingredient.to_string());
+        self.lit.insert(vessel.to_string());
+        self.last_hot = Some(vessel.to_string());
+        self.last_vessel = Some(vessel.to_string());
+        self.set_last(ingredient);
+        self.burner_known(vessel);
+    }
+
+    fn set_last(&mut self, ingredient: &str) {
+        self.last_ingredient = Some(ingredient.to_string());
+        self.last_group = vec![ingredient.to_string()];
+    }
+
+    /// The state a clause ends in: its duration, "to the boil", the words after
+    /// "until", else `default`.
+    fn state(&self, frame: &Frame, ingredient: &str, default: Option<String>) -> Option<String> {
+        if let Some(duration) = &frame.duration {
+            return Some(duration.clone());
+        }
+        if frame.to_the_boil {
+            return Some(format!("boiled-{ingredient}"));
+        }
+        if let Some(until) = &frame.until {
+            let words: Vec<&str> = until.iter().map(String::as_str).collect();
+            return Some(self.lexicon.state_of(
+                &words,
+                ingredient,
+                self.kinds.get(ingredient) == Some(&Kind::Mixture),
+            ));
+        }
+        default
+    }
+
+    // ---- the verbs ----
+
+    fn put(&mut self, frame: &Frame) -> Step {
+        let mut patients = self.ingredients_in(frame, Slot::Object);
+        if self.with_ingredient_verb(Meaning::Put) {
+            for extra in self.ingredients_in(frame, Slot::With) {
+                if !patients.contains(&extra) {
+                    patients.push(extra);
+                }
+            }
+        }
+        let object_vessels = self.vessels_in(frame, Slot::Object, false);
+        if let Some(vessel) = object_vessels.first() {
+            // "Put the pot of water on the stove": the planner moves vessels; what the
+            // phrase says the vessel holds is remembered.
+            for ingredient in &patients {
+                self.location.insert(ingredient.clone(), vessel.clone());
+            }
+            self.last_vessel = Some(vessel.clone());
+            if let Some(last) = patients.last() {
+                self.set_last(last);
+            }
+            self.out.skipped.push(Unmapped {
+                span: frame.span,
+                text: self.text.clone(),
+                reason: format!(
+                    "placing the {vessel} is left to the planner (it moves vessels itself)"
+                ),
+            });
+            return Ok(());
+        }
+        if patients.is_empty() {
+            patients = self.patients(frame);
+        }
+        if patients.is_empty() {
+            return Err(self.problem(
+                frame,
+                format!(
+                    "`{}` names nothing to put in; {}",
+                    verb_word(frame),
+                    self.kitchen_has(Kind::Ingredient)
+                ),
+            ));
+        }
+        let vessel = self
+            .vessels_in(frame, Slot::Into, true)
+            .first()
+            .cloned()
+            .or_else(|| self.last_vessel.clone())
+            .ok_or_else(|| {
+                self.problem(
+                    frame,
+                    format!(
+                        "`{}` says into what nowhere in the recipe so far; name the vessel ({})",
+                        verb_word(frame),
+                        self.kitchen_has(Kind::Vessel)
+                    ),
+                )
+            })?;
         for ingredient in &patients {
             if self.location.get(ingredient).is_some_and(|v| *v == vessel) {
                 continue;
             }
             self.emit(CookingFunction::Pour, &[ingredient, &vessel]);
-            self.location.insert(ingredient.clone(), vessel.clone());
+            self.put_into(ingredient, &vessel);
         }
-        self.current_ingredient = patients.last().cloned();
-        self.current_vessel = Some(vessel);
+        self.apply_level(frame, &vessel);
+        self.last_group = patients.clone();
+        self.last_ingredient = patients.last().cloned();
+        self.last_vessel = Some(vessel);
         Ok(())
     }
 
-    /// The vessel the ingredient is heated in: named, else where it is, else the current.
-    fn heating_vessel(&self, clause: &Clause, ingredient: &str) -> Option<String> {
-        if clause.it_vessel || !clause.vessels.is_empty() {
-            return self.vessel(clause);
-        }
-        self.location
-            .get(ingredient)
-            .filter(|v| self.kinds.get(*v) == Some(&Kind::Vessel) && is_burner_vessel(v))
+    fn fill(&mut self, frame: &Frame) -> Step {
+        let vessel = self
+            .vessels_in(frame, Slot::Object, true)
+            .first()
             .cloned()
-            .or_else(|| self.current_vessel.clone())
-    }
-
-    fn heat(&mut self, clause: &Clause, melt: bool) -> Result<(), String> {
-        let ingredient = self.single_patient(clause)?;
-        let state = match self.state(clause, &ingredient) {
-            Some(state) => state,
-            None if melt => "melt".to_string(),
-            None => {
-                return Err(format!(
-                    "`{}` gives no target state (until ... / for ...)",
-                    clause.verb_word
-                ));
+            .or_else(|| self.vessels_in(frame, Slot::Into, true).first().cloned())
+            .or_else(|| self.last_vessel.clone())
+            .ok_or_else(|| self.problem(frame, "`fill` names no vessel".to_string()))?;
+        let mut what = self.ingredients_in(frame, Slot::With);
+        if what.is_empty() {
+            what.push("water".to_string());
+        }
+        for ingredient in &what {
+            if self.location.get(ingredient).is_some_and(|v| *v == vessel) {
+                continue;
             }
-        };
-        let boil_state = state == format!("boiled-{ingredient}");
-        let vessel = self
-            .heating_vessel(clause, &ingredient)
-            .ok_or_else(|| format!("no vessel to heat {ingredient} in"))?;
-        self.ensure_in(&ingredient, &vessel);
-        let function = if boil_state && vessel == "pot" {
-            CookingFunction::Boil
-        } else {
-            CookingFunction::Heat
-        };
-        self.emit(function, &[&ingredient, &state]);
-        self.after_heating(&ingredient, &vessel);
-        Ok(())
-    }
-
-    fn cook(&mut self, clause: &Clause) -> Result<(), String> {
-        let ingredient = self.single_patient(clause)?;
-        let state = self
-            .state(clause, &ingredient)
-            .unwrap_or_else(|| format!("cooked-{ingredient}"));
-        let vessel = self
-            .heating_vessel(clause, &ingredient)
-            .unwrap_or_else(|| "frying-pan".to_string());
-        self.ensure_in(&ingredient, &vessel);
-        let function = if vessel == "pot" {
-            CookingFunction::Boil
-        } else {
-            CookingFunction::Cook
-        };
-        self.emit(function, &[&ingredient, &state]);
-        self.after_heating(&ingredient, &vessel);
-        Ok(())
-    }
-
-    fn boil(&mut self, clause: &Clause) -> Result<(), String> {
-        let ingredient = self.single_patient(clause)?;
-        let state = self
-            .state(clause, &ingredient)
-            .unwrap_or_else(|| format!("boiled-{ingredient}"));
-        let vessel = if clause.it_vessel || !clause.vessels.is_empty() {
-            self.vessel(clause).unwrap_or_else(|| "pot".to_string())
-        } else {
-            "pot".to_string()
-        };
-        if vessel != "pot" {
-            return Err(format!("boiling happens in the pot, not in the {vessel}"));
+            self.emit(CookingFunction::Pour, &[ingredient, &vessel]);
+            self.put_into(ingredient, &vessel);
         }
-        self.ensure_in(&ingredient, &vessel);
-        self.emit(CookingFunction::Boil, &[&ingredient, &state]);
-        self.after_heating(&ingredient, &vessel);
+        self.apply_level(frame, &vessel);
+        self.last_group = what.clone();
+        self.last_ingredient = what.last().cloned();
+        self.last_vessel = Some(vessel);
         Ok(())
     }
 
-    fn stir(&mut self, clause: &Clause, swirl: bool) -> Result<(), String> {
-        let ingredient = self.single_patient(clause)?;
-        let tool = self.tool(clause, &["spoon", "wooden-spatula", "spatula"])?;
-        let state = match self.state(clause, &ingredient) {
-            Some(state) => state,
-            None if swirl => format!("vortexed-{ingredient}"),
-            None => return Err("`stir` gives no target state (until ...)".to_string()),
-        };
-        self.emit(CookingFunction::Stir, &[&ingredient, &state, &tool]);
-        self.current_ingredient = Some(ingredient);
-        Ok(())
-    }
-
-    fn stir_fry(&mut self, clause: &Clause) -> Result<(), String> {
-        let ingredient = self.single_patient(clause)?;
-        let tool = self.tool(clause, &["spatula", "wooden-spatula"])?;
-        let state = self.state(clause, &ingredient).ok_or_else(|| {
-            format!(
-                "`{}` gives no target state (until ... / for ...)",
-                clause.verb_word
-            )
-        })?;
-        let vessel = self
-            .heating_vessel(clause, &ingredient)
-            .unwrap_or_else(|| "frying-pan".to_string());
-        self.ensure_in(&ingredient, &vessel);
-        self.emit(CookingFunction::StirFry, &[&ingredient, &state, &tool]);
-        self.after_heating(&ingredient, &vessel);
-        Ok(())
-    }
-
-    fn mix(&mut self, clause: &Clause) -> Result<(), String> {
-        let [first, second] = clause.ingredients.as_slice() else {
-            return Err(format!(
-                "`{}` needs exactly two ingredients, found {}",
-                clause.verb_word,
-                clause.ingredients.len()
-            ));
-        };
-        let mixture = clause
-            .mixture_name
-            .clone()
-            .or_else(|| {
-                self.lexicon
-                    .first_of_kind(Kind::Mixture, &[&format!("{first}-mixture")])
-            })
-            .unwrap_or_else(|| format!("{first}-mixture"));
-        let vessel = clause
-            .vessels
-            .first()
-            .cloned()
-            .or_else(|| {
-                self.lexicon
-                    .first_of_kind(Kind::Vessel, &["bowl", "small-bowl"])
-            })
-            .ok_or_else(|| "no bowl to mix in".to_string())?;
-        let implied = if clause.verb_word == "whisk" {
-            "whisk"
-        } else {
-            ""
-        };
-        let tool = self.tool(clause, &[implied, "whisk", "spoon"])?;
-        self.emit(
-            CookingFunction::Mix,
-            &[first, second, &mixture, &vessel, &tool],
-        );
-        self.kinds.insert(mixture.clone(), Kind::Mixture);
-        self.location.insert(mixture.clone(), vessel.clone());
-        self.location.remove(first);
-        self.location.remove(second);
-        self.current_ingredient = Some(mixture);
-        self.current_vessel = Some(vessel);
-        Ok(())
-    }
-
-    fn turn(&mut self, clause: &Clause) -> Result<(), String> {
-        let has = |w: &str| clause.particles.iter().any(|p| p == w);
-        let vessel = clause
-            .vessels
-            .first()
-            .cloned()
-            .or_else(|| self.hot_vessel.clone())
-            .or_else(|| self.current_vessel.clone())
-            .filter(|v| is_burner_vessel(v))
-            .ok_or_else(|| "which burner is meant (the pot's or the frying pan's)?".to_string())?;
-        if has("off") || clause.verb_word == "shut" {
-            self.emit(CookingFunction::TurnOffStove, &[&vessel]);
-        } else if has("down") || has("low") {
-            self.emit(CookingFunction::SetStove, &["low", &vessel]);
-        } else if has("high") || has("up") {
-            self.emit(CookingFunction::SetStove, &["high", &vessel]);
-        } else if has("medium") || has("middle") {
-            self.emit(CookingFunction::SetStove, &["middle", &vessel]);
-        } else if has("on") || matches!(clause.verb_word.as_str(), "light" | "ignite") {
-            self.emit(CookingFunction::TurnOnStove, &[&vessel]);
-        } else {
-            return Err(format!(
-                "`{}` says neither on, off nor a heat level",
-                clause.verb_word
-            ));
+    /// heat, melt, let/leave ... until: heating an ingredient (boiling when it is
+    /// brought to the boil in the pot); heating an empty vessel lights its burner.
+    fn heat(&mut self, frame: &Frame, default_state: Option<&str>) -> Step {
+        let named = self.ingredients_in(frame, Slot::Object);
+        let vessels = self.vessels_in(frame, Slot::Object, false);
+        if named.is_empty() && !vessels.is_empty() {
+            return self.light(frame, &vessels[0]);
         }
-        self.hot_vessel = Some(vessel);
-        Ok(())
-    }
-
-    fn level(&mut self, clause: &Clause, level: &str) -> Result<(), String> {
-        let vessel = clause
-            .vessels
-            .first()
-            .cloned()
-            .or_else(|| self.hot_vessel.clone())
-            .filter(|v| is_burner_vessel(v))
-            .ok_or_else(|| "which burner's heat is meant?".to_string())?;
-        let level = if clause
-            .particles
-            .iter()
-            .any(|p| p == "medium" || p == "middle")
+        if named.is_empty()
+            && (frame.has_particle("off") || frame.has_particle("on") && frame.until.is_none())
+            && default_state.is_none()
         {
-            "middle"
-        } else {
-            level
-        };
-        self.emit(CookingFunction::SetStove, &[level, &vessel]);
+            return self.stove(frame);
+        }
+        if named.is_empty()
+            && frame.level.is_some()
+            && frame.until.is_none()
+            && frame.duration.is_none()
+            && default_state.is_none()
+            && !frame.waiting
+        {
+            // "Heat to low": the level alone.
+            return self.stove(frame);
+        }
+        let patients = self.need_patients(frame)?;
+        for ingredient in patients {
+            let default = default_state
+                .map(str::to_string)
+                .unwrap_or_else(|| format!("heated-{ingredient}"));
+            let state = self
+                .state(frame, &ingredient, Some(default))
+                .unwrap_or_default();
+            let vessel = self.heating_vessel(frame, &ingredient, "frying-pan")?;
+            self.ensure_in(&ingredient, &vessel);
+            self.apply_level(frame, &vessel);
+            let function = if vessel == "pot" && state == format!("boiled-{ingredient}") {
+                CookingFunction::Boil
+            } else {
+                CookingFunction::Heat
+            };
+            self.emit(function, &[&ingredient, &state]);
+            self.heated_in(&ingredient, &vessel);
+        }
         Ok(())
     }
 
-    fn single_patient(&self, clause: &Clause) -> Result<String, String> {
-        let patients = self.patients(clause)?;
-        match patients.as_slice() {
-            [one] => Ok(one.clone()),
-            _ => Err(format!(
-                "`{}` acts on one ingredient at a time, found {}",
-                clause.verb_word,
-                patients.join(", ")
-            )),
+    /// Lights the burner of an empty vessel ("heat the pan over medium heat").
+    fn light(&mut self, frame: &Frame, vessel: &str) -> Step {
+        if !is_burner_vessel(vessel) {
+            return Err(self.problem(
+                frame,
+                format!(
+                    "the {vessel} has no burner under it: only the {} stand on the stove",
+                    BURNER_VESSELS.join(" and the ")
+                ),
+            ));
         }
+        if !self.lit.contains(vessel) {
+            self.emit(CookingFunction::TurnOnStove, &[vessel]);
+        }
+        self.lit.insert(vessel.to_string());
+        self.apply_level(frame, vessel);
+        self.last_hot = Some(vessel.to_string());
+        self.last_vessel = Some(vessel.to_string());
+        self.burner_known(vessel);
+        Ok(())
     }
 
-    fn tool(&self, clause: &Clause, preferred: &[&str]) -> Result<String, String> {
-        if let Some(tool) = clause.tools.first() {
+    fn preheat(&mut self, frame: &Frame) -> Step {
+        let vessel = self
+            .vessels_in(frame, Slot::Object, true)
+            .first()
+            .cloned()
+            .or_else(|| self.last_vessel.clone().filter(|v| is_burner_vessel(v)))
+            .unwrap_or_else(|| "frying-pan".to_string());
+        self.light(frame, &vessel)
+    }
+
+    fn cook(&mut self, frame: &Frame) -> Step {
+        let patients = self.need_patients(frame)?;
+        let with_tool = !self.tools_in(frame).is_empty() || frame.stirring;
+        let frying = frame
+            .verb
+            .as_ref()
+            .is_some_and(|v| v.meaning == Meaning::Fry);
+        for ingredient in patients {
+            let vessel = self.heating_vessel(frame, &ingredient, "frying-pan")?;
+            if vessel == "pot" {
+                self.boil_in_pot(frame, &ingredient)?;
+                continue;
+            }
+            if with_tool && (frying || frame.stirring || !self.tools_in(frame).is_empty()) {
+                self.stir_fry_one(frame, &ingredient, &vessel)?;
+                continue;
+            }
+            let state = self
+                .state(frame, &ingredient, Some(format!("cooked-{ingredient}")))
+                .unwrap_or_default();
+            self.ensure_in(&ingredient, &vessel);
+            self.apply_level(frame, &vessel);
+            self.emit(CookingFunction::Cook, &[&ingredient, &state]);
+            self.heated_in(&ingredient, &vessel);
+        }
+        Ok(())
+    }
+
+    fn boil(&mut self, frame: &Frame) -> Step {
+        if let Some(vessel) = self.vessels_in(frame, Slot::Into, true).first()
+            && vessel != "pot"
+        {
+            return Err(self.problem(
+                frame,
+                format!("boiling happens in the pot, not in the {vessel}; write `cook` or `fry` for the pan"),
+            ));
+        }
+        let mut patients = self.ingredients_in(frame, Slot::Object);
+        if patients.is_empty() {
+            // "Bring the pot to a boil", "Bring to a boil": what the pot holds, the last
+            // thing mentioned when it is in the pot or nowhere yet, else water.
+            let in_pot: Vec<String> = self
+                .location
+                .iter()
+                .filter(|(_, v)| *v == "pot")
+                .map(|(i, _)| i.clone())
+                .collect();
+            let last = self
+                .last_ingredient
+                .clone()
+                .filter(|i| self.location.get(i).is_none_or(|v| v == "pot"));
+            patients.push(
+                last.or_else(|| in_pot.last().cloned())
+                    .unwrap_or_else(|| "water".to_string()),
+            );
+        }
+        for ingredient in patients {
+            self.boil_in_pot(frame, &ingredient)?;
+        }
+        Ok(())
+    }
+
+    fn boil_in_pot(&mut self, frame: &Frame, ingredient: &str) -> Step {
+        let state = self
+            .state(frame, ingredient, Some(format!("boiled-{ingredient}")))
+            .unwrap_or_default();
+        self.ensure_in(ingredient, "pot");
+        self.apply_level(frame, "pot");
+        self.emit(CookingFunction::Boil, &[ingredient, &state]);
+        self.heated_in(ingredient, "pot");
+        Ok(())
+    }
+
+    fn tool(&self, frame: &Frame, preferred: &[&str]) -> Result<String, Problem> {
+        if let Some(tool) = self.tools_in(frame).first() {
             return Ok(tool.clone());
         }
-        let preferred: Vec<&str> = preferred
+        let implied = frame.verb.as_ref().and_then(|v| v.tool.clone());
+        implied
             .iter()
-            .copied()
-            .filter(|p| !p.is_empty())
-            .collect();
-        preferred
-            .iter()
-            .find(|p| self.kinds.get(**p) == Some(&Kind::Tool))
-            .map(|p| p.to_string())
-            .or_else(|| self.lexicon.first_of_kind(Kind::Tool, &preferred))
+            .map(String::as_str)
+            .chain(preferred.iter().copied())
+            .find(|t| self.kinds.get(*t) == Some(&Kind::Tool))
+            .map(str::to_string)
+            .or_else(|| self.nouns.names_of(Kind::Tool).first().cloned())
             .ok_or_else(|| {
-                format!(
-                    "`{}` needs a tool and the kitchen has none",
-                    clause.verb_word
+                self.problem(
+                    frame,
+                    format!(
+                        "`{}` needs a tool and the kitchen has none; add one to the scene",
+                        verb_word(frame)
+                    ),
                 )
             })
     }
 
-    fn after_heating(&mut self, ingredient: &str, vessel: &str) {
-        self.current_ingredient = Some(ingredient.to_string());
-        self.current_vessel = Some(vessel.to_string());
-        self.hot_vessel = Some(vessel.to_string());
+    fn stir(&mut self, frame: &Frame, swirl: bool) -> Step {
+        let patients = self.need_patients(frame)?;
+        let tool = self.tool(
+            frame,
+            &["spoon", "wooden-spatula", "spatula", "wooden-spoon"],
+        )?;
+        for ingredient in patients {
+            let default = if swirl {
+                format!("vortexed-{ingredient}")
+            } else {
+                format!("stirred-{ingredient}")
+            };
+            let state = self
+                .state(frame, &ingredient, Some(default))
+                .unwrap_or_default();
+            if let Some(vessel) = self.location.get(&ingredient).cloned() {
+                self.apply_level(frame, &vessel);
+            }
+            self.emit(CookingFunction::Stir, &[&ingredient, &state, &tool]);
+            self.set_last(&ingredient);
+        }
+        Ok(())
     }
 
-    /// The target state a clause names, if any.
-    fn state(&self, clause: &Clause, ingredient: &str) -> Option<String> {
-        if let Some(duration) = &clause.duration {
-            return Some(duration.clone());
+    fn stir_fry(&mut self, frame: &Frame) -> Step {
+        let patients = self.need_patients(frame)?;
+        for ingredient in patients {
+            let vessel = self.heating_vessel(frame, &ingredient, "frying-pan")?;
+            self.stir_fry_one(frame, &ingredient, &vessel)?;
         }
-        if clause.to_the_boil {
-            return Some(format!("boiled-{ingredient}"));
-        }
-        let until = clause.until.as_ref()?;
-        if let Some(at) = until.iter().position(|w| w == "for")
-            && let Some((duration, _)) = duration_at(until, at + 1)
-        {
-            return Some(duration);
-        }
-        Some(visual_state(
-            until,
-            ingredient,
-            self.kinds.get(ingredient) == Some(&Kind::Mixture),
-        ))
+        Ok(())
     }
-}
 
-fn is_burner_vessel(vessel: &str) -> bool {
-    super::scene::BURNER_VESSELS.contains(&vessel)
-}
+    fn stir_fry_one(&mut self, frame: &Frame, ingredient: &str, vessel: &str) -> Step {
+        let tool = self.tool(frame, &["spatula", "wooden-spatula", "spoon"])?;
+        let state = self
+            .state(frame, ingredient, Some(format!("stir-fried-{ingredient}")))
+            .unwrap_or_default();
+        self.ensure_in(ingredient, vessel);
+        self.apply_level(frame, vessel);
+        self.emit(CookingFunction::StirFry, &[ingredient, &state, &tool]);
+        self.heated_in(ingredient, vessel);
+        Ok(())
+    }
 
-/// Drops a leading "once/when/after ..., " condition (it restates the previous step's
-/// end) and a bare "after N minutes".
-fn strip_leading_condition(words: &[String]) -> Vec<String> {
-    let Some(first) = words.first() else {
-        return Vec::new();
-    };
-    if matches!(first.as_str(), "once" | "when" | "after" | "as" | "while") {
-        if let Some(comma) = words.iter().position(|w| w == ",") {
-            return words[comma + 1..].to_vec();
+    fn mix(&mut self, frame: &Frame) -> Step {
+        let mut ingredients = self.ingredients_in(frame, Slot::Object);
+        for extra in self.ingredients_in(frame, Slot::With) {
+            if !ingredients.contains(&extra) {
+                ingredients.push(extra);
+            }
         }
-        if first == "after"
-            && let Some((_, used)) = duration_at(words, 1)
-        {
-            return words[1 + used..].to_vec();
-        }
-        // The condition ends where the first verb of the rules starts after a subject.
-        if let Some(at) = words
-            .iter()
-            .enumerate()
-            .skip(2)
-            .find(|(i, w)| {
-                verb_of(w).is_some()
-                    && !matches!(
-                        words[i - 1].as_str(),
-                        "has" | "is" | "have" | "are" | "it" | "they" | "to"
-                    )
+        let vessel = self
+            .vessels_in(frame, Slot::Into, true)
+            .first()
+            .cloned()
+            .or_else(|| {
+                ingredients
+                    .iter()
+                    .find_map(|i| self.location.get(i).cloned())
+                    .filter(|v| !is_burner_vessel(v))
             })
-            .map(|(i, _)| i)
-        {
-            return words[at..].to_vec();
+            .or_else(|| self.last_vessel.clone().filter(|v| !is_burner_vessel(v)))
+            .or_else(|| {
+                ["bowl", "small-bowl"]
+                    .iter()
+                    .find(|v| self.kinds.get(**v) == Some(&Kind::Vessel))
+                    .map(|v| v.to_string())
+            })
+            .or_else(|| {
+                self.nouns
+                    .names_of(Kind::Vessel)
+                    .into_iter()
+                    .find(|v| !is_burner_vessel(v))
+            })
+            .ok_or_else(|| {
+                self.problem(frame, "no bowl to mix in; add one to the scene".to_string())
+            })?;
+        if ingredients.len() < 2 {
+            // "Whisk them", "mix in the milk": what the vessel holds.
+            let mut held: Vec<String> = self
+                .location
+                .iter()
+                .filter(|(i, v)| **v == vessel && !ingredients.contains(i))
+                .map(|(i, _)| i.clone())
+                .collect();
+            // Keep the order the recipe put them in.
+            held.sort_by_key(|i| self.pour_order(i));
+            ingredients.splice(0..0, held);
         }
-    }
-    words.to_vec()
-}
-
-/// Splits a sentence at "then" and at "and" followed by a verb of the rules.
-fn split_clauses(words: &[String]) -> Vec<Vec<String>> {
-    let mut clauses = vec![Vec::new()];
-    for (i, word) in words.iter().enumerate() {
-        let next_is_verb = words
-            .get(i + 1)
-            .is_some_and(|n| verb_of(n).is_some() || (n == "then" && words.get(i + 2).is_some()));
-        let current_has_verb = clauses
-            .last()
-            .is_some_and(|c: &Vec<String>| c.iter().any(|w| verb_of(w).is_some()));
-        let boundary = current_has_verb
-            && ((word == "then") || ((word == "and" || word == ",") && next_is_verb));
-        if word == "," && !boundary {
-            continue;
-        }
-        if boundary {
-            clauses.push(Vec::new());
-            continue;
-        }
-        if let Some(last) = clauses.last_mut() {
-            last.push(word.clone());
-        }
-    }
-    clauses.retain(|c| !c.is_empty());
-    clauses
-}
-
-/// Reads "three minutes", "30 seconds", "half a minute", "a minute", "3 min" at `at`;
-/// returns the spelled-out state and how many words it used.
-fn duration_at(words: &[String], at: usize) -> Option<(String, usize)> {
-    let word = |i: usize| words.get(at + i).map(String::as_str);
-    if word(0) == Some("half")
-        && word(1) == Some("a")
-        && word(2).is_some_and(|u| unit(u) == Some("minute"))
-    {
-        return Some(("thirty-seconds".to_string(), 3));
-    }
-    let (count, used) = match word(0)? {
-        "a" | "an" | "one" => (1, 1),
-        w => (number(w)?, 1),
-    };
-    let unit = unit(word(used)?)?;
-    let plural = if count == 1 { "" } else { "s" };
-    Some((format!("{}-{unit}{plural}", spell(count)?), used + 1))
-}
-
-fn unit(word: &str) -> Option<&'static str> {
-    match word {
-        "second" | "seconds" | "sec" | "secs" | "s" => Some("second"),
-        "minute" | "minutes" | "min" | "mins" | "m" => Some("minute"),
-        "hour" | "hours" | "h" => Some("hour"),
-        _ => None,
-    }
-}
-
-const ONES: [&str; 20] = [
-    "zero",
-    "one",
-    "two",
-    "three",
-    "four",
-    "five",
-    "six",
-    "seven",
-    "eight",
-    "nine",
-    "ten",
-    "eleven",
-    "twelve",
-    "thirteen",
-    "fourteen",
-    "fifteen",
-    "sixteen",
-    "seventeen",
-    "eighteen",
-    "nineteen",
-];
-const TENS: [&str; 10] = [
-    "", "", "twenty", "thirty", "forty", "fifty", "sixty", "seventy", "eighty", "ninety",
-];
-
-fn number(word: &str) -> Option<u32> {
-    if let Ok(n) = word.parse::<u32>() {
-        return Some(n);
-    }
-    if let Some(n) = ONES.iter().position(|w| *w == word) {
-        return Some(n as u32);
-    }
-    if let Some(n) = TENS.iter().position(|w| !w.is_empty() && *w == word) {
-        return Some(10 * n as u32);
-    }
-    let (tens, ones) = word.split_once('-')?;
-    let tens = TENS.iter().position(|w| !w.is_empty() && *w == tens)?;
-    let ones = ONES
-        .iter()
-        .position(|w| *w == ones)
-        .filter(|n| (1..10).contains(n))?;
-    Some((10 * tens + ones) as u32)
-}
-
-fn spell(n: u32) -> Option<String> {
-    match n {
-        0..=19 => Some(ONES[n as usize].to_string()),
-        20..=99 if n.is_multiple_of(10) => Some(TENS[(n / 10) as usize].to_string()),
-        20..=99 => Some(format!(
-            "{}-{}",
-            TENS[(n / 10) as usize],
-            ONES[(n % 10) as usize]
-        )),
-        _ => None,
-    }
-}
-
-/// The state named by the words after "until": the lexicon of visual end states, or
-/// the content words joined with hyphens.
-fn visual_state(until: &[String], ingredient: &str, is_mixture: bool) -> String {
-    let has = |w: &str| until.iter().any(|u| u == w);
-    if has("melts") || has("melted") || has("melt") || has("melting") {
-        return "melt".to_string();
-    }
-    if has("done") || has("cooked") || has("ready") {
-        return format!("cooked-{ingredient}");
-    }
-    if has("boils") || has("boiling") || has("boil") || has("boiled") {
-        return format!("boiled-{ingredient}");
-    }
-    if has("swirls") || has("swirling") || has("whirlpool") || has("vortex") || has("spins") {
-        return format!("vortexed-{ingredient}");
-    }
-    if (has("edges") || has("edge") || has("sides") || has("surroundings"))
-        && (has("set") || has("firm") || has("harden") || has("hardened") || has("firmed"))
-    {
-        return "surroundings-hardened".to_string();
-    }
-    if has("soft") || has("tender") || has("fluffy") {
-        return if is_mixture {
-            "whole-mixture-tender".to_string()
-        } else {
-            format!("{ingredient}-tender")
+        let [first, second] = ingredients.as_slice() else {
+            return Err(self.problem(
+                frame,
+                format!(
+                    "`{}` mixes two ingredients, and the recipe names {} here ({}); name both \
+                     (\"whisk the egg and the milk\")",
+                    verb_word(frame),
+                    ingredients.len(),
+                    if ingredients.is_empty() {
+                        "none".to_string()
+                    } else {
+                        ingredients.join(", ")
+                    }
+                ),
+            ));
         };
+        let (first, second) = (first.clone(), second.clone());
+        let product = frame
+            .in_slot(Slot::Product)
+            .find_map(|m| match m {
+                Mention::Object { name, kind, .. } if *kind == Kind::Mixture => Some(name.clone()),
+                _ => None,
+            })
+            .or_else(|| frame.product_words.clone())
+            .unwrap_or_else(|| format!("{first}-mixture"));
+        let tool = self.tool(frame, &["whisk", "spoon"])?;
+        for ingredient in [&first, &second] {
+            if self.location.get(ingredient).is_some_and(|v| *v != vessel) {
+                self.emit(CookingFunction::Pour, &[ingredient, &vessel]);
+                self.put_into(ingredient, &vessel);
+            }
+        }
+        self.emit(
+            CookingFunction::Mix,
+            &[&first, &second, &product, &vessel, &tool],
+        );
+        self.kinds.insert(product.clone(), Kind::Mixture);
+        self.location.remove(&first);
+        self.location.remove(&second);
+        self.location.insert(product.clone(), vessel.clone());
+        self.last_mixture = Some(product.clone());
+        self.set_last(&product);
+        self.last_vessel = Some(vessel);
+        Ok(())
     }
-    let content: Vec<&str> = until
-        .iter()
-        .map(String::as_str)
-        .filter(|w| {
-            !matches!(
-                *w,
-                "it" | "they"
-                    | "is"
-                    | "are"
-                    | "has"
-                    | "have"
-                    | "been"
-                    | "the"
-                    | "a"
-                    | "an"
-                    | "and"
-                    | "all"
-                    | "its"
-                    | "their"
-                    | "becomes"
-                    | "become"
-                    | "turns"
-                    | "turn"
-                    | "through"
-                    | "just"
+
+    /// When an ingredient was last poured, for ordering what a vessel holds.
+    fn pour_order(&self, ingredient: &str) -> usize {
+        self.calls
+            .iter()
+            .rposition(|c| c.function == CookingFunction::Pour && c.args[0] == ingredient)
+            .unwrap_or(0)
+    }
+
+    /// turn on/off/up/down, lower, raise, set, remove from the heat.
+    fn stove(&mut self, frame: &Frame) -> Step {
+        let meaning = frame.verb.as_ref().map(|v| v.meaning);
+        let off = meaning == Some(Meaning::TurnOff)
+            || (frame.has_particle("off") && meaning != Some(Meaning::Remove))
+            || meaning == Some(Meaning::Remove);
+        if meaning == Some(Meaning::Remove)
+            && !(frame.names_burner()
+                || frame.has_particle("off")
+                || frame.in_slot(Slot::From).next().is_some())
+        {
+            return Err(Problem {
+                span: frame.span,
+                reason: self.unknown_verb(&verb_word(frame)),
+            });
+        }
+        let level = match (frame.level, meaning) {
+            (Some(level), _) => Some(level),
+            (None, Some(Meaning::Lower)) => Some(Level::Low),
+            (None, Some(Meaning::Raise)) => Some(Level::High),
+            (None, _) if frame.has_particle("down") => Some(Level::Low),
+            (None, _) if frame.has_particle("up") => Some(Level::High),
+            _ => None,
+        };
+        let on = meaning == Some(Meaning::TurnOn) || frame.has_particle("on");
+        if !off && !on && level.is_none() {
+            return Err(self.problem(
+                frame,
+                format!(
+                    "`{}` says neither on, off nor a heat level; write \"turn the stove on\", \
+                     \"off\", or \"to low/medium/high\"",
+                    verb_word(frame)
+                ),
+            ));
+        }
+        let named = [Slot::Object, Slot::Into, Slot::From, Slot::Other]
+            .iter()
+            .find_map(|slot| {
+                self.vessels_in(frame, *slot, *slot == Slot::Object)
+                    .first()
+                    .cloned()
+            });
+        if let Some(vessel) = &named
+            && !is_burner_vessel(vessel)
+        {
+            return Err(self.problem(
+                frame,
+                format!(
+                    "the {vessel} has no burner under it: the burners are under the {}",
+                    BURNER_VESSELS.join(" and the ")
+                ),
+            ));
+        }
+        let lit_one = || -> Option<String> {
+            self.last_hot
+                .clone()
+                .filter(|v| self.lit.contains(v))
+                .or_else(|| {
+                    (self.lit.len() == 1)
+                        .then(|| self.lit.iter().next().cloned())
+                        .flatten()
+                })
+        };
+        let last_burner = self.last_vessel.clone().filter(|v| is_burner_vessel(v));
+        let vessel = if off {
+            named
+                .or_else(lit_one)
+                .or(last_burner)
+                .or_else(|| self.last_hot.clone())
+        } else if on && level.is_none() {
+            named.or(last_burner)
+        } else {
+            named.or_else(lit_one).or(last_burner)
+        };
+        let vessel_text = vessel.clone().unwrap_or_default();
+        if off {
+            self.emit(CookingFunction::TurnOffStove, &[&vessel_text]);
+            if let Some(v) = &vessel {
+                self.lit.remove(v);
+                self.last_hot = Some(v.clone());
+            }
+            return Ok(());
+        }
+        let already_lit = vessel.as_ref().is_some_and(|v| self.lit.contains(v));
+        if on && !already_lit {
+            self.emit(CookingFunction::TurnOnStove, &[&vessel_text]);
+        }
+        if let Some(level) = level {
+            self.emit(CookingFunction::SetStove, &[level.name(), &vessel_text]);
+        }
+        if let Some(v) = &vessel {
+            self.lit.insert(v.clone());
+            self.last_hot = Some(v.clone());
+        }
+        Ok(())
+    }
+
+    /// "When/once ...": when it names a state that heating brings about and nothing has
+    /// heated its ingredient yet, the heating is a step of its own; "after 5 minutes"
+    /// is the duration of the heating of what was just put into a hot vessel.
+    fn condition(&mut self, frame: &Frame) {
+        let words: Vec<&str> = frame.words.iter().map(String::as_str).collect();
+        let subject = self
+            .ingredients_in(frame, Slot::Object)
+            .into_iter()
+            .next()
+            .or_else(|| self.last_ingredient.clone());
+        self.mention(frame);
+        let Some(ingredient) = subject else {
+            return;
+        };
+        if self.heated.contains(&ingredient) {
+            return;
+        }
+        let vessel = match self.location.get(&ingredient) {
+            Some(v) if is_burner_vessel(v) => v.clone(),
+            None if ingredient == "water" => "pot".to_string(),
+            _ => return,
+        };
+        let state = if let Some(duration) = &frame.duration {
+            if !self.lit.contains(&vessel) {
+                return;
+            }
+            duration.clone()
+        } else if self.lexicon.signs_heat(&words) {
+            let rest: Vec<&str> = words
+                .iter()
+                .skip(1)
+                .copied()
+                .filter(|w| self.nouns.at(&[w], 0).is_none())
+                .collect();
+            self.lexicon.state_of(
+                &rest,
+                &ingredient,
+                self.kinds.get(&ingredient) == Some(&Kind::Mixture),
             )
-        })
-        .collect();
-    if content.is_empty() {
-        format!("done-{ingredient}")
-    } else {
-        content.join("-")
+        } else {
+            return;
+        };
+        if vessel == "pot" {
+            self.ensure_in(&ingredient, "pot");
+            self.emit(CookingFunction::Boil, &[&ingredient, &state]);
+        } else if frame.duration.is_some() {
+            self.emit(CookingFunction::Cook, &[&ingredient, &state]);
+        } else {
+            self.emit(CookingFunction::Heat, &[&ingredient, &state]);
+        }
+        self.heated_in(&ingredient, &vessel);
     }
+}
+
+/// Adds what a fronted phrase or a participle says to an instruction.
+fn merge(main: &mut Frame, extra: &Frame) {
+    for (slot, mention) in &extra.mentions {
+        let slot = match slot {
+            Slot::Object if extra.role != Role::Main => match mention {
+                Mention::Object {
+                    kind: Kind::Tool, ..
+                } => Slot::With,
+                Mention::Object {
+                    kind: Kind::Vessel, ..
+                } => Slot::Into,
+                _ => Slot::Other,
+            },
+            other => *other,
+        };
+        main.mentions.push((slot, mention.clone()));
+    }
+    main.level = main.level.or(extra.level);
+    if main.duration.is_none() {
+        main.duration = extra.duration.clone();
+    }
+    if main.until.is_none() {
+        main.until = extra.until.clone();
+    }
+    main.stirring |= extra.stirring || extra.role == Role::Manner && extra.verb.is_some();
+}
+
+fn verb_word(frame: &Frame) -> String {
+    frame
+        .verb
+        .as_ref()
+        .map(|v| v.word.clone())
+        .or_else(|| frame.first_word.as_ref().map(|(w, _)| w.clone()))
+        .unwrap_or_default()
 }
 
 #[cfg(test)]
@@ -1109,23 +1446,6 @@ mod tests {
         let out = convert(recipe, None);
         assert!(out.unmapped.is_empty(), "{:?}", out.unmapped);
         out.calls.iter().map(|c| c.to_string()).collect()
-    }
-
-    #[test]
-    fn durations_are_spelled_out() {
-        let w = |s: &str| words(s);
-        assert_eq!(duration_at(&w("3 minutes"), 0).unwrap().0, "three-minutes");
-        assert_eq!(
-            duration_at(&w("twenty seconds"), 0).unwrap().0,
-            "twenty-seconds"
-        );
-        assert_eq!(
-            duration_at(&w("half a minute"), 0).unwrap().0,
-            "thirty-seconds"
-        );
-        assert_eq!(duration_at(&w("45 s"), 0).unwrap().0, "forty-five-seconds");
-        assert_eq!(duration_at(&w("a minute"), 0).unwrap().0, "one-minute");
-        assert!(duration_at(&w("a while"), 0).is_none());
     }
 
     #[test]
@@ -1145,6 +1465,10 @@ mod tests {
                 "pour(broccoli, pot)",
                 "boil(broccoli, three-minutes)"
             ]
+        );
+        assert_eq!(
+            calls("Put the egg in the pot. Cook it in the pot for three minutes."),
+            ["pour(egg, pot)", "boil(egg, three-minutes)"]
         );
     }
 
@@ -1173,6 +1497,89 @@ mod tests {
                 "pour(egg, frying-pan)",
                 "cook(egg, cooked-egg)",
                 "turn-off-stove(frying-pan)"
+            ]
+        );
+    }
+
+    #[test]
+    fn the_stove_turned_on_is_the_one_the_next_step_heats() {
+        assert_eq!(
+            calls("Turn on the stove and bring the water to a boil."),
+            ["turn-on-stove(pot)", "boil(water, boiled-water)"]
+        );
+        let out = convert("Turn on the stove.", None);
+        assert!(out.calls.is_empty());
+        assert!(
+            out.unmapped[0].reason.contains("which burner"),
+            "{:?}",
+            out.unmapped
+        );
+    }
+
+    #[test]
+    fn heat_in_passing_is_a_set_stove() {
+        assert_eq!(
+            calls("Put the butter in the pan. Melt it over low heat."),
+            [
+                "pour(butter, frying-pan)",
+                "set-stove(low, frying-pan)",
+                "heat(butter, melt)"
+            ]
+        );
+        assert_eq!(
+            calls("Put butter in the pan. Turn the stove on high."),
+            [
+                "pour(butter, frying-pan)",
+                "turn-on-stove(frying-pan)",
+                "set-stove(high, frying-pan)"
+            ]
+        );
+    }
+
+    #[test]
+    fn keep_stirring_with_a_spoon_is_a_stir() {
+        assert_eq!(
+            calls(
+                "Pour the egg mixture into the pan. Keep stirring with the spoon until softly set."
+            ),
+            [
+                "pour(egg-mixture, frying-pan)",
+                "stir(egg-mixture, softly-set, spoon)"
+            ]
+        );
+    }
+
+    #[test]
+    fn two_ingredients_are_mixed_into_the_named_mixture() {
+        assert_eq!(
+            calls("Whisk the egg and the milk together in the bowl to make the egg mixture."),
+            ["mix(egg, milk, egg-mixture, bowl, whisk)"]
+        );
+    }
+
+    #[test]
+    fn an_ingredient_the_kitchen_lacks_is_an_error_naming_it() {
+        let out = convert("Boil the water in the pot.\nAdd the spaghetti.", None);
+        assert_eq!(out.calls.len(), 1);
+        assert_eq!(out.unmapped.len(), 1);
+        let e = &out.unmapped[0];
+        assert_eq!(e.span, Span::new(2, 9));
+        assert!(e.reason.contains("\"spaghetti\""), "{e}");
+        assert!(e.reason.contains("egg"), "{e}");
+    }
+
+    #[test]
+    fn fronted_clauses_give_their_parts_to_the_instruction() {
+        assert_eq!(
+            calls("Using the spoon, stir the water until it swirls."),
+            ["stir(water, vortexed-water, spoon)"]
+        );
+        assert_eq!(
+            calls("Melt the butter in the pan. When it foams, break in the egg."),
+            [
+                "pour(butter, frying-pan)",
+                "heat(butter, melt)",
+                "pour(egg, frying-pan)"
             ]
         );
     }
