@@ -359,3 +359,37 @@ fn eval_convert_scores_the_offline_converter_against_annotations() {
         }])
     );
 }
+
+#[test]
+fn no_cache_asks_every_time_and_stores_nothing() {
+    let server = Server::start(vec![
+        Scripted::json(200, openai_reply(BROCCOLI_FUNCTIONS)),
+        Scripted::json(200, openai_reply(BROCCOLI_FUNCTIONS)),
+    ]);
+    let work = Workspace::new(BROCCOLI);
+    let config = work.config(&openai_config(&server));
+    for _ in 0..2 {
+        let out = work.convert(Some(&config), &["--no-cache"]);
+        assert_eq!(code(&out), 0, "{}", stderr(&out));
+        assert_eq!(lines(&stdout(&out)), broccoli_calls());
+    }
+    assert_eq!(server.requests().len(), 2, "each run asks the model");
+    assert!(!work.path().join("sauteed-broccoli/llm").exists());
+    let out = work.convert(Some(&config), &["--no-cache", "--replay"]);
+    assert_eq!(code(&out), 2, "replay needs the cache");
+}
+
+#[test]
+fn an_empty_recipe_is_never_sent_to_a_model() {
+    let server = Server::start(vec![Scripted::json(200, openai_reply(BROCCOLI_FUNCTIONS))]);
+    let work = Workspace::new("\n   \n");
+    let config = work.config(&openai_config(&server));
+    let out = work.convert(Some(&config), &[]);
+    assert_eq!(code(&out), 1, "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("the recipe is empty"),
+        "{}",
+        stderr(&out)
+    );
+    assert!(server.requests().is_empty());
+}

@@ -170,3 +170,134 @@ fn the_blocking_call_asks_a_model_from_tokios_blocking_pool() {
     );
     assert_eq!(server.requests().len(), 1);
 }
+
+/// A converter asking the scripted server at `url` for `recipe`s of the broccoli scene.
+fn model_converter(url: &str) -> Converter {
+    let section = BackendSection {
+        api_key_env: Some("CARGO_PKG_NAME".into()),
+        ..BackendSection::default()
+    };
+    let config = BackendConfig::resolve(
+        BackendKind::OpenAi,
+        Some(&section),
+        "test",
+        Some("test-model"),
+        Some(url),
+    )
+    .unwrap();
+    let scene = broccoli().scene().cloned();
+    let prompts = prompts_for(&LlmSection::default()).unwrap();
+    Converter::new(BackendChoice::Model(config), prompts).with_scene(scene)
+}
+
+#[test]
+fn an_empty_or_oversized_recipe_is_refused_before_anything_is_sent() {
+    let server = Server::start(vec![Scripted::json(
+        200,
+        openai_reply("heat(butter, melt)"),
+    )]);
+    let converter = model_converter(&server.url("/v1"));
+    let err = converter.convert("  \n\n").unwrap_err();
+    assert!(err.to_string().contains("the recipe is empty"), "{err}");
+    let huge = "Melt the butter in the frying pan. ".repeat(1000);
+    let err = converter.convert(&huge).unwrap_err();
+    assert!(err.to_string().contains("35000 characters"), "{err}");
+    assert!(server.requests().is_empty(), "nothing reaches the model");
+}
+
+#[test]
+fn a_reply_that_failed_validation_is_never_served_from_the_cache() {
+    let server = Server::start(vec![
+        Scripted::json(200, openai_reply("serve(broccoli, plate)")),
+        Scripted::json(
+            200,
+            openai_reply("pour(butter, frying-pan)\nheat(butter, melt)"),
+        ),
+    ]);
+    let cache = tempfile::tempdir().unwrap();
+    let converter = model_converter(&server.url("/v1"))
+        .with_cache(cache.path(), false)
+        .with_attempts(1)
+        .unwrap();
+    let recipe = "Melt butter in the frying pan.";
+    let first = converter.convert(recipe).unwrap();
+    assert!(!first.ok);
+    // The same request again: the failed reply is not served, the model is asked anew.
+    let second = converter.convert(recipe).unwrap();
+    assert!(second.ok, "{:?}", second.errors());
+    assert!(!second.attempts[0].cached);
+    assert_eq!(server.requests().len(), 2);
+    // The good reply is served from the cache from now on.
+    let third = converter.convert(recipe).unwrap();
+    assert!(third.attempts[0].cached);
+    assert_eq!(server.requests().len(), 2);
+    // Replaying a request whose only reply failed says so.
+    let other = "Melt the butter in the frying pan, please.";
+    let server_bad = Server::start(vec![Scripted::json(200, openai_reply("serve(egg, plate)"))]);
+    let converter = model_converter(&server_bad.url("/v1"))
+        .with_cache(cache.path(), false)
+        .with_attempts(1)
+        .unwrap();
+    assert!(!converter.convert(other).unwrap().ok);
+    let err = converter
+        .with_cache(cache.path(), true)
+        .convert(other)
+        .unwrap_err();
+    assert!(err.to_string().contains("failed validation"), "{err}");
+}
+
+#[test]
+fn the_cache_key_holds_the_server_and_no_cache_stores_nothing() {
+    let reply = openai_reply("pour(butter, frying-pan)\nheat(butter, melt)");
+    let a = Server::start(vec![Scripted::json(200, reply.clone())]);
+    let b = Server::start(vec![
+        Scripted::json(200, reply.clone()),
+        Scripted::json(200, reply),
+    ]);
+    let cache = tempfile::tempdir().unwrap();
+    let recipe = "Melt butter in the frying pan.";
+    let from_a = model_converter(&a.url("/v1")).with_cache(cache.path(), false);
+    assert!(from_a.convert(recipe).unwrap().ok);
+    // Another server with the same model is another request.
+    let from_b = model_converter(&b.url("/v1")).with_cache(cache.path(), false);
+    assert!(!from_b.convert(recipe).unwrap().attempts[0].cached);
+    assert_eq!((a.requests().len(), b.requests().len()), (1, 1));
+    let stored = std::fs::read_dir(cache.path()).unwrap().count();
+    assert_eq!(stored, 2);
+    // Without a cache the model is asked and nothing is stored.
+    let uncached = from_b.without_cache();
+    assert!(!uncached.convert(recipe).unwrap().attempts[0].cached);
+    assert_eq!(b.requests().len(), 2);
+    assert_eq!(std::fs::read_dir(cache.path()).unwrap().count(), stored);
+}
+
+#[test]
+fn the_offline_converter_speaks_to_the_operator_about_a_recipe_without_steps() {
+    let conversion = broccoli().convert("").unwrap();
+    assert!(!conversion.ok);
+    assert!(
+        conversion
+            .errors()
+            .iter()
+            .any(|e| e.contains("the recipe is empty")),
+        "{:?}",
+        conversion.errors()
+    );
+    let conversion = broccoli().convert("Serve with a smile.").unwrap();
+    assert!(
+        conversion
+            .errors()
+            .iter()
+            .all(|e| !e.contains("write one call")),
+        "{:?}",
+        conversion.errors()
+    );
+    assert!(
+        conversion
+            .errors()
+            .iter()
+            .any(|e| e.contains("no cooking steps found")),
+        "{:?}",
+        conversion.errors()
+    );
+}

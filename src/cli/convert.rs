@@ -35,8 +35,11 @@ pub struct ConvertArgs {
     #[arg(long)]
     attempts: Option<u32>,
     /// Answer from the session's cache only; a miss is an error.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "no_cache")]
     replay: bool,
+    /// Ask the model anew and store nothing in the session's cache.
+    #[arg(long)]
+    no_cache: bool,
     /// Print the result as JSON.
     #[arg(long)]
     json: bool,
@@ -181,7 +184,11 @@ pub fn run(args: ConvertArgs) -> anyhow::Result<ExitCode> {
             (converter, recipe)
         }
     };
-    let mut converter = converter;
+    let mut converter = if args.no_cache {
+        converter.without_cache()
+    } else {
+        converter
+    };
     if let Some(attempts) = args.attempts {
         converter = converter.with_attempts(attempts).context("--attempts")?;
     }

@@ -1,10 +1,13 @@
 //! The response cache: every request and reply of a conversion, stored under the
 //! session (`sessions/NAME/llm/KEY.json`).
 //!
-//! The key is the SHA-256 of the backend, the model, the whole rendered conversation and
-//! the sampling parameters, so a changed prompt, example or setting is a different
-//! request. Each entry is a readable JSON file written atomically (temp file, fsync,
-//! rename), so a session can be reviewed and replayed without the network.
+//! The key is the SHA-256 of the backend, its base URL, the model, the prompt template,
+//! the recipe, the whole rendered conversation and the sampling parameters, so a
+//! changed server, prompt, example, recipe or setting is a different request. Each entry
+//! is a readable JSON file written atomically (temp file, fsync, rename), so a session
+//! can be reviewed and replayed without the network. The replies of a conversation that
+//! ended invalid are marked rejected in their entries and never served again: the next
+//! conversion asks anew instead of repeating the same failure.
 
 use std::fs::{self, File};
 use std::io::Write;
@@ -22,8 +25,17 @@ use super::{LlmError, Result};
 pub struct RequestKey {
     /// The backend's name (`openai`, `anthropic`, `gemini`).
     pub backend: String,
+    /// The server the request goes to.
+    #[serde(default)]
+    pub base_url: String,
     /// The model name.
     pub model: String,
+    /// The conversion prompt's template, as loaded (before its slots are filled).
+    #[serde(default)]
+    pub prompt: String,
+    /// The recipe being converted.
+    #[serde(default)]
+    pub recipe: String,
     /// Sampling temperature.
     pub temperature: f64,
     /// Reply length bound.
@@ -37,7 +49,10 @@ impl RequestKey {
     pub fn hash(&self) -> String {
         let canonical = json!({
             "backend": self.backend,
+            "base_url": self.base_url,
             "model": self.model,
+            "prompt": self.prompt,
+            "recipe": self.recipe,
             "temperature": self.temperature,
             "max_tokens": self.max_tokens,
             "messages": self.messages,
@@ -61,6 +76,9 @@ pub struct Entry {
     pub raw: Value,
     /// When the reply was received (RFC 3339, UTC).
     pub recorded_at: String,
+    /// Why the reply failed validation, when it did; such a reply is never served again.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rejected: Option<Vec<String>>,
 }
 
 /// A cache directory.
@@ -84,7 +102,8 @@ impl Cache {
         self.dir.join(format!("{key}.json"))
     }
 
-    /// The stored entry for `request`, if any; a damaged entry is an error, not a miss.
+    /// The stored entry for `request`, if any (rejected ones included); a damaged entry
+    /// is an error, not a miss.
     pub fn get(&self, request: &RequestKey) -> Result<Option<Entry>> {
         let key = request.hash();
         let path = self.path_of(&key);
@@ -119,7 +138,23 @@ impl Cache {
             reply: reply.to_string(),
             raw: raw.clone(),
             recorded_at: chrono::Utc::now().to_rfc3339(),
+            rejected: None,
         };
+        self.write(&entry)?;
+        Ok(entry)
+    }
+
+    /// Marks the stored reply to `request` as having failed validation with `errors`,
+    /// so that it is never served again. A request with no entry is left alone.
+    pub fn reject(&self, request: &RequestKey, errors: &[String]) -> Result<()> {
+        let Some(mut entry) = self.get(request)? else {
+            return Ok(());
+        };
+        entry.rejected = Some(errors.to_vec());
+        self.write(&entry)
+    }
+
+    fn write(&self, entry: &Entry) -> Result<()> {
         let path = self.path_of(&entry.key);
         let text = serde_json::to_string_pretty(&entry).map_err(|err| LlmError::Cache {
             path: path.clone(),
@@ -128,8 +163,7 @@ impl Cache {
         write_atomically(&path, text.as_bytes()).map_err(|err| LlmError::Cache {
             path,
             message: format!("cannot write: {err}"),
-        })?;
-        Ok(entry)
+        })
     }
 }
 
@@ -176,7 +210,10 @@ mod tests {
     fn request(prompt: &str) -> RequestKey {
         RequestKey {
             backend: "openai".into(),
+            base_url: "https://api.openai.com/v1".into(),
             model: "m".into(),
+            prompt: "template".into(),
+            recipe: "recipe".into(),
             temperature: 0.0,
             max_tokens: 100,
             messages: vec![Message::user(prompt)],
@@ -193,6 +230,22 @@ mod tests {
         let mut other = base.clone();
         other.model = "n".into();
         assert_ne!(base.hash(), other.hash());
+        let mut other = base.clone();
+        other.base_url = "http://localhost:11434/v1".into();
+        assert_ne!(
+            base.hash(),
+            other.hash(),
+            "another server is another request"
+        );
+        let mut other = base.clone();
+        other.prompt = "another template".into();
+        assert_ne!(base.hash(), other.hash());
+        let mut other = base.clone();
+        other.recipe = "another recipe".into();
+        assert_ne!(base.hash(), other.hash());
+        let mut other = base.clone();
+        other.backend = "anthropic".into();
+        assert_ne!(base.hash(), other.hash());
         assert_eq!(base.hash(), request("p").hash());
     }
 
@@ -208,6 +261,11 @@ mod tests {
         let entry = cache.get(&req).unwrap().unwrap();
         assert_eq!(entry.reply, "boil(water, boiled-water)");
         assert!(cache.get(&request("other")).unwrap().is_none());
+        cache.reject(&req, &["bad".to_string()]).unwrap();
+        let entry = cache.get(&req).unwrap().unwrap();
+        assert_eq!(entry.rejected, Some(vec!["bad".to_string()]));
+        assert_eq!(entry.reply, "boil(water, boiled-water)");
+        cache.reject(&request("never stored"), &[]).unwrap();
         let path = dir.path().join("llm").join(format!("{}.json", req.hash()));
         fs::write(&path, "{broken").unwrap();
         assert!(cache.get(&req).is_err());

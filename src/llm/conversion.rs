@@ -19,6 +19,7 @@ use super::prompt::{Example, PromptSet, read_examples};
 use super::validate::SceneValidator;
 use super::{LlmError, Result};
 use crate::recipe::function::CookingFunction;
+use crate::recipe::lexicon::Lexicon;
 use crate::recipe::{Scene, bundled, offline};
 use crate::session::{SceneRef, Session};
 
@@ -180,6 +181,7 @@ pub struct Converter {
     replay: bool,
     attempts: u32,
     notes: Vec<String>,
+    lexicon: Lexicon,
 }
 
 impl Converter {
@@ -194,6 +196,7 @@ impl Converter {
             replay: false,
             attempts: convert::DEFAULT_ATTEMPTS,
             notes: Vec::new(),
+            lexicon: Lexicon::builtin(),
         }
     }
 
@@ -201,7 +204,8 @@ impl Converter {
     /// prompts (see [`prompts_for`]) and its number of attempts.
     pub fn from_config(section: &LlmSection, origin: &str, overrides: &Overrides) -> Result<Self> {
         let choice = BackendChoice::resolve(section, origin, overrides)?;
-        let converter = Converter::new(choice, prompts_for(section)?);
+        let converter =
+            Converter::new(choice, prompts_for(section)?).with_lexicon(lexicon_for(section)?);
         match section.attempts {
             Some(attempts) => converter
                 .with_attempts(attempts)
@@ -251,6 +255,20 @@ impl Converter {
         self
     }
 
+    /// The same converter reading recipes offline with `lexicon`.
+    pub fn with_lexicon(mut self, lexicon: Lexicon) -> Self {
+        self.lexicon = lexicon;
+        self
+    }
+
+    /// The same converter without a cache: every request goes to the model, nothing is
+    /// stored.
+    pub fn without_cache(mut self) -> Self {
+        self.cache_dir = None;
+        self.replay = false;
+        self
+    }
+
     /// The same converter with `attempts` requests at most (the first reply and the
     /// feedback turns); zero is an error.
     pub fn with_attempts(mut self, attempts: u32) -> Result<Self> {
@@ -294,11 +312,13 @@ impl Converter {
             BackendChoice::Offline => return Ok(self.convert_offline(recipe)),
             BackendChoice::Model(config) => config,
         };
+        check_recipe_size(recipe)?;
         let asker = Asker::new(
             Backend::new(config.clone())?,
             self.cache_dir.clone().map(Cache::new),
             self.replay,
-        )?;
+        )?
+        .for_recipe(&self.prompts.convert.text(), recipe);
         let functions = catalogue_text();
         let objects = scene_objects_text(self.scene.as_ref());
         let inputs = PromptInputs {
@@ -333,16 +353,35 @@ impl Converter {
     }
 
     /// The rule-based reading, checked like a model's reply; sentences it could not map
-    /// are errors.
+    /// are errors, sentences it kept aside (headings, remarks) are warnings.
     fn convert_offline(&self, recipe: &str) -> RecipeConversion {
-        let reading = offline::convert(recipe, self.scene.as_ref());
+        let reading = offline::convert_with(recipe, self.scene.as_ref(), &self.lexicon);
         let text = reading.to_text();
-        let checked = SceneValidator::new(self.scene.clone(), OFFLINE).check(&text);
         let mut errors: Vec<String> = reading
             .unmapped
             .iter()
             .map(|u| format!("recipe:{u}"))
             .collect();
+        let checked = if reading.calls.is_empty() {
+            // The validator's "no calls" is worded for a model's reply; say it for the
+            // recipe instead.
+            errors.push(if recipe.trim().is_empty() {
+                "recipe: the recipe is empty: there is nothing to convert".to_string()
+            } else {
+                format!(
+                    "recipe: no cooking steps found{}; write the steps as instructions \
+                     (\"Melt the butter in the frying pan.\")",
+                    if reading.unmapped.is_empty() {
+                        String::new()
+                    } else {
+                        " that the robot can do (see above)".to_string()
+                    }
+                )
+            });
+            super::convert::Checked::default()
+        } else {
+            SceneValidator::new(self.scene.clone(), OFFLINE).check(&text)
+        };
         errors.extend(checked.errors);
         let sections = line_sections(recipe);
         let calls = reading
@@ -350,7 +389,12 @@ impl Converter {
             .iter()
             .map(|c| sourced(c.to_string(), Some(c.span.line), &sections, false))
             .collect();
-        let mut warnings = checked.warnings.clone();
+        let mut warnings: Vec<String> = reading
+            .skipped
+            .iter()
+            .map(|u| format!("recipe:{}: skipped {:?}: {}", u.span, u.text, u.reason))
+            .collect();
+        warnings.extend(checked.warnings.iter().cloned());
         warnings.extend(self.notes.iter().cloned());
         RecipeConversion {
             backend: OFFLINE.to_string(),
@@ -383,6 +427,31 @@ fn sourced(
         section,
         inferred: inferred && line.is_some(),
     }
+}
+
+/// The longest recipe sent to a model, in characters: a recipe is a page, and a longer
+/// text is most likely the wrong file (and would cost many tokens).
+pub const MAX_RECIPE_CHARS: usize = 20_000;
+
+/// Refuses a recipe that is empty or longer than [`MAX_RECIPE_CHARS`] before anything is
+/// sent: a model asked to convert nothing invents a recipe.
+pub fn check_recipe_size(recipe: &str) -> Result<()> {
+    if recipe.trim().is_empty() {
+        return Err(LlmError::Recipe {
+            message: "the recipe is empty: there is nothing to convert (nothing was sent)"
+                .to_string(),
+        });
+    }
+    let chars = recipe.chars().count();
+    if chars > MAX_RECIPE_CHARS {
+        return Err(LlmError::Recipe {
+            message: format!(
+                "the recipe has {chars} characters, more than the {MAX_RECIPE_CHARS} a recipe \
+                 may have (nothing was sent); is it the right file?"
+            ),
+        });
+    }
+    Ok(())
 }
 
 /// Says which session an error of its configuration belongs to.
@@ -462,6 +531,16 @@ pub fn prompts_for(section: &LlmSection) -> Result<PromptSet> {
         }
         None => PromptSet::builtin(builtin),
     }
+}
+
+/// The offline converter's lexicon for the `[llm]` table: `lexicon.txt` of its
+/// `prompts` directory (or of `prompts/` in the working directory), else the built-in one.
+pub fn lexicon_for(section: &LlmSection) -> Result<Lexicon> {
+    let dir = section
+        .prompts
+        .clone()
+        .or_else(|| Some(PathBuf::from("prompts")));
+    Lexicon::for_prompts_dir(dir.as_deref()).map_err(LlmError::Lexicon)
 }
 
 /// The function catalogue as the prompt shows it: one signature and its meaning a line.

@@ -79,6 +79,8 @@ pub struct Asker {
     backend: Backend,
     cache: Option<Cache>,
     replay: bool,
+    prompt: String,
+    recipe: String,
 }
 
 impl Asker {
@@ -95,7 +97,17 @@ impl Asker {
             backend,
             cache,
             replay,
+            prompt: String::new(),
+            recipe: String::new(),
         })
+    }
+
+    /// The same asker for one conversion: the prompt template and the recipe become
+    /// part of every request's cache key.
+    pub fn for_recipe(mut self, prompt: &str, recipe: &str) -> Self {
+        self.prompt = prompt.to_string();
+        self.recipe = recipe.to_string();
+        self
     }
 
     /// The backend asked.
@@ -108,22 +120,37 @@ impl Asker {
         let config = self.backend.config();
         RequestKey {
             backend: config.kind.to_string(),
+            base_url: config.base_url.clone(),
             model: config.model.clone(),
+            prompt: self.prompt.clone(),
+            recipe: self.recipe.clone(),
             temperature: config.temperature,
             max_tokens: config.max_tokens,
             messages: messages.to_vec(),
         }
     }
 
-    /// The reply to `messages` and whether it came from the cache.
+    /// The reply to `messages` and whether it came from the cache. A cached reply that
+    /// failed validation is not served: the request goes to the network again (with
+    /// `replay`, that is an error).
     pub async fn ask(&self, messages: &[Message]) -> Result<(String, bool, String)> {
         let request = self.request_key(messages);
         let key = request.hash();
         if let Some(cache) = &self.cache {
-            if let Some(entry) = cache.get(&request)? {
+            let entry = cache.get(&request)?;
+            let rejected = entry.as_ref().is_some_and(|e| e.rejected.is_some());
+            if let Some(entry) = entry.filter(|e| e.rejected.is_none()) {
                 return Ok((entry.reply, true, key));
             }
             if self.replay {
+                if rejected {
+                    return Err(LlmError::Cache {
+                        path: cache.dir().join(format!("{key}.json")),
+                        message: "the cached reply failed validation and is not served again; \
+                                  convert without --replay to ask anew"
+                            .to_string(),
+                    });
+                }
                 return Err(LlmError::CacheMiss {
                     key,
                     dir: cache.dir().to_path_buf(),
@@ -135,6 +162,15 @@ impl Asker {
             cache.put(&request, &reply.text, &reply.raw)?;
         }
         Ok((reply.text, false, key))
+    }
+
+    /// Marks the cached reply to `messages` as failed with `errors`, so it is not served
+    /// again.
+    pub fn reject(&self, messages: &[Message], errors: &[String]) -> Result<()> {
+        match &self.cache {
+            Some(cache) => cache.reject(&self.request_key(messages), errors),
+            None => Ok(()),
+        }
     }
 }
 
@@ -164,10 +200,13 @@ pub async fn convert(
         .render_convert(inputs.functions, inputs.objects, inputs.recipe)?;
     let mut messages = vec![Message::user(first)];
     let mut done = Vec::new();
+    // How many turns each request had, and its reply's errors.
+    let mut asked: Vec<(usize, Vec<String>)> = Vec::new();
     for number in 1..=attempts.max(1) {
         let (reply, cached, key) = asker.ask(&messages).await?;
         let checked = validator.check(&reply);
         let failed = !checked.errors.is_empty();
+        asked.push((messages.len(), checked.errors.clone()));
         if failed && number < attempts {
             let feedback = inputs.prompts.render_feedback(
                 &checked.errors,
@@ -188,6 +227,15 @@ pub async fn convert(
         });
         if !failed {
             break;
+        }
+    }
+    let ok = done.last().is_some_and(|a: &Attempt| a.errors.is_empty());
+    if !ok {
+        // A conversation that ended invalid is never replayed: each of its replies is
+        // marked rejected, so the next conversion asks the model anew. (The failed first
+        // turns of a conversation that a correction made valid stay, so it replays.)
+        for (turns, errors) in &asked {
+            asker.reject(&messages[..*turns], errors)?;
         }
     }
     let config = asker.backend().config();

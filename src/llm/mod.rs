@@ -161,6 +161,15 @@ pub enum LlmError {
         /// What is wrong.
         message: String,
     },
+    /// The offline converter's lexicon file has a mistake.
+    #[error(transparent)]
+    Lexicon(crate::recipe::lexicon::LexiconError),
+    /// The recipe cannot be sent (empty, or far too long).
+    #[error("recipe: {message}")]
+    Recipe {
+        /// What is wrong with it.
+        message: String,
+    },
     /// The session directory cannot be opened.
     #[error(transparent)]
     Session(#[from] crate::session::SessionError),

@@ -108,6 +108,17 @@ impl Template {
         &self.origin
     }
 
+    /// The template's text as written, slots included (`{{recipe}}`).
+    pub fn text(&self) -> String {
+        self.pieces
+            .iter()
+            .map(|p| match p {
+                Piece::Text(t) => t.clone(),
+                Piece::Slot(name) => format!("{{{{{name}}}}}"),
+            })
+            .collect()
+    }
+
     /// Fills every slot from `values`; a slot without a value is an error naming it.
     pub fn render(&self, values: &BTreeMap<&str, String>) -> Result<String> {
         let mut out = String::new();
