@@ -157,3 +157,36 @@ fn a_step_without_a_plan_exits_1_with_the_explanation() {
     );
     assert!(err.contains("(in broccoli pot) is unreachable"), "{err}");
 }
+
+/// A scene as an operator writes it by hand: an empty goal, a burner only under the
+/// frying pan.
+const HAND_WRITTEN_SCENE: &str = "; my kitchen\n(define (problem my-kitchen)\n  (:domain kitchen)\n  \
+    (:objects egg butter - ingredient bowl - vessel)\n  (:init (robot-at stove) (arm-free arm1) \
+    (arm-free arm2)\n    (has-burner frying-pan)\n    (in butter bowl) (at bowl kitchen) (at egg kitchen) \
+    (at frying-pan stove))\n  (:goal (and)))\n";
+
+#[test]
+fn a_hand_written_scene_file_is_planned_in_and_a_missing_burner_is_explained() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("my-kitchen.pddl");
+    std::fs::write(&scene, HAND_WRITTEN_SCENE).unwrap();
+    let fried = dir.path().join("fried.txt");
+    std::fs::write(
+        &fried,
+        "pour(butter, frying-pan)\nheat(butter, melt)\npour(egg, frying-pan)\ncook(egg, cooked-egg)\n",
+    )
+    .unwrap();
+    let scene_arg = scene.display().to_string();
+    let (code, out, err) = plan(&[&fried.display().to_string(), "--scene", &scene_arg]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("(cook egg cooked-egg)"), "{out}");
+    assert!(out.contains(&format!("scene {scene_arg}")), "{out}");
+    let boiled = dir.path().join("boiled.txt");
+    std::fs::write(&boiled, "pour(egg, pot)\nboil(egg, three-minutes)\n").unwrap();
+    let (code, _, err) = plan(&[&boiled.display().to_string(), "--scene", &scene_arg]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("boiled.txt:2:1:") && err.contains("add the fact (has-burner pot)"),
+        "{err}"
+    );
+}

@@ -80,7 +80,8 @@ fn load_scene(arg: &str, functions: &Path) -> anyhow::Result<(Scene, String)> {
     };
     if !SCENE_NAMES.contains(&scene_name.as_str()) {
         anyhow::bail!(
-            "unknown scene `{arg}`: the bundled scenes are {}, or give a scene file",
+            "unknown scene `{arg}`: there is no such file, and the bundled scenes are {} \
+             (give a scene file's path, such as my-kitchen.pddl)",
             SCENE_NAMES.join(", ")
         );
     }
@@ -253,6 +254,13 @@ pub fn run(args: PlanArgs) -> anyhow::Result<ExitCode> {
             "note: {file}:{}: `{}` is new to the scene and becomes a {} object",
             object.span, object.name, object.kind
         );
+    }
+    let burners = scene.burner_problems(&sequence.calls);
+    if !burners.is_empty() {
+        for (span, message) in &burners {
+            eprintln!("error: {file}:{span}: {message}");
+        }
+        return Ok(ExitCode::from(EXIT_BAD_INPUT));
     }
     let scene = sequence.extend_scene(&scene);
     let steps = compile_goals(&sequence);

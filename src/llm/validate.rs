@@ -46,8 +46,17 @@ impl Validator for SceneValidator {
         if errors.is_empty()
             && let Some(scene) = &self.scene
         {
-            let extended = report.sequence.extend_scene(scene);
-            errors.extend(unreachable_steps(calls, &extended));
+            let burners: Vec<String> = scene
+                .burner_problems(calls)
+                .into_iter()
+                .map(|(span, message)| format!("{}:{span}: {message}", self.source))
+                .collect();
+            if burners.is_empty() {
+                let extended = report.sequence.extend_scene(scene);
+                errors.extend(unreachable_steps(calls, &extended));
+            } else {
+                errors.extend(burners);
+            }
         }
         Checked {
             functions: calls.iter().map(|c| c.to_string()).collect(),

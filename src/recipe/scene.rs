@@ -1,10 +1,13 @@
 //! Scenes: the kitchen before cooking, as a PDDL problem fragment (objects and initial
-//! facts, no goal) that an operator can copy and edit.
+//! facts, no goal; an empty `(:goal (and))` is accepted) that an operator can copy and
+//! edit. The burners are facts of the scene, `(has-burner pot)`: a recipe that heats
+//! in a vessel without one is told how to declare it.
 
 use std::collections::BTreeMap;
 use std::fmt;
 
-use super::function::Kind;
+use super::function::{CookingFunction, Kind};
+use super::sequence::FunctionCall;
 use super::sexpr::{self, Sexpr};
 use super::{RecipeError, Span};
 
@@ -145,10 +148,13 @@ impl Scene {
                         scene.init.push(atom);
                     }
                 }
+                Some(":goal") if is_empty_goal(&parts[1..]) => {}
                 Some(":goal") => {
                     return Err(err(
                         section.span(),
-                        "a scene has no goal: the recipe's functions give the goals".into(),
+                        "a scene has no goal: the recipe's functions give the goals \
+                         (leave the goal out, or write it empty: (:goal (and)))"
+                            .into(),
                     ));
                 }
                 _ => {
@@ -259,6 +265,78 @@ impl Scene {
         }
     }
 
+    /// Whether the scene says that `vessel` stands over a burner (`(has-burner VESSEL)`).
+    pub fn has_burner(&self, vessel: &str) -> bool {
+        self.init
+            .iter()
+            .any(|a| a.predicate == "has-burner" && a.args.len() == 1 && a.args[0] == vessel)
+    }
+
+    /// Why `vessel` cannot be heated in this scene, and how to declare its burner, when
+    /// the scene has no `(has-burner VESSEL)` fact for it.
+    pub fn missing_burner(&self, vessel: &str) -> Option<String> {
+        if self.has_burner(vessel) {
+            return None;
+        }
+        let mut message = format!(
+            "scene `{}` has no burner under the {vessel}: add the fact (has-burner {vessel}) \
+             to its (:init ...)",
+            self.name
+        );
+        if !BURNER_VESSELS.contains(&vessel) {
+            message.push_str(&format!(
+                " (the kitchen's burners are under the {}; a {vessel} on the stove needs one of its own)",
+                BURNER_VESSELS.join(" and the ")
+            ));
+        }
+        Some(message)
+    }
+
+    /// The steps of `calls` that heat in a vessel the scene gives no burner, each with
+    /// its position and the message of [`Scene::missing_burner`]. The vessel of a step is
+    /// the one its function names (stove functions), the frying pan (`cook`), the pot
+    /// (`boil`), or where the earlier steps and the scene put the ingredient.
+    pub fn burner_problems(&self, calls: &[FunctionCall]) -> Vec<(Span, String)> {
+        let mut location: BTreeMap<String, String> = self
+            .init
+            .iter()
+            .filter(|a| a.predicate == "in" && a.args.len() == 2)
+            .map(|a| (a.args[0].clone(), a.args[1].clone()))
+            .collect();
+        let mut out = Vec::new();
+        let mut told: Vec<String> = Vec::new();
+        for call in calls {
+            let vessel = match call.function {
+                CookingFunction::Pour => {
+                    location.insert(call.arg(0).to_string(), call.arg(1).to_string());
+                    None
+                }
+                CookingFunction::Mix => {
+                    location.insert(call.arg(2).to_string(), call.arg(3).to_string());
+                    None
+                }
+                CookingFunction::TurnOnStove | CookingFunction::TurnOffStove => {
+                    Some(call.arg(0).to_string())
+                }
+                CookingFunction::SetStove => Some(call.arg(1).to_string()),
+                CookingFunction::Cook => Some("frying-pan".to_string()),
+                CookingFunction::Boil => Some("pot".to_string()),
+                CookingFunction::Heat | CookingFunction::StirFry => {
+                    location.get(call.arg(0)).cloned()
+                }
+                CookingFunction::Stir => None,
+            };
+            if let Some(vessel) = vessel
+                && !told.contains(&vessel)
+                && let Some(message) = self.missing_burner(&vessel)
+            {
+                out.push((call.span, format!("`{call}`: {message}")));
+                told.push(vessel);
+            }
+        }
+        out
+    }
+
     /// The scene as PDDL problem text with the given goal lines (each a literal), using
     /// `problem_name`; with no goals the text is a fragment like the scene files.
     pub fn to_problem(&self, problem_name: &str, goal: &[String]) -> String {
@@ -288,6 +366,19 @@ impl Scene {
         }
         out.push_str(")\n");
         out
+    }
+}
+
+/// Whether the parts of a `(:goal ...)` section are nothing, `(and)` or `()`.
+fn is_empty_goal(parts: &[Sexpr]) -> bool {
+    match parts {
+        [] => true,
+        [goal] => goal.list().is_some_and(|items| match items {
+            [] => true,
+            [head] => head.atom() == Some("and"),
+            _ => false,
+        }),
+        _ => false,
     }
 }
 
@@ -354,6 +445,41 @@ mod tests {
         let e = Scene::parse(text, "s.pddl").unwrap_err().to_string();
         assert!(e.starts_with("s.pddl:2:9:"), "{e}");
         assert!(e.contains("only true facts"), "{e}");
+    }
+
+    #[test]
+    fn an_empty_goal_is_accepted_and_a_real_one_is_not() {
+        for goal in ["(:goal (and))", "(:goal ())", "(:goal)"] {
+            let text =
+                format!("(define (problem t) (:domain kitchen) (:init (robot-at stove)) {goal})");
+            let scene = Scene::parse(&text, "s.pddl").unwrap_or_else(|e| panic!("{goal}: {e}"));
+            assert_eq!(scene.init.len(), 1);
+        }
+        let e = Scene::parse(
+            "(define (problem t) (:domain kitchen)\n (:goal (and (tap-open))))",
+            "s.pddl",
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.starts_with("s.pddl:2:2:"), "{e}");
+        assert!(e.contains("(:goal (and))"), "{e}");
+    }
+
+    #[test]
+    fn a_vessel_without_a_burner_fact_says_how_to_declare_one() {
+        let scene = Scene::parse(
+            "(define (problem hand) (:domain kitchen) (:init (has-burner frying-pan)))",
+            "s",
+        )
+        .unwrap();
+        assert!(scene.has_burner("frying-pan"));
+        assert_eq!(scene.missing_burner("frying-pan"), None);
+        let message = scene.missing_burner("pot").unwrap();
+        assert!(
+            message.contains("add the fact (has-burner pot)"),
+            "{message}"
+        );
+        assert!(message.contains("scene `hand`"), "{message}");
     }
 
     #[test]
