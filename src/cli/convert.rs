@@ -9,7 +9,7 @@ use serde_json::json;
 use souschef::llm::config;
 use souschef::llm::conversion::{BackendChoice, Converter, Overrides, RecipeConversion};
 use souschef::llm::convert::DEFAULT_ATTEMPTS;
-use souschef::llm::eval::compare;
+use souschef::llm::eval::{DiffLine, compare, diff};
 use souschef::recipe::{Scene, bundled, offline};
 use souschef::session::LoadedSession;
 use souschef::session::directory::SESSION_FILE;
@@ -59,7 +59,9 @@ pub struct EvalConvertArgs {
     /// The API base URL.
     #[arg(long)]
     base_url: Option<String>,
-    /// A bundled scene name for every recipe (default person-set).
+    /// A bundled scene name or a scene file for every recipe (default: the recipe's own
+    /// NAME.scene.pddl or scene.pddl beside it, else its bundled person-set scene, else
+    /// the built-in kitchen).
     #[arg(long)]
     scene: Option<String>,
     /// Print the result as JSON.
@@ -318,9 +320,16 @@ pub fn run_eval(args: EvalConvertArgs) -> anyhow::Result<ExitCode> {
             .filter(|l| !l.is_empty())
             .map(str::to_string)
             .collect();
-        let scene = load_scene(args.scene.as_deref().or(Some("person-set")), name)
-            .ok()
-            .flatten();
+        let scene = match &args.scene {
+            Some(arg) if bundled::SCENE_NAMES.contains(&arg.as_str()) => {
+                load_scene(Some(arg), name).ok().flatten()
+            }
+            Some(arg) => load_scene(Some(arg), name)?,
+            None => match own_scene(recipe_file) {
+                Some(path) => load_scene(Some(&path.display().to_string()), name)?,
+                None => load_scene(Some("person-set"), name).ok().flatten(),
+            },
+        };
         let cache = PathBuf::from("sessions").join(name).join("llm");
         let conversion = converter
             .clone()
@@ -333,14 +342,16 @@ pub fn run_eval(args: EvalConvertArgs) -> anyhow::Result<ExitCode> {
         };
         let cmp = compare(&expected, &got);
         exact += usize::from(cmp.exact);
-        rows.push((name.clone(), cmp, failure, got.len(), expected.len()));
+        let lines = diff(&expected, &got);
+        rows.push((name.clone(), cmp, failure, lines, got.len(), expected.len()));
     }
     if args.json {
         let recipes: Vec<_> = rows
             .iter()
-            .map(|(name, c, errors, got, want)| {
+            .map(|(name, c, errors, lines, got, want)| {
                 json!({
                     "recipe": name, "exact": c.exact, "edit_distance": c.distance,
+                    "diff": lines,
                     "calls": got, "annotated_calls": want,
                     "missing": c.missing, "extra": c.extra,
                     "argument_differences": c.argument_differences.iter().map(|(e, g)| json!({"expected": e, "got": g})).collect::<Vec<_>>(),
@@ -358,7 +369,7 @@ pub fn run_eval(args: EvalConvertArgs) -> anyhow::Result<ExitCode> {
             "{:<24} {:>5} {:>5} {:>7} {:>5} {:>4}",
             "recipe", "exact", "edits", "missing", "extra", "args"
         );
-        for (name, c, errors, _, _) in &rows {
+        for (name, c, errors, lines, _, _) in &rows {
             println!(
                 "{:<24} {:>5} {:>5} {:>7} {:>5} {:>4}",
                 name,
@@ -368,14 +379,15 @@ pub fn run_eval(args: EvalConvertArgs) -> anyhow::Result<ExitCode> {
                 c.extra.len(),
                 c.argument_differences.len()
             );
-            for call in &c.missing {
-                println!("    {}", paint(&format!("- missing {call}"), "34", colour));
-            }
-            for call in &c.extra {
-                println!("    {}", paint(&format!("+ extra {call}"), "31", colour));
-            }
-            for (e, g) in &c.argument_differences {
-                println!("    ~ {e} -> {g}");
+            if !c.exact {
+                for line in lines {
+                    let text = match line {
+                        DiffLine::Same(call) => format!("      {call}"),
+                        DiffLine::Missing(call) => paint(&format!("    - {call}"), "34", colour),
+                        DiffLine::Extra(call) => paint(&format!("    + {call}"), "31", colour),
+                    };
+                    println!("{text}");
+                }
             }
             for error in errors {
                 println!("    ! {error}");
@@ -384,6 +396,18 @@ pub fn run_eval(args: EvalConvertArgs) -> anyhow::Result<ExitCode> {
         println!("exact: {exact}/{}", rows.len());
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The scene file that belongs to an evaluation recipe: `NAME.scene.pddl` beside
+/// `NAME.md`, or `scene.pddl` in a session directory.
+fn own_scene(recipe_file: &Path) -> Option<PathBuf> {
+    let beside = recipe_file.with_extension("scene.pddl");
+    if beside.is_file() {
+        return Some(beside);
+    }
+    let in_dir = recipe_file.with_file_name("scene.pddl");
+    (recipe_file.file_name().is_some_and(|n| n == "recipe.md") && in_dir.is_file())
+        .then_some(in_dir)
 }
 
 fn backend_name(choice: &BackendChoice) -> String {

@@ -68,6 +68,51 @@ pub fn compare(expected: &[String], got: &[String]) -> Comparison {
     }
 }
 
+/// One line of a diff between an annotated and a converted sequence.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+#[serde(tag = "kind", content = "call", rename_all = "lowercase")]
+pub enum DiffLine {
+    /// In both, at this place.
+    Same(String),
+    /// Annotated, not converted.
+    Missing(String),
+    /// Converted, not annotated.
+    Extra(String),
+}
+
+/// The line diff of `expected` and `got` (a longest common subsequence), in order:
+/// calls both have, calls only the annotation has, calls only the conversion has.
+pub fn diff(expected: &[String], got: &[String]) -> Vec<DiffLine> {
+    let (n, m) = (expected.len(), got.len());
+    // lcs[i][j]: the longest common subsequence of expected[i..] and got[j..].
+    let mut lcs = vec![vec![0usize; m + 1]; n + 1];
+    for i in (0..n).rev() {
+        for j in (0..m).rev() {
+            lcs[i][j] = if expected[i] == got[j] {
+                lcs[i + 1][j + 1] + 1
+            } else {
+                lcs[i + 1][j].max(lcs[i][j + 1])
+            };
+        }
+    }
+    let (mut i, mut j) = (0, 0);
+    let mut out = Vec::new();
+    while i < n || j < m {
+        if i < n && j < m && expected[i] == got[j] {
+            out.push(DiffLine::Same(expected[i].clone()));
+            i += 1;
+            j += 1;
+        } else if i < n && (j == m || lcs[i + 1][j] >= lcs[i][j + 1]) {
+            out.push(DiffLine::Missing(expected[i].clone()));
+            i += 1;
+        } else {
+            out.push(DiffLine::Extra(got[j].clone()));
+            j += 1;
+        }
+    }
+    out
+}
+
 /// The edit table of two sequences of lengths `n` and `m`: insertions and deletions cost
 /// one, pairing item `i` with item `j` costs `pair(i, j)` (`None`: not allowed).
 fn edit_table(n: usize, m: usize, pair: impl Fn(usize, usize) -> Option<usize>) -> Vec<Vec<usize>> {
@@ -96,6 +141,35 @@ mod tests {
 
     fn calls(text: &[&str]) -> Vec<String> {
         text.iter().map(|c| c.to_string()).collect()
+    }
+
+    #[test]
+    fn the_diff_keeps_the_order_of_both_sequences() {
+        let expected = calls(&[
+            "pour(egg, pot)",
+            "boil(egg, three-minutes)",
+            "turn-off-stove(pot)",
+        ]);
+        let got = calls(&[
+            "pour(egg, pot)",
+            "cook(egg, three-minutes)",
+            "turn-off-stove(pot)",
+        ]);
+        assert_eq!(
+            diff(&expected, &got),
+            [
+                DiffLine::Same("pour(egg, pot)".into()),
+                DiffLine::Missing("boil(egg, three-minutes)".into()),
+                DiffLine::Extra("cook(egg, three-minutes)".into()),
+                DiffLine::Same("turn-off-stove(pot)".into()),
+            ]
+        );
+        assert!(
+            diff(&expected, &expected)
+                .iter()
+                .all(|d| matches!(d, DiffLine::Same(_)))
+        );
+        assert_eq!(diff(&[], &got).len(), 3);
     }
 
     #[test]
