@@ -150,9 +150,12 @@ fn starts_instruction(words: &[&str], at: usize, lexicon: &Lexicon) -> bool {
         }
         i += 1;
     }
-    words
-        .get(i)
-        .is_some_and(|w| lexicon.verb(w).is_some() || CONDITION_WORDS.contains(w) || *w == "as")
+    words.get(i).is_some_and(|w| {
+        lexicon.verb(w).is_some()
+            || lexicon.is_not_robot(w)
+            || CONDITION_WORDS.contains(w)
+            || *w == "as"
+    })
 }
 
 /// Cuts a sentence's tokens into clauses.
@@ -467,8 +470,7 @@ pub fn read(clause: &Clause, lexicon: &Lexicon, nouns: &Nouns) -> Frame {
     if matches!(clause.role, Role::Main | Role::Manner) {
         i = read_verb(&words, &tokens, lexicon, nouns, &mut frame);
     } else if clause.role == Role::Until {
-        frame.until = Some(words.iter().skip(1).map(|w| w.to_string()).collect());
-        return frame;
+        i = 0;
     } else if clause.role == Role::Condition {
         // Skip the condition word itself.
         i = usize::from(!words.is_empty());
@@ -849,6 +851,43 @@ fn read_verb(
                 break;
             }
             j += 1;
+        }
+        // "Let them sit for a minute", "leave it to rest": a verb the lexicon lacks
+        // after the waiting verb and its object is the waiting itself.
+        let mut k = i;
+        while words
+            .get(k)
+            .is_some_and(|w| matches!(*w, "it" | "them" | "this" | "these" | "to" | "everything"))
+        {
+            k += 1;
+        }
+        if k > i
+            && let Some(word) = words.get(k)
+            && nouns.at(words, k).is_none()
+            && lexicon.verb_form(word).is_none()
+            && !lexicon.is_burner(word)
+            && !matches!(
+                *word,
+                "until" | "till" | "for" | "over" | "on" | "in" | "at" | "a" | "the"
+            )
+            && duration_at(words, k, lexicon).is_none()
+        {
+            for (at, w) in words.iter().enumerate().take(k).skip(i) {
+                let plural = match *w {
+                    "it" | "this" => false,
+                    "them" | "these" | "everything" => true,
+                    _ => continue,
+                };
+                frame.mentions.push((
+                    Slot::Object,
+                    Mention::Pronoun {
+                        plural,
+                        span: tokens[at].span,
+                    },
+                ));
+            }
+            frame.waiting = true;
+            return k + 1;
         }
     }
     i

@@ -56,10 +56,13 @@ pub enum Meaning {
     Preheat,
     /// Hands over to the verb after it ("let it boil"); alone, waiting over the heat.
     Wait,
+    /// Getting a vessel or a tool ("grab a spoon"): the planner does that by itself.
+    Fetch,
 }
 
 impl Meaning {
-    const NAMES: [(&'static str, Meaning); 20] = [
+    const NAMES: [(&'static str, Meaning); 21] = [
+        ("fetch", Meaning::Fetch),
         ("put", Meaning::Put),
         ("fill", Meaning::Fill),
         ("heat", Meaning::Heat),
@@ -178,9 +181,11 @@ pub struct Lexicon {
     amounts: BTreeSet<String>,
     skip: BTreeSet<String>,
     signs: BTreeSet<String>,
+    not_robot: BTreeSet<String>,
 }
 
-const SECTIONS: [&str; 10] = [
+const SECTIONS: [&str; 11] = [
+    "not-robot",
     "signs",
     "verbs",
     "objects",
@@ -378,8 +383,9 @@ impl Lexicon {
                     self.mixture_states.push(entry);
                 }
             }
-            "burner" | "state-filler" | "quantities" | "skip" | "signs" => {
+            "burner" | "state-filler" | "quantities" | "skip" | "signs" | "not-robot" => {
                 let set = match section {
+                    "not-robot" => &mut self.not_robot,
                     "burner" => &mut self.burner,
                     "signs" => &mut self.signs,
                     "state-filler" => &mut self.state_filler,
@@ -496,6 +502,11 @@ impl Lexicon {
     /// Whether the words say that heating has done its work ("boils", "is hot").
     pub fn signs_heat(&self, words: &[&str]) -> bool {
         self.names_state(words) || words.iter().any(|w| self.signs.contains(*w))
+    }
+
+    /// Whether `word` is a verb of a step the robot does not do ("serve", "season").
+    pub fn is_not_robot(&self, word: &str) -> bool {
+        self.not_robot.contains(word)
     }
 
     /// The verbs the lexicon knows, for messages.

@@ -399,6 +399,12 @@ impl<'a> Reader<'a> {
             Meaning::Swirl => self.stir(frame, true),
             Meaning::StirFry => self.stir_fry(frame),
             Meaning::Mix => self.mix(frame),
+            Meaning::Lower | Meaning::Raise
+                if !self.ingredients_in(frame, Slot::Object).is_empty() =>
+            {
+                // "Lower the egg into the water": putting it in.
+                self.put(frame)
+            }
             Meaning::Turn
             | Meaning::TurnOn
             | Meaning::TurnOff
@@ -407,6 +413,19 @@ impl<'a> Reader<'a> {
             | Meaning::Set
             | Meaning::Remove => self.stove(frame),
             Meaning::Preheat => self.preheat(frame),
+            Meaning::Fetch => {
+                self.mention(frame);
+                self.out.skipped.push(Unmapped {
+                    span: frame.span,
+                    text: self.text.clone(),
+                    reason: format!(
+                        "`{}`: getting things out is left to the planner (it fetches what a \
+                         step needs)",
+                        verb.word
+                    ),
+                });
+                Ok(())
+            }
         };
         step.map(|()| true)
     }
@@ -437,6 +456,15 @@ impl<'a> Reader<'a> {
         let Some((word, span)) = frame.first_word.clone() else {
             return Ok(false);
         };
+        if self.lexicon.is_not_robot(&word) {
+            return Err(Problem {
+                span,
+                reason: format!(
+                    "no cooking function for {word:?}: it is a step the robot does not do; do it \
+                     yourself and leave it out of the recipe"
+                ),
+            });
+        }
         if self.looks_like_a_verb(frame, &word) {
             return Err(Problem {
                 span,
@@ -824,7 +852,15 @@ impl<'a> Reader<'a> {
             return Some(format!("boiled-{ingredient}"));
         }
         if let Some(until) = &frame.until {
-            let words: Vec<&str> = until.iter().map(String::as_str).collect();
+            let words: Vec<&str> = until
+                .iter()
+                .map(String::as_str)
+                .filter(|w| {
+                    self.nouns
+                        .at(&[w], 0)
+                        .is_none_or(|(name, _, _)| name != ingredient)
+                })
+                .collect();
             return Some(self.lexicon.state_of(
                 &words,
                 ingredient,
@@ -856,6 +892,8 @@ impl<'a> Reader<'a> {
             if let Some(last) = patients.last() {
                 self.set_last(last);
             }
+            let vessel = vessel.clone();
+            self.apply_level(frame, &vessel);
             self.out.skipped.push(Unmapped {
                 span: frame.span,
                 text: self.text.clone(),
@@ -878,10 +916,21 @@ impl<'a> Reader<'a> {
                 ),
             ));
         }
+        // "Into the water": into the vessel the water is in.
+        let into_contents = self
+            .ingredients_in(frame, Slot::Into)
+            .into_iter()
+            .find_map(|i| {
+                self.location
+                    .get(&i)
+                    .cloned()
+                    .or_else(|| (i == "water").then(|| "pot".to_string()))
+            });
         let vessel = self
             .vessels_in(frame, Slot::Into, true)
             .first()
             .cloned()
+            .or(into_contents)
             .or_else(|| self.last_vessel.clone())
             .ok_or_else(|| {
                 self.problem(
