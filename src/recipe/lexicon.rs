@@ -288,7 +288,7 @@ impl Lexicon {
                 offset += piece.len() + 1;
                 let phrase: Vec<String> = piece
                     .split_whitespace()
-                    .map(|w| normalise(w))
+                    .map(normalise)
                     .filter(|w| !w.is_empty())
                     .collect();
                 if phrase.is_empty() {

@@ -801,7 +801,7 @@ impl<'a> Reader<'a> {
         if self.location.get(ingredient).is_some_and(|v| v == vessel) {
             return;
         }
-        if ingredient == "water" && self.location.get(ingredient).is_none() {
+        if ingredient == "water" && !self.location.contains_key(ingredient) {
             self.location
                 .insert(ingredient.to_string(), vessel.to_string());
             return;
