@@ -25,10 +25,11 @@ pub struct SolveArgs {
     /// Also write the plan (same text as printed) to this file.
     #[arg(long, value_name = "PATH")]
     plan_file: Option<PathBuf>,
-    /// Wall-clock limit for the search, in seconds.
+    /// Wall-clock limit for the whole run (parsing, grounding and search), in seconds.
     #[arg(long, value_name = "SECONDS", value_parser = parse_seconds)]
     time_limit: Option<Duration>,
-    /// Limit on the search's own data (states, nodes, open lists), in megabytes.
+    /// Limit on the process's memory for the whole run, in megabytes: grounding stops
+    /// when the resident size reaches it, the search when its own data fills what is left.
     #[arg(long, value_name = "MB")]
     memory_limit: Option<u64>,
     /// Partial-order reduction of the optimal searches: stubborn-sets expands only a
@@ -58,14 +59,31 @@ fn parse_seconds(text: &str) -> Result<Duration, String> {
 
 pub fn run(args: SolveArgs) -> anyhow::Result<ExitCode> {
     let start = Instant::now();
-    let grounded = match pddl::load_files(&args.domain, &args.problem)
-        .map_err(|e| e.to_string())
-        .and_then(|(domain, problem)| pddl::ground(&domain, &problem).map_err(|e| e.to_string()))
-    {
+    let memory_limit = args.memory_limit.map(|mb| mb.saturating_mul(1 << 20));
+    // One budget for the whole run: parsing, grounding and search share the limits.
+    let budget = pddl::Budget::new(args.time_limit, memory_limit);
+    let loaded = pddl::load_files(&args.domain, &args.problem).map_err(|e| e.to_string());
+    let grounded = match loaded.and_then(|(domain, problem)| {
+        if let Some(limit) = budget.check() {
+            return Err(format!(
+                "no plan: {limit} while parsing and checking, after {:.2} s",
+                budget.elapsed().as_secs_f64()
+            ));
+        }
+        pddl::ground_within(&domain, &problem, &budget).map_err(|e| match e {
+            e @ pddl::GroundError::LimitReached { .. } => format!("no plan: {e}"),
+            e => e.to_string(),
+        })
+    }) {
         Ok(grounded) => grounded,
         Err(message) => {
             eprintln!("{message}");
-            return Ok(ExitCode::from(EXIT_BAD_INPUT));
+            let code = if message.starts_with("no plan:") {
+                1
+            } else {
+                EXIT_BAD_INPUT
+            };
+            return Ok(ExitCode::from(code));
         }
     };
     let task = &grounded.task;
@@ -75,10 +93,20 @@ pub fn run(args: SolveArgs) -> anyhow::Result<ExitCode> {
         task.operators.len(),
         start.elapsed().as_secs_f64()
     );
+    if let Some(limit) = budget.check() {
+        eprintln!(
+            "no plan: {limit} after grounding ({} facts, {} operators), before the search started",
+            task.num_facts(),
+            task.operators.len()
+        );
+        return Ok(ExitCode::from(1));
+    }
+    let search_memory =
+        memory_limit.map(|limit| limit.saturating_sub(pddl::limits::resident_bytes().unwrap_or(0)));
     let config = SearchConfig {
         algorithm: args.search,
-        time_limit: args.time_limit,
-        memory_limit: args.memory_limit.map(|mb| mb.saturating_mul(1 << 20)),
+        time_limit: budget.remaining(),
+        memory_limit: search_memory,
         cancel: None,
         cost_bound: None,
         pruning: match args.pruning {

@@ -182,10 +182,9 @@ impl<'a> Checker<'a> {
     }
 
     fn domain(&mut self, domain: &'a Domain) {
-        let mut seen_types = HashMap::new();
-        for t in &domain.types {
-            self.declare(&mut seen_types, &t.name, (), "type");
-        }
+        // A type may be listed in several `- parent` groups: it then has every one of
+        // those parents (IPC domains rely on this, as Fast Downward's translator allows),
+        // so a repeated type is no error; `TypeTable` merges the groups.
         let mut constants = HashMap::new();
         for c in &domain.constants {
             self.check_types(&c.types);
@@ -425,6 +424,16 @@ impl<'a> Checker<'a> {
         for atom in &problem.init {
             self.atom(atom, &scope);
         }
+        let stated_true: HashSet<String> = problem.init.iter().map(|a| a.to_string()).collect();
+        for atom in &problem.negative_init {
+            self.atom(atom, &scope);
+            if stated_true.contains(&atom.to_string()) {
+                self.error(
+                    &atom.predicate,
+                    format!("the initial state states {atom} both true and false"),
+                );
+            }
+        }
         for v in &problem.fluent_values {
             self.function_term(&v.function, &scope);
         }
@@ -505,6 +514,36 @@ mod tests {
                 "p.pddl:1:30: error: expected domain `g`, found `h`",
                 "p.pddl:2:15: error: type mismatch: argument 2 of `at` must be of type `room`, found `b1` of type `ball`",
                 "p.pddl:2:25: error: unknown object `b2`",
+            ]
+        );
+    }
+
+    #[test]
+    fn a_type_listed_under_two_parents_has_both() {
+        let d = "(define (domain d) (:types place zone - object zone box - surface)
+            (:predicates (on ?x - surface) (in ?x - place))
+            (:action a :parameters (?z - zone) :precondition (on ?z) :effect (not (on ?z))))";
+        assert_eq!(errors(d, None), Vec::<String>::new());
+        let parsed = parse_domain(d, "d.pddl").unwrap();
+        let (types, diags) = TypeTable::new(&parsed);
+        assert!(diags.is_empty());
+        assert!(types.is_subtype("zone", "surface"));
+        assert!(types.is_subtype("zone", "object"));
+        assert!(types.is_subtype("box", "surface"));
+        assert!(!types.is_subtype("box", "place"));
+        assert!(!types.is_subtype("zone", "place"));
+        assert!(!types.is_subtype("surface", "zone"));
+    }
+
+    #[test]
+    fn negative_initial_atoms_are_checked_and_may_not_contradict() {
+        let problem = "(define (problem p) (:domain g) (:objects r1 - room b1 - ball)
+(:init (at b1 r1) (not (free left)) (not (at b1 r1)) (not (lost b1))) (:goal (at b1 r1)))";
+        assert_eq!(
+            errors(DOMAIN, Some(problem)),
+            vec![
+                "p.pddl:2:43: error: the initial state states (at b1 r1) both true and false",
+                "p.pddl:2:60: error: unknown predicate `lost`",
             ]
         );
     }

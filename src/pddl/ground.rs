@@ -19,6 +19,7 @@ use explore::{AtomId, Conj, Explorer, Lit};
 use normal::{FormBuilder, Key, Schema, UNBOUND, Universe, simplify};
 
 use super::check::check;
+use super::limits::{Budget, Exceeded};
 use super::syntax::{Diagnostics, Domain, Problem};
 use super::task::{ConditionalEffect, Fact, FactId, FactKind, Operator, State, Task};
 
@@ -38,6 +39,17 @@ pub enum GroundError {
     TooComplex { what: String },
     #[error("grounding gave up: more than {limit} action instances are reachable")]
     TooLarge { limit: usize },
+    /// A limit of the run was reached before grounding finished.
+    #[error(
+        "{limit} during {phase} after {seconds:.2} s: the task had grown to {atoms} atoms and {instances} action instances"
+    )]
+    LimitReached {
+        limit: Exceeded,
+        phase: &'static str,
+        seconds: f64,
+        atoms: usize,
+        instances: usize,
+    },
 }
 
 /// A ground atom by name, e.g. `(at ball1 rooma)`; names are lower case.
@@ -171,7 +183,10 @@ fn prepare(domain: &Domain, problem: &Problem) -> Result<Prepared, GroundError> 
         .actions
         .iter()
         .map(|a| Schema::new(&mut uni, domain, a))
-        .collect::<Result<Vec<_>, _>>()?;
+        .collect::<Result<Vec<_>, _>>()?
+        .into_iter()
+        .flatten()
+        .collect();
     let mut builder = FormBuilder::new(&mut uni, &problem.source);
     let goal = simplify(builder.condition(&problem.goal, true)?);
     let goal_schema = Schema::formula_only("the goal", builder.var_types, builder.var_names);
@@ -191,8 +206,17 @@ fn prepare(domain: &Domain, problem: &Problem) -> Result<Prepared, GroundError> 
 
 /// Grounds a domain and problem (checking them first) into a search task.
 pub fn ground(domain: &Domain, problem: &Problem) -> Result<GroundedTask, GroundError> {
+    ground_within(domain, problem, &Budget::unlimited())
+}
+
+/// Like [`ground`], but stops with [`GroundError::LimitReached`] once `budget` runs out.
+pub fn ground_within(
+    domain: &Domain,
+    problem: &Problem,
+    budget: &Budget,
+) -> Result<GroundedTask, GroundError> {
     let prepared = prepare(domain, problem)?;
-    let mut ex = Explorer::new(&prepared.uni, &prepared.schemas, &prepared.init);
+    let mut ex = Explorer::new(&prepared.uni, &prepared.schemas, &prepared.init, budget);
     ex.run()?;
     let mut binding = vec![UNBOUND; prepared.goal_schema.var_types.len()];
     let goal = ex.dnf(&prepared.goal, &mut binding, &prepared.goal_schema)?;
@@ -246,7 +270,8 @@ pub fn explain_unreachable(
 ) -> Result<Vec<Unreachable>, GroundError> {
     let prepared = prepare(domain, problem)?;
     let uni = &prepared.uni;
-    let mut ex = Explorer::new(uni, &prepared.schemas, &prepared.init);
+    let unlimited = Budget::unlimited();
+    let mut ex = Explorer::new(uni, &prepared.schemas, &prepared.init, &unlimited);
     ex.run()?;
     let mut binding = vec![UNBOUND; prepared.goal_schema.var_types.len()];
     let goal = ex.dnf(&prepared.goal, &mut binding, &prepared.goal_schema)?;

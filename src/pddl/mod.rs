@@ -10,6 +10,7 @@
 pub mod check;
 pub mod ground;
 pub mod heuristic;
+pub mod limits;
 pub mod plan;
 pub mod search;
 pub mod syntax;
@@ -21,8 +22,9 @@ use std::path::Path;
 pub use check::check;
 pub use ground::{
     Achiever, GroundAtom, GroundError, GroundedTask, StateError, Unreachable, explain_unreachable,
-    ground,
+    ground, ground_within,
 };
+pub use limits::{Budget, Exceeded};
 pub use plan::{PlanStep, format_plan, parse_plan};
 pub use syntax::{Diagnostic, Diagnostics, Domain, Problem, parse_domain, parse_problem};
 pub use validate::{Reason, ValidPlan, ValidationFailure, validate};

@@ -14,6 +14,7 @@ use super::GroundError;
 use super::normal::{
     Arg, CostTerm, Form, Key, LAtom, ObjId, PredId, Schema, UNBOUND, Universe, literal_vars,
 };
+use crate::pddl::limits::Budget;
 
 pub type AtomId = u32;
 
@@ -82,6 +83,7 @@ struct Plan {
 /// The state of the fixpoint and, once it is reached, its result.
 pub struct Explorer<'a> {
     pub uni: &'a Universe,
+    budget: &'a Budget,
     pub schemas: &'a [Schema],
     pub atoms: Vec<Key>,
     atom_index: HashMap<Key, AtomId>,
@@ -185,6 +187,9 @@ struct JoinCtx<'e> {
     reached: &'e [bool],
     by_pred: &'e [Vec<AtomId>],
     by_arg: &'e HashMap<u64, Vec<AtomId>>,
+    budget: &'e Budget,
+    /// Most bindings one join may return.
+    cap: usize,
 }
 
 impl JoinCtx<'_> {
@@ -243,7 +248,7 @@ impl JoinCtx<'_> {
     }
 
     fn join(&self, step: usize, binding: &mut Vec<ObjId>, out: &mut Vec<Box<[ObjId]>>) {
-        if out.len() >= MAX_INSTANCES {
+        if out.len() >= self.cap || self.budget.tick().is_some() {
             return;
         }
         if step >= self.plan.order.len() {
@@ -308,7 +313,7 @@ impl JoinCtx<'_> {
         binding: &mut Vec<ObjId>,
         out: &mut Vec<Box<[ObjId]>>,
     ) {
-        if out.len() >= MAX_INSTANCES {
+        if out.len() >= self.cap || self.budget.tick().is_some() {
             return;
         }
         if k == self.plan.free.len() {
@@ -365,7 +370,7 @@ fn tidy(mut terms: Vec<Conj>) -> Vec<Conj> {
 
 impl<'a> Explorer<'a> {
     /// Sets up the exploration from the problem's initial atoms.
-    pub fn new(uni: &'a Universe, schemas: &'a [Schema], init: &[Key]) -> Self {
+    pub fn new(uni: &'a Universe, schemas: &'a [Schema], init: &[Key], budget: &'a Budget) -> Self {
         let mut triggers: Vec<Vec<Plan>> = (0..uni.predicates.len()).map(|_| Vec::new()).collect();
         for (s, schema) in schemas.iter().enumerate() {
             if schema.impossible {
@@ -377,6 +382,7 @@ impl<'a> Explorer<'a> {
         }
         let mut ex = Explorer {
             uni,
+            budget,
             schemas,
             atoms: Vec::new(),
             atom_index: HashMap::new(),
@@ -500,8 +506,33 @@ impl<'a> Explorer<'a> {
         }
         while let Some(id) = self.queue.pop_front() {
             self.process(id)?;
+            self.within_budget()?;
         }
-        Ok(())
+        match self.budget.check() {
+            None => Ok(()),
+            Some(_) => self.within_budget(),
+        }
+    }
+
+    /// Most action instances this grounding may build.
+    fn instance_cap(&self) -> usize {
+        self.budget
+            .max_instances()
+            .map_or(MAX_INSTANCES, |n| n.min(MAX_INSTANCES))
+    }
+
+    /// An error naming how far grounding got when a limit of the run is reached.
+    pub fn within_budget(&self) -> Result<(), GroundError> {
+        match self.budget.tick() {
+            None => Ok(()),
+            Some(limit) => Err(GroundError::LimitReached {
+                limit,
+                phase: "grounding",
+                seconds: self.budget.elapsed().as_secs_f64(),
+                atoms: self.atoms.len(),
+                instances: self.seen.len(),
+            }),
+        }
     }
 
     fn bindings(&self, plan: &Plan, trigger: Option<AtomId>) -> Vec<Box<[ObjId]>> {
@@ -515,6 +546,8 @@ impl<'a> Explorer<'a> {
             reached: &self.reached,
             by_pred: &self.by_pred,
             by_arg: &self.by_arg,
+            budget: self.budget,
+            cap: self.instance_cap(),
         };
         let mut binding = vec![UNBOUND; schema.var_types.len()];
         let mut out = Vec::new();
@@ -607,10 +640,10 @@ impl<'a> Explorer<'a> {
     }
 
     fn instantiate(&mut self, s: usize, binding: Box<[ObjId]>) -> Result<(), GroundError> {
-        if self.seen.len() >= MAX_INSTANCES {
-            return Err(GroundError::TooLarge {
-                limit: MAX_INSTANCES,
-            });
+        self.within_budget()?;
+        let cap = self.instance_cap();
+        if self.seen.len() >= cap {
+            return Err(GroundError::TooLarge { limit: cap });
         }
         let bound: Box<[ObjId]> = self.schemas[s]
             .num_bound

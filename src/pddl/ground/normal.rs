@@ -240,7 +240,7 @@ pub enum CostTerm {
 }
 
 /// An action ready for grounding.
-#[derive(Debug)]
+#[derive(Debug, Clone)]
 pub struct Schema {
     pub name: String,
     pub num_params: usize,
@@ -519,13 +519,19 @@ pub fn literal_vars(f: &Form) -> Vec<u32> {
     out
 }
 
+/// Most schemas one action is split into by its top-level disjunctions.
+const MAX_SPLIT: usize = 64;
+
 impl Schema {
-    /// Normalises one action of the domain.
+    /// Normalises one action of the domain. A precondition `A and (B or C)` becomes one
+    /// schema per disjunct (`A and B`, `A and C`, up to [`MAX_SPLIT`] of them), so that
+    /// the atoms inside a disjunct join with the others instead of being tested on every
+    /// binding of `A` alone: that product can be far larger than the reachable actions.
     pub fn new(
         uni: &mut Universe,
         domain: &Domain,
         action: &Action,
-    ) -> Result<Schema, GroundError> {
+    ) -> Result<Vec<Schema>, GroundError> {
         let mut b = FormBuilder::new(uni, &domain.source);
         let params = b.push_vars(&action.params);
         let pre = match &action.precondition {
@@ -540,12 +546,46 @@ impl Schema {
         let mut bound = params.clone();
         let mut parts = Vec::new();
         top_level(pre, &mut bound, &mut parts);
-        let mut schema = Schema {
+        // Only a disjunction each of whose options has a positive atom to join on is
+        // worth splitting; others would only duplicate the action.
+        let joinable = |f: &Form| match f {
+            Form::Or(options) => options.iter().all(|o| {
+                let mut inner = Vec::new();
+                top_level(o.clone(), &mut Vec::new(), &mut inner);
+                inner.iter().any(|p| matches!(p, Form::Lit(true, _)))
+            }),
+            _ => false,
+        };
+        let (disjunctions, rest): (Vec<Form>, Vec<Form>) = parts.into_iter().partition(joinable);
+        let splits = disjunctions.iter().try_fold(1usize, |n, d| match d {
+            Form::Or(options) => n.checked_mul(options.len()).filter(|&n| n <= MAX_SPLIT),
+            _ => Some(n),
+        });
+        let mut variants: Vec<(Vec<u32>, Vec<Form>)> = vec![(bound, rest)];
+        match splits {
+            Some(_) => {
+                for d in disjunctions {
+                    let Form::Or(options) = d else { continue };
+                    let mut next = Vec::with_capacity(variants.len() * options.len());
+                    for (bound, parts) in &variants {
+                        for option in &options {
+                            let mut bound = bound.clone();
+                            let mut parts = parts.clone();
+                            top_level(option.clone(), &mut bound, &mut parts);
+                            next.push((bound, parts));
+                        }
+                    }
+                    variants = next;
+                }
+            }
+            None => variants[0].1.extend(disjunctions),
+        }
+        let template = Schema {
             name: action.name.text.clone(),
             num_params: params.len(),
             var_types: b.var_types,
             var_names: b.var_names,
-            num_bound: bound,
+            num_bound: Vec::new(),
             join: Vec::new(),
             checks: Vec::new(),
             negative: Vec::new(),
@@ -554,20 +594,27 @@ impl Schema {
             effects: rules,
             costs,
         };
-        for part in parts {
-            match part {
-                Form::True => {}
-                Form::False => schema.impossible = true,
-                Form::Lit(true, atom) => schema.join.push(atom),
-                Form::Lit(false, atom) if b.uni.is_static[atom.pred as usize] => {
-                    schema.checks.push(Form::Lit(false, atom));
+        let is_static = &b.uni.is_static;
+        let mut schemas = Vec::with_capacity(variants.len());
+        for (bound, parts) in variants {
+            let mut schema = template.clone();
+            schema.num_bound = bound;
+            for part in parts {
+                match part {
+                    Form::True => {}
+                    Form::False => schema.impossible = true,
+                    Form::Lit(true, atom) => schema.join.push(atom),
+                    Form::Lit(false, atom) if is_static[atom.pred as usize] => {
+                        schema.checks.push(Form::Lit(false, atom));
+                    }
+                    Form::Lit(false, atom) => schema.negative.push(atom),
+                    eq @ Form::Eq(..) => schema.checks.push(eq),
+                    other => schema.residual.push(other),
                 }
-                Form::Lit(false, atom) => schema.negative.push(atom),
-                eq @ Form::Eq(..) => schema.checks.push(eq),
-                other => schema.residual.push(other),
             }
+            schemas.push(schema);
         }
-        Ok(schema)
+        Ok(schemas)
     }
 }
 

@@ -270,3 +270,77 @@ fn unreachable_goals_are_explained() {
     let solvable = parse_problem(GRIPPER_PROBLEM, "p.pddl").unwrap();
     assert!(explain_unreachable(&d, &solvable).unwrap().is_empty());
 }
+
+/// A line of cells where a token steps to a neighbour in the direction it faces.
+const LINE: &str = "(define (domain line) (:requirements :adl)
+  (:types cell dir)
+  (:constants fwd back - dir)
+  (:predicates (at ?c - cell) (next ?a ?b - cell) (facing ?d - dir))
+  (:action step :parameters (?a ?b - cell ?d - dir)
+    :precondition (and (at ?a) (facing ?d)
+                       (or (and (= ?d fwd) (next ?a ?b)) (and (= ?d back) (next ?b ?a))))
+    :effect (and (at ?b) (not (at ?a))))
+  (:action turn :parameters (?d ?e - dir)
+    :precondition (and (facing ?d) (not (= ?d ?e)))
+    :effect (and (facing ?e) (not (facing ?d)))))";
+
+#[test]
+fn top_level_disjunctions_join_with_the_rest_of_the_precondition() {
+    let problem = "(define (problem p) (:domain line) (:objects c1 c2 c3 c4 - cell)
+      (:init (at c1) (facing fwd) (next c1 c2) (next c2 c3) (next c3 c4)) (:goal (at c4)))";
+    let g = grounded(LINE, problem);
+    let mut steps: Vec<String> = g
+        .task
+        .operators
+        .iter()
+        .filter(|o| o.name == "step")
+        .map(Operator::ipc_line)
+        .collect();
+    steps.sort();
+    // Only neighbours in the faced direction: no step between unrelated cells.
+    assert_eq!(
+        steps,
+        [
+            "(step c1 c2 fwd)",
+            "(step c2 c1 back)",
+            "(step c2 c3 fwd)",
+            "(step c3 c2 back)",
+            "(step c3 c4 fwd)",
+            "(step c4 c3 back)"
+        ]
+    );
+    let end = run(
+        &g,
+        &["(step c1 c2 fwd)", "(step c2 c3 fwd)", "(step c3 c4 fwd)"],
+    );
+    assert!(g.task.is_goal(&end));
+}
+
+#[test]
+fn grounding_stops_at_the_budget_with_its_size_so_far() {
+    let d = parse_domain(GRIPPER, "d.pddl").unwrap();
+    let p = parse_problem(GRIPPER_PROBLEM, "p.pddl").unwrap();
+    let capped = crate::pddl::Budget::unlimited().with_max_instances(2);
+    assert!(matches!(
+        ground_within(&d, &p, &capped),
+        Err(GroundError::TooLarge { limit: 2 })
+    ));
+    let expired = crate::pddl::Budget::new(Some(std::time::Duration::ZERO), None);
+    let err = ground_within(&d, &p, &expired).unwrap_err();
+    let text = err.to_string();
+    assert!(
+        matches!(
+            err,
+            GroundError::LimitReached {
+                phase: "grounding",
+                ..
+            }
+        ),
+        "{text}"
+    );
+    assert!(
+        text.starts_with("time limit reached during grounding after "),
+        "{text}"
+    );
+    assert!(text.contains(" atoms and "), "{text}");
+}

@@ -274,6 +274,9 @@ pub struct Problem {
     pub objects: Vec<TypedName>,
     /// Initial atoms; their arguments are all constants.
     pub init: Vec<Atom>,
+    /// Atoms the `:init` states to be false, `(not (p a))`; false anyway under the
+    /// closed-world assumption.
+    pub negative_init: Vec<Atom>,
     pub fluent_values: Vec<FluentValue>,
     pub goal: Condition,
     pub metric: Option<Metric>,

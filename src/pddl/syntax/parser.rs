@@ -20,6 +20,7 @@ pub const SUPPORTED_REQUIREMENTS: &[&str] = &[
     ":conditional-effects",
     ":adl",
     ":action-costs",
+    ":negation",
 ];
 
 /// Requirements of the PDDL family that the planner does not handle.
@@ -706,6 +707,7 @@ impl<'s> Parser<'s> {
             requirements: Vec::new(),
             objects: Vec::new(),
             init: Vec::new(),
+            negative_init: Vec::new(),
             fluent_values: Vec::new(),
             goal: Condition::And(Vec::new(), Span::default()),
             metric: None,
@@ -771,6 +773,16 @@ impl<'s> Parser<'s> {
         Ok(problem)
     }
 
+    fn ground_atom(&self, atom: &Atom) -> PResult<()> {
+        match atom.args.iter().find(|t| matches!(t, Term::Variable(_))) {
+            Some(Term::Variable(v)) => Err(self.err(
+                v.span,
+                format!("expected an object name, found `{}`", v.text),
+            )),
+            _ => Ok(()),
+        }
+    }
+
     fn init(&self, items: &mut Items, problem: &mut Problem) -> PResult<()> {
         while let Some(item) = items.next() {
             let SExpr::List(list) = item else {
@@ -789,16 +801,19 @@ impl<'s> Parser<'s> {
                     value,
                     span: list.span(),
                 });
+            } else if head.lower == "not" {
+                // `(not (p a))` states what the closed world assumes anyway; it is kept
+                // only so that the checker can refuse an atom stated both ways.
+                let inner = self.list(&mut a, "`(` opening the negated initial atom")?;
+                let mut inner_items = Items::new(inner);
+                let pred = self.symbol(&mut inner_items, "a predicate name")?;
+                let atom = self.atom_rest(pred, &mut inner_items, inner.span())?;
+                self.end(&a)?;
+                self.ground_atom(&atom)?;
+                problem.negative_init.push(atom);
             } else {
                 let atom = self.atom_rest(head, &mut a, list.span())?;
-                if let Some(Term::Variable(v)) =
-                    atom.args.iter().find(|t| matches!(t, Term::Variable(_)))
-                {
-                    return Err(self.err(
-                        v.span,
-                        format!("expected an object name, found `{}`", v.text),
-                    ));
-                }
+                self.ground_atom(&atom)?;
                 problem.init.push(atom);
             }
         }
