@@ -221,7 +221,10 @@ pub fn ground_within(
     let mut binding = vec![UNBOUND; prepared.goal_schema.var_types.len()];
     let goal = ex.dnf(&prepared.goal, &mut binding, &prepared.goal_schema)?;
     let init: HashSet<AtomId> = prepared.init.iter().filter_map(|k| ex.lookup(k)).collect();
-    Ok(Build::new(&ex, problem.metric.is_some(), init).finish(goal))
+    ex.within_budget_now()?;
+    let build = Build::new(&ex, problem.metric.is_some(), init)?;
+    ex.within_budget_now()?;
+    build.finish(goal)
 }
 
 /// A goal atom that relaxed reachability cannot reach, with the actions that could add it.
@@ -376,7 +379,11 @@ struct Build<'e> {
 }
 
 impl<'e> Build<'e> {
-    fn new(ex: &'e Explorer<'e>, has_metric: bool, init: HashSet<AtomId>) -> Self {
+    fn new(
+        ex: &'e Explorer<'e>,
+        has_metric: bool,
+        init: HashSet<AtomId>,
+    ) -> Result<Self, GroundError> {
         let mut order: Vec<usize> = (0..ex.instances.len())
             .filter(|&i| ex.instances[i].fired)
             .collect();
@@ -393,6 +400,7 @@ impl<'e> Build<'e> {
         let reached = |a: AtomId| ex.reached[a as usize];
         let mut drafts = Vec::new();
         for i in order {
+            ex.within_budget()?;
             let inst = &ex.instances[i];
             let schema = &ex.schemas[inst.schema as usize];
             let args: Vec<String> = inst.binding[..schema.num_params]
@@ -431,15 +439,15 @@ impl<'e> Build<'e> {
                 });
             }
         }
-        Build {
+        Ok(Build {
             ex,
             has_metric,
             init,
             drafts,
-        }
+        })
     }
 
-    fn finish(self, goal: Vec<Conj>) -> GroundedTask {
+    fn finish(self, goal: Vec<Conj>) -> Result<GroundedTask, GroundError> {
         let ex = self.ex;
         let reached = |a: AtomId| ex.reached[a as usize];
         let is_static = |a: AtomId| ex.uni.is_static[ex.atoms[a as usize][0] as usize];
@@ -562,6 +570,7 @@ impl<'e> Build<'e> {
         let mut operators = Vec::new();
         let complemented_set: HashSet<AtomId> = complement_of.keys().copied().collect();
         for d in &self.drafts {
+            ex.within_budget()?;
             let pre = lits_facts(&d.precondition);
             let mut groups: BTreeMap<Vec<FactId>, (Vec<FactId>, Vec<FactId>)> = BTreeMap::new();
             for (cond, add, atom) in &d.effects {
@@ -684,7 +693,7 @@ impl<'e> Build<'e> {
             .iter()
             .map(|(a, &c)| (fact_of[a], c))
             .collect();
-        GroundedTask {
+        Ok(GroundedTask {
             task: Task {
                 facts,
                 operators,
@@ -697,7 +706,7 @@ impl<'e> Build<'e> {
             complements,
             static_atoms,
             reachable,
-        }
+        })
     }
 
     /// The operator of a draft, or `None` when none of its effects changes anything.

@@ -508,6 +508,11 @@ impl<'a> Explorer<'a> {
             self.process(id)?;
             self.within_budget()?;
         }
+        self.within_budget_now()
+    }
+
+    /// Like [`Explorer::within_budget`], but reads the clock and memory now.
+    pub fn within_budget_now(&self) -> Result<(), GroundError> {
         match self.budget.check() {
             None => Ok(()),
             Some(_) => self.within_budget(),

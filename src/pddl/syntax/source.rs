@@ -86,22 +86,98 @@ impl SourceFile {
             .trim_end_matches(['\n', '\r'])
     }
 
-    /// An error diagnostic pointing at `span`.
+    /// An error diagnostic pointing at `span`. The source line it shows is cut to a
+    /// window around the column and its control characters are escaped, and long quoted
+    /// names in the message are shortened, so that hostile input (one 50 MB line, a
+    /// terminal escape sequence) still gives a short, printable error.
     pub fn error(&self, span: Span, message: impl Into<String>) -> Diagnostic {
         let (line, column) = self.line_column(span.start);
-        let source_line = self.line_text(line).to_string();
-        let line_chars = source_line.chars().count();
+        let full_line = self.line_text(line);
         let covered = self.slice(span).chars().take_while(|&c| c != '\n').count();
-        let width = covered.clamp(1, line_chars.saturating_sub(column - 1).max(1));
+        let (source_line, caret_column, width) = window(full_line, column, covered);
         Diagnostic {
-            file: self.name.clone(),
+            file: escape(&self.name),
             line,
             column,
-            message: message.into(),
+            message: shorten_quoted(&message.into()),
             source_line,
+            caret_column,
             width,
         }
     }
+}
+
+/// Characters of a source line shown before and after the error column.
+const CONTEXT_BEFORE: usize = 40;
+const CONTEXT_AFTER: usize = 60;
+/// Longest underline drawn.
+const MAX_CARET: usize = 60;
+/// Longest `quoted` name kept whole in a message.
+const MAX_QUOTED: usize = 60;
+
+/// Control characters as `\xNN` (tabs are kept: they keep the caret aligned).
+fn escape(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
+        if c.is_control() && c != '\t' {
+            out.extend(format!("\\x{:02x}", u32::from(c)).chars());
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
+
+/// The part of `line` shown for an error at 1-based character `column` underlining
+/// `covered` characters: the escaped text, the caret's 1-based column in it, and the
+/// underline width.
+fn window(line: &str, column: usize, covered: usize) -> (String, usize, usize) {
+    let chars: Vec<char> = line.chars().collect();
+    let at = (column - 1).min(chars.len());
+    let start = at.saturating_sub(CONTEXT_BEFORE);
+    let end = chars
+        .len()
+        .min(at + covered.max(1).min(MAX_CARET) + CONTEXT_AFTER);
+    let mut shown = String::new();
+    if start > 0 {
+        shown.push_str("...");
+    }
+    let mut caret = shown.chars().count();
+    let mut width = 0;
+    for (i, &c) in chars[start..end].iter().enumerate() {
+        let piece = escape(&c.to_string());
+        let n = piece.chars().count();
+        if start + i < at {
+            caret += n;
+        } else if start + i < at + covered.max(1).min(MAX_CARET) {
+            width += n;
+        }
+        shown.push_str(&piece);
+    }
+    if end < chars.len() {
+        shown.push_str("...");
+    }
+    (shown, caret + 1, width.max(1))
+}
+
+/// Cuts every backquoted name longer than [`MAX_QUOTED`] characters in a message and
+/// escapes control characters.
+fn shorten_quoted(message: &str) -> String {
+    let mut out = String::with_capacity(message.len().min(1024));
+    for (i, part) in message.split('`').enumerate() {
+        if i > 0 {
+            out.push('`');
+        }
+        let n = part.chars().count();
+        if i % 2 == 1 && n > MAX_QUOTED {
+            let head: String = part.chars().take(MAX_QUOTED - 20).collect();
+            out.push_str(&escape(&head));
+            out.push_str(&format!("... ({n} characters)"));
+        } else {
+            out.push_str(&escape(part));
+        }
+    }
+    out
 }
 
 /// One error found in a PDDL file: where it is, what is wrong, and the line it is on.
@@ -114,8 +190,11 @@ pub struct Diagnostic {
     pub column: usize,
     /// What was expected and what was found, in one sentence without a final period.
     pub message: String,
-    /// The source line the error is on, for the snippet.
+    /// The source line the error is on, for the snippet: escaped, and cut to a window
+    /// around the error (`...` marks a cut).
     pub source_line: String,
+    /// 1-based column of the caret in `source_line`.
+    pub caret_column: usize,
     /// How many characters the caret underlines.
     pub width: usize,
 }
@@ -140,7 +219,7 @@ impl fmt::Display for Diagnostic {
         let pad: String = self
             .source_line
             .chars()
-            .take(self.column - 1)
+            .take(self.caret_column.saturating_sub(1))
             .map(|c| if c == '\t' { '\t' } else { ' ' })
             .collect();
         write!(f, "{gutter} | {pad}{}", "^".repeat(self.width))
@@ -208,6 +287,48 @@ mod tests {
             d.to_string(),
             "d.pddl:2:11: error: expected `x`, found `foo`\n2 |   (domain foo)\n  |           ^^^"
         );
+    }
+
+    #[test]
+    fn long_lines_are_cut_to_a_window_and_control_bytes_escaped() {
+        let mut text = "(".repeat(1) + &"a ".repeat(100_000);
+        text.push_str("\u{1b}[31mbad");
+        text.push_str(&" b".repeat(100_000));
+        let src = SourceFile::new(&text, "big\u{7}.pddl");
+        let start = text.find("bad").unwrap();
+        let d = src.error(Span::new(start, start + 3), "expected `x`, found `bad`");
+        let shown = d.to_string();
+        assert!(shown.len() < 400, "{} bytes", shown.len());
+        assert!(
+            !shown.chars().any(|c| c.is_control() && c != '\n'),
+            "{shown:?}"
+        );
+        assert!(d.headline().starts_with("big\\x07.pddl:1:"));
+        assert_eq!(d.column, text[..start].chars().count() + 1);
+        let lines: Vec<&str> = shown.lines().collect();
+        assert!(lines[1].contains("a a \\x1b[31mbad b b"), "{}", lines[1]);
+        assert!(lines[1].ends_with("..."));
+        // The caret is under `bad` in the window.
+        let caret = lines[2].find('^').unwrap();
+        assert_eq!(&lines[1][caret..caret + 3], "bad");
+        assert_eq!(lines[2].matches('^').count(), 3);
+    }
+
+    #[test]
+    fn long_quoted_names_in_messages_are_shortened() {
+        let name = "x".repeat(10_000);
+        let src = SourceFile::new(&name, "f.pddl");
+        let d = src.error(
+            Span::new(0, name.len()),
+            format!("expected a name, found `{name}`"),
+        );
+        assert!(d.message.len() < 120, "{}", d.message);
+        assert!(
+            d.message.ends_with("... (10000 characters)`"),
+            "{}",
+            d.message
+        );
+        assert!(d.to_string().len() < 400);
     }
 
     #[test]
