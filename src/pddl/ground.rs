@@ -19,6 +19,7 @@ use explore::{AtomId, Conj, Explorer, Lit};
 use normal::{FormBuilder, Key, Schema, UNBOUND, Universe, simplify};
 
 use super::check::check;
+use super::limits::{Budget, Exceeded};
 use super::syntax::{Diagnostics, Domain, Problem};
 use super::task::{ConditionalEffect, Fact, FactId, FactKind, Operator, State, Task};
 
@@ -38,6 +39,17 @@ pub enum GroundError {
     TooComplex { what: String },
     #[error("grounding gave up: more than {limit} action instances are reachable")]
     TooLarge { limit: usize },
+    /// A limit of the run was reached before grounding finished.
+    #[error(
+        "{limit} during {phase} after {seconds:.2} s: the task had grown to {atoms} atoms and {instances} action instances"
+    )]
+    LimitReached {
+        limit: Exceeded,
+        phase: &'static str,
+        seconds: f64,
+        atoms: usize,
+        instances: usize,
+    },
 }
 
 /// A ground atom by name, e.g. `(at ball1 rooma)`; names are lower case.
@@ -171,7 +183,10 @@ fn prepare(domain: &Domain, problem: &Problem) -> Result<Prepared, GroundError> 
         .actions
         .iter()
         .map(|a| Schema::new(&mut uni, domain, a))
-        .collect::<Result<Vec<_>, _>>()?;
+        .collect::<Result<Vec<_>, _>>()?
+        .into_iter()
+        .flatten()
+        .collect();
     let mut builder = FormBuilder::new(&mut uni, &problem.source);
     let goal = simplify(builder.condition(&problem.goal, true)?);
     let goal_schema = Schema::formula_only("the goal", builder.var_types, builder.var_names);
@@ -191,13 +206,25 @@ fn prepare(domain: &Domain, problem: &Problem) -> Result<Prepared, GroundError> 
 
 /// Grounds a domain and problem (checking them first) into a search task.
 pub fn ground(domain: &Domain, problem: &Problem) -> Result<GroundedTask, GroundError> {
+    ground_within(domain, problem, &Budget::unlimited())
+}
+
+/// Like [`ground`], but stops with [`GroundError::LimitReached`] once `budget` runs out.
+pub fn ground_within(
+    domain: &Domain,
+    problem: &Problem,
+    budget: &Budget,
+) -> Result<GroundedTask, GroundError> {
     let prepared = prepare(domain, problem)?;
-    let mut ex = Explorer::new(&prepared.uni, &prepared.schemas, &prepared.init);
+    let mut ex = Explorer::new(&prepared.uni, &prepared.schemas, &prepared.init, budget);
     ex.run()?;
     let mut binding = vec![UNBOUND; prepared.goal_schema.var_types.len()];
     let goal = ex.dnf(&prepared.goal, &mut binding, &prepared.goal_schema)?;
     let init: HashSet<AtomId> = prepared.init.iter().filter_map(|k| ex.lookup(k)).collect();
-    Ok(Build::new(&ex, problem.metric.is_some(), init).finish(goal))
+    ex.within_budget_now()?;
+    let build = Build::new(&ex, problem.metric.is_some(), init)?;
+    ex.within_budget_now()?;
+    build.finish(goal)
 }
 
 /// A goal atom that relaxed reachability cannot reach, with the actions that could add it.
@@ -246,7 +273,8 @@ pub fn explain_unreachable(
 ) -> Result<Vec<Unreachable>, GroundError> {
     let prepared = prepare(domain, problem)?;
     let uni = &prepared.uni;
-    let mut ex = Explorer::new(uni, &prepared.schemas, &prepared.init);
+    let unlimited = Budget::unlimited();
+    let mut ex = Explorer::new(uni, &prepared.schemas, &prepared.init, &unlimited);
     ex.run()?;
     let mut binding = vec![UNBOUND; prepared.goal_schema.var_types.len()];
     let goal = ex.dnf(&prepared.goal, &mut binding, &prepared.goal_schema)?;
@@ -351,7 +379,11 @@ struct Build<'e> {
 }
 
 impl<'e> Build<'e> {
-    fn new(ex: &'e Explorer<'e>, has_metric: bool, init: HashSet<AtomId>) -> Self {
+    fn new(
+        ex: &'e Explorer<'e>,
+        has_metric: bool,
+        init: HashSet<AtomId>,
+    ) -> Result<Self, GroundError> {
         let mut order: Vec<usize> = (0..ex.instances.len())
             .filter(|&i| ex.instances[i].fired)
             .collect();
@@ -368,6 +400,7 @@ impl<'e> Build<'e> {
         let reached = |a: AtomId| ex.reached[a as usize];
         let mut drafts = Vec::new();
         for i in order {
+            ex.within_budget()?;
             let inst = &ex.instances[i];
             let schema = &ex.schemas[inst.schema as usize];
             let args: Vec<String> = inst.binding[..schema.num_params]
@@ -406,15 +439,15 @@ impl<'e> Build<'e> {
                 });
             }
         }
-        Build {
+        Ok(Build {
             ex,
             has_metric,
             init,
             drafts,
-        }
+        })
     }
 
-    fn finish(self, goal: Vec<Conj>) -> GroundedTask {
+    fn finish(self, goal: Vec<Conj>) -> Result<GroundedTask, GroundError> {
         let ex = self.ex;
         let reached = |a: AtomId| ex.reached[a as usize];
         let is_static = |a: AtomId| ex.uni.is_static[ex.atoms[a as usize][0] as usize];
@@ -537,6 +570,7 @@ impl<'e> Build<'e> {
         let mut operators = Vec::new();
         let complemented_set: HashSet<AtomId> = complement_of.keys().copied().collect();
         for d in &self.drafts {
+            ex.within_budget()?;
             let pre = lits_facts(&d.precondition);
             let mut groups: BTreeMap<Vec<FactId>, (Vec<FactId>, Vec<FactId>)> = BTreeMap::new();
             for (cond, add, atom) in &d.effects {
@@ -659,7 +693,7 @@ impl<'e> Build<'e> {
             .iter()
             .map(|(a, &c)| (fact_of[a], c))
             .collect();
-        GroundedTask {
+        Ok(GroundedTask {
             task: Task {
                 facts,
                 operators,
@@ -672,7 +706,7 @@ impl<'e> Build<'e> {
             complements,
             static_atoms,
             reachable,
-        }
+        })
     }
 
     /// The operator of a draft, or `None` when none of its effects changes anything.
