@@ -13,7 +13,7 @@ import tempfile
 import time
 from pathlib import Path
 
-SOUSCHEF_SEARCHES = ["astar-lmcut", "astar-hmax", "gbfs-ff", "lazy-ff"]
+SOUSCHEF_SEARCHES = ["astar-lmcut", "astar-hmax", "gbfs-ff", "lazy-ff", "anytime-ff"]
 
 
 def fast_downward_driver():
@@ -180,6 +180,16 @@ def report(results, names, limit):
                 statuses[name][r["status"]] += 1
     print("\nOutcomes: " + "; ".join(f"{n}: " + ", ".join(f"{k} {v}" for k, v in sorted(s.items()))
                                     for n, s in statuses.items()))
+    common_costs = {n: 0 for n in names}
+    common = 0
+    for domain, row in results.items():
+        for runs in zip(*(row[n] for n in names)):
+            if all(r["status"] == "ok" for r in runs):
+                common += 1
+                for n, r in zip(names, runs):
+                    common_costs[n] += r["cost"]
+    print(f"Sum of plan costs on the {common} problems every planner solved: "
+          + ", ".join(f"{n} {c}" for n, c in common_costs.items()))
     if "souschef-astar-lmcut" in names and "fd-astar-lmcut" in names:
         print("Optimal cost mismatches (souschef-astar-lmcut vs fd-astar-lmcut): "
               + (", ".join(mismatches) if mismatches else "none"))

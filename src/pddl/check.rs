@@ -7,8 +7,8 @@
 use std::collections::{HashMap, HashSet};
 
 use super::syntax::{
-    Action, Atom, Condition, CostValue, Diagnostic, Diagnostics, Domain, Effect, FunctionTerm,
-    Name, Problem, Signature, SourceFile, Term, TypedName,
+    Action, Atom, Condition, CostValue, DerivedRule, Diagnostic, Diagnostics, Domain, Effect,
+    FunctionTerm, Name, Problem, Signature, SourceFile, Term, TypedName,
 };
 
 /// The type hierarchy of a domain, with the implicit root `object`.
@@ -212,6 +212,62 @@ impl<'a> Checker<'a> {
         for a in &domain.actions {
             self.declare(&mut actions, &a.name, (), "action");
             self.action(a);
+        }
+        for rule in &domain.derived {
+            self.derived_rule(rule);
+        }
+        for a in &domain.actions {
+            if let Some(e) = &a.effect {
+                self.no_derived_effect(domain, e);
+            }
+        }
+    }
+
+    fn derived_rule(&mut self, rule: &'a DerivedRule) {
+        let head = &rule.head;
+        match self.predicates.get(head.name.text.as_str()).copied() {
+            None => self.error(
+                &head.name,
+                format!(
+                    "derived predicate `{}` is not declared in `:predicates`",
+                    head.name.text
+                ),
+            ),
+            Some(sig) if sig.params.len() != head.params.len() => self.error(
+                &head.name,
+                format!(
+                    "wrong number of parameters for derived predicate `{}`: declared with {}, found {}",
+                    head.name.text,
+                    sig.params.len(),
+                    head.params.len()
+                ),
+            ),
+            Some(_) => {}
+        }
+        self.params(&head.params);
+        let mut scope: Scope = head
+            .params
+            .iter()
+            .map(|p| (p.name.text.as_str(), p.types.as_slice()))
+            .collect();
+        self.condition(&rule.condition, &mut scope);
+    }
+
+    fn no_derived_effect(&mut self, domain: &Domain, e: &Effect) {
+        match e {
+            Effect::And(es, _) => es.iter().for_each(|e| self.no_derived_effect(domain, e)),
+            Effect::Add(a) | Effect::Delete(a, _) if domain.is_derived(&a.predicate.text) => self
+                .error(
+                    &a.predicate,
+                    format!(
+                        "`{}` is a derived predicate: actions cannot change it",
+                        a.predicate.text
+                    ),
+                ),
+            Effect::Forall(_, body, _) | Effect::When(_, body, _) => {
+                self.no_derived_effect(domain, body)
+            }
+            _ => {}
         }
     }
 
@@ -423,6 +479,15 @@ impl<'a> Checker<'a> {
         let scope: Scope = Vec::new();
         for atom in &problem.init {
             self.atom(atom, &scope);
+            if domain.is_derived(&atom.predicate.text) {
+                self.error(
+                    &atom.predicate,
+                    format!(
+                        "`{}` is a derived predicate: the initial state cannot state it",
+                        atom.predicate.text
+                    ),
+                );
+            }
         }
         let stated_true: HashSet<String> = problem.init.iter().map(|a| a.to_string()).collect();
         for atom in &problem.negative_init {
@@ -546,6 +611,31 @@ mod tests {
                 "p.pddl:2:60: error: unknown predicate `lost`",
             ]
         );
+    }
+
+    #[test]
+    fn derived_predicates_are_checked_like_conditions() {
+        let d = "(define (domain d) (:requirements :derived-predicates)
+  (:predicates (edge ?x ?y) (path ?x ?y) (lit ?x))
+  (:derived (path ?x ?y) (or (edge ?x ?y) (exists (?z) (and (edge ?x ?z) (path ?z ?y)))))
+  (:derived (dark ?x) (not (lit ?x)))
+  (:derived (lit ?x ?y) (edge ?x ?q))
+  (:action a :parameters (?x) :precondition (path ?x ?x) :effect (and (lit ?x) (path ?x ?x))))";
+        assert_eq!(
+            errors(d, None),
+            vec![
+                "d.pddl:4:14: error: derived predicate `dark` is not declared in `:predicates`",
+                "d.pddl:5:14: error: wrong number of parameters for derived predicate `lit`: declared with 1, found 2",
+                "d.pddl:5:34: error: unknown variable `?q`",
+                // `lit` is the head of the (faulty) third rule, so it counts as derived too.
+                "d.pddl:6:72: error: `lit` is a derived predicate: actions cannot change it",
+                "d.pddl:6:81: error: `path` is a derived predicate: actions cannot change it",
+            ]
+        );
+        let parsed = parse_domain(d, "d.pddl").unwrap();
+        assert_eq!(parsed.derived.len(), 3);
+        assert!(parsed.is_derived("path"));
+        assert!(!parsed.is_derived("edge"));
     }
 
     #[test]

@@ -178,6 +178,13 @@ struct Prepared {
 
 fn prepare(domain: &Domain, problem: &Problem) -> Result<Prepared, GroundError> {
     check(domain, Some(problem)).map_err(GroundError::Invalid)?;
+    if let Some(rule) = domain.derived.first() {
+        let (line, column) = domain.source.line_column(rule.span.start);
+        return Err(GroundError::Unsupported {
+            location: format!("{}:{line}:{column}", domain.source.name()),
+            what: "grounding and searching with derived predicates (`:derived`)".into(),
+        });
+    }
     let mut uni = Universe::new(domain, problem)?;
     let schemas = domain
         .actions

@@ -111,6 +111,9 @@ impl Universe {
                 effect_predicates(e, &mut changed);
             }
         }
+        for rule in &domain.derived {
+            changed.insert(rule.head.name.text.clone());
+        }
         let predicates: Vec<String> = domain
             .predicates
             .iter()
@@ -543,6 +546,28 @@ impl Schema {
         if let Some(e) = &action.effect {
             b.effect(e, &mut Vec::new(), &mut Vec::new(), &mut rules, &mut costs)?;
         }
+        Ok(split_schemas(
+            b,
+            &action.name.text,
+            params,
+            pre,
+            rules,
+            costs,
+        ))
+    }
+}
+
+/// The schemas of one action or rule: its precondition split on joinable top-level
+/// disjunctions (see [`Schema::new`]), each with the same effects.
+fn split_schemas(
+    b: FormBuilder,
+    name: &str,
+    params: Vec<u32>,
+    pre: Form,
+    rules: Vec<EffectRule>,
+    costs: Vec<CostTerm>,
+) -> Vec<Schema> {
+    {
         let mut bound = params.clone();
         let mut parts = Vec::new();
         top_level(pre, &mut bound, &mut parts);
@@ -581,7 +606,7 @@ impl Schema {
             None => variants[0].1.extend(disjunctions),
         }
         let template = Schema {
-            name: action.name.text.clone(),
+            name: name.to_string(),
             num_params: params.len(),
             var_types: b.var_types,
             var_names: b.var_names,
@@ -614,7 +639,7 @@ impl Schema {
             }
             schemas.push(schema);
         }
-        Ok(schemas)
+        schemas
     }
 }
 

@@ -7,6 +7,7 @@
 //! are compact records indexed by state id; successors come from a precondition index
 //! rather than a scan of all operators.
 
+mod anytime;
 mod astar;
 mod elimination;
 mod gbfs;
@@ -39,15 +40,19 @@ pub enum Algorithm {
     GbfsFf,
     /// Lazy greedy best-first search with `h_FF`, preferred operators first.
     LazyFf,
+    /// Lazy greedy search for a first plan, then weighted A* with `h_FF` restarted
+    /// with falling weights under the best cost so far, until the time limit.
+    AnytimeFf,
 }
 
 impl Algorithm {
     /// Every algorithm, in the order the command line lists them.
-    pub const ALL: [Algorithm; 4] = [
+    pub const ALL: [Algorithm; 5] = [
         Algorithm::AstarLmcut,
         Algorithm::AstarHmax,
         Algorithm::GbfsFf,
         Algorithm::LazyFf,
+        Algorithm::AnytimeFf,
     ];
 
     /// The name used on the command line, e.g. `astar-lmcut`.
@@ -57,6 +62,7 @@ impl Algorithm {
             Algorithm::AstarHmax => "astar-hmax",
             Algorithm::GbfsFf => "gbfs-ff",
             Algorithm::LazyFf => "lazy-ff",
+            Algorithm::AnytimeFf => "anytime-ff",
         }
     }
 
@@ -76,7 +82,7 @@ impl fmt::Display for Algorithm {
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum SearchError {
     /// A search name that is not in [`Algorithm::ALL`].
-    #[error("unknown search `{0}` (known: astar-lmcut, astar-hmax, gbfs-ff, lazy-ff)")]
+    #[error("unknown search `{0}` (known: astar-lmcut, astar-hmax, gbfs-ff, lazy-ff, anytime-ff)")]
     UnknownAlgorithm(String),
 }
 
@@ -227,6 +233,10 @@ pub fn solve(task: &Task, config: &SearchConfig) -> SearchResult {
         Algorithm::LazyFf => {
             let mut h = FfHeuristic::new(task, CostModel::Unit);
             lazy::lazy_greedy(&mut space, &mut h)
+        }
+        Algorithm::AnytimeFf => {
+            let (outcome, stats) = anytime::anytime(task, config);
+            return SearchResult { outcome, stats };
         }
     };
     // Greedy plans often carry detours; what is left of the time limit goes to removing

@@ -224,6 +224,15 @@ pub struct Action {
     pub span: Span,
 }
 
+/// A derived predicate's rule, `(:derived (head ?x ...) condition)`: the head holds
+/// in every state where the condition does, and only there (negation as failure).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct DerivedRule {
+    pub head: Signature,
+    pub condition: Condition,
+    pub span: Span,
+}
+
 /// A parsed domain file.
 #[derive(Debug, Clone)]
 pub struct Domain {
@@ -236,12 +245,19 @@ pub struct Domain {
     pub predicates: Vec<Signature>,
     pub functions: Vec<Signature>,
     pub actions: Vec<Action>,
+    /// Rules of derived predicates (axioms), in file order.
+    pub derived: Vec<DerivedRule>,
 }
 
 impl Domain {
     /// The action schema of that (lower-case) name.
     pub fn action(&self, name: &str) -> Option<&Action> {
         self.actions.iter().find(|a| a.name.text == name)
+    }
+
+    /// True when `name` is a derived predicate (the head of some rule).
+    pub fn is_derived(&self, name: &str) -> bool {
+        self.derived.iter().any(|r| r.head.name.text == name)
     }
 
     /// The predicate declaration of that (lower-case) name.

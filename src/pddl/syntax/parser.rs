@@ -21,6 +21,7 @@ pub const SUPPORTED_REQUIREMENTS: &[&str] = &[
     ":adl",
     ":action-costs",
     ":negation",
+    ":derived-predicates",
 ];
 
 /// Requirements of the PDDL family that the planner does not handle.
@@ -28,7 +29,6 @@ const UNSUPPORTED_REQUIREMENTS: &[&str] = &[
     ":numeric-fluents",
     ":fluents",
     ":object-fluents",
-    ":derived-predicates",
     ":durative-actions",
     ":duration-inequalities",
     ":continuous-effects",
@@ -229,8 +229,9 @@ impl<'s> Parser<'s> {
             predicates: Vec::new(),
             functions: Vec::new(),
             actions: Vec::new(),
+            derived: Vec::new(),
         };
-        const SECTIONS: &str = "a domain section (`:requirements`, `:types`, `:constants`, `:predicates`, `:functions` or `:action`)";
+        const SECTIONS: &str = "a domain section (`:requirements`, `:types`, `:constants`, `:predicates`, `:functions`, `:action` or `:derived`)";
         while let Some(item) = items.next() {
             let SExpr::List(section) = item else {
                 return Err(self.err(
@@ -259,7 +260,20 @@ impl<'s> Parser<'s> {
                 }
                 ":functions" => domain.functions.extend(self.functions(&mut s)?),
                 ":action" => domain.actions.push(self.action(&mut s, section.span())?),
-                ":derived" | ":durative-action" => {
+                ":derived" => {
+                    let head = self.signature(&mut s, "the derived predicate")?;
+                    let body = s
+                        .next()
+                        .ok_or_else(|| self.expected("a condition", None, &s))?;
+                    let condition = self.condition(body, 0)?;
+                    self.end(&s)?;
+                    domain.derived.push(DerivedRule {
+                        head,
+                        condition,
+                        span: section.span(),
+                    });
+                }
+                ":durative-action" => {
                     return Err(self.err(
                         key.span,
                         format!("`{}` is not supported by this planner", key.text),

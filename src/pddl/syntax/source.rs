@@ -107,9 +107,11 @@ impl SourceFile {
     }
 }
 
-/// Characters of a source line shown before and after the error column.
-const CONTEXT_BEFORE: usize = 40;
-const CONTEXT_AFTER: usize = 60;
+/// Lines up to this many characters are shown whole; longer ones are cut to the
+/// characters before and after the error column.
+const WHOLE_LINE: usize = 160;
+const CONTEXT_BEFORE: usize = 60;
+const CONTEXT_AFTER: usize = 80;
 /// Longest underline drawn.
 const MAX_CARET: usize = 60;
 /// Longest `quoted` name kept whole in a message.
@@ -134,10 +136,16 @@ fn escape(text: &str) -> String {
 fn window(line: &str, column: usize, covered: usize) -> (String, usize, usize) {
     let chars: Vec<char> = line.chars().collect();
     let at = (column - 1).min(chars.len());
-    let start = at.saturating_sub(CONTEXT_BEFORE);
-    let end = chars
-        .len()
-        .min(at + covered.max(1).min(MAX_CARET) + CONTEXT_AFTER);
+    let (start, end) = if chars.len() <= WHOLE_LINE {
+        (0, chars.len())
+    } else {
+        (
+            at.saturating_sub(CONTEXT_BEFORE),
+            chars
+                .len()
+                .min(at + covered.clamp(1, MAX_CARET) + CONTEXT_AFTER),
+        )
+    };
     let mut shown = String::new();
     if start > 0 {
         shown.push_str("...");
@@ -149,7 +157,7 @@ fn window(line: &str, column: usize, covered: usize) -> (String, usize, usize) {
         let n = piece.chars().count();
         if start + i < at {
             caret += n;
-        } else if start + i < at + covered.max(1).min(MAX_CARET) {
+        } else if start + i < at + covered.clamp(1, MAX_CARET) {
             width += n;
         }
         shown.push_str(&piece);
@@ -291,7 +299,7 @@ mod tests {
 
     #[test]
     fn long_lines_are_cut_to_a_window_and_control_bytes_escaped() {
-        let mut text = "(".repeat(1) + &"a ".repeat(100_000);
+        let mut text = "(".to_string() + &"a ".repeat(100_000);
         text.push_str("\u{1b}[31mbad");
         text.push_str(&" b".repeat(100_000));
         let src = SourceFile::new(&text, "big\u{7}.pddl");
