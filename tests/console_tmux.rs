@@ -145,9 +145,20 @@ fn the_console_starts_plans_approves_stops_and_quits_in_a_real_terminal() {
     let screen = tmux.wait_for("the plan", |s| s.contains("filled in"));
     assert!(screen.contains("+(hold "), "{screen}");
 
-    // Approving runs the first action in the simulated kitchen.
-    tmux.keys(&["a"]);
-    tmux.wait_for("the first action done", |s| s.contains("✓ +(hold "));
+    // Approving runs one action at a time in the simulated kitchen, until the robot
+    // holds something (the session's scene has it fetch the bowl first).
+    let mut approvals = 0;
+    while !tmux.screen().contains("✓ +(hold ") {
+        assert!(
+            approvals < 4,
+            "no grasp among the first actions: {}",
+            tmux.screen()
+        );
+        let done_before = tmux.screen().matches('✓').count();
+        tmux.keys(&["a"]);
+        approvals += 1;
+        tmux.wait_for("the action done", |s| s.matches('✓').count() > done_before);
+    }
 
     tmux.keys(&["Space"]);
     tmux.wait_for("the stopped mode and the safe-shutdown offer", |s| {
