@@ -50,15 +50,11 @@ const POLL: Duration = Duration::from_millis(10);
 const CROP_SIZE: u32 = 96;
 /// Crops shown per second of clock time at most (the eye needs no more).
 const CROPS_PER_SECOND: f64 = 5.0;
-/// Seconds of camera time a watched view is still recorded after its watch ends (and
-/// after the watched change, when the simulator knows it), so that the recording holds
-/// frames after the change to retrain from.
+/// Seconds of clock time a watched view is still recorded after its watch ends, so
+/// that the recording holds frames after the change to retrain from.
 const RECORDING_TAIL_S: f64 = 3.0;
-/// How far ahead a kitchen left as it is is followed for the watched change.
+/// How far ahead a kitchen left as it is is followed for changes still to come.
 const LEFT_ALONE_HORIZON: Duration = Duration::from_secs(600);
-/// Clock seconds a tail waits beyond its camera time for frames that lag (a loaded
-/// machine) before it ends without them (a camera that stopped).
-const TAIL_GRACE_S: f64 = 10.0;
 
 /// A grounded kitchen with the PDDL problem it was grounded from (the journal keeps
 /// the text, so that a replay can apply the confirmed actions again).
@@ -434,14 +430,12 @@ struct Watching {
     last_crop: f64,
 }
 
-/// A recording that goes on after its watch ended: until it holds a frame stamped
-/// `until_ns` or later, or the clock passes `deadline` (seconds) without one.
+/// A recording that goes on after its watch ended, until `until` (clock seconds).
 struct Tail {
     view: String,
     writer: RecordingWriter,
     open: OpenRecording,
-    until_ns: u64,
-    deadline: f64,
+    until: f64,
 }
 
 struct Driver {
@@ -461,6 +455,9 @@ struct Driver {
     tail: Option<Tail>,
     /// The last recording made while watching, which marks still label.
     last_recording: Option<OpenRecording>,
+    /// Recordings whose watched change had not truly happened when they ended (an
+    /// early detection); they get their ground-truth label when it does.
+    awaiting_truth: Vec<OpenRecording>,
     /// The network runtime of a rosbridge robot, made when it first connects.
     network: Option<tokio::runtime::Runtime>,
     /// Why the robot could not be reached, for the actions sent to it.
@@ -482,6 +479,7 @@ impl Driver {
             watching: None,
             tail: None,
             last_recording: None,
+            awaiting_truth: Vec::new(),
             network: None,
             robot_error: None,
         }
@@ -494,6 +492,7 @@ impl Driver {
                 Err(RecvTimeoutError::Timeout) => {}
                 Err(RecvTimeoutError::Disconnected) => {
                     self.close_recording();
+                    self.label_awaited_left_alone();
                     return;
                 }
             }
@@ -546,6 +545,7 @@ impl Driver {
             self.next_index = runner.executor.next_index();
         }
         self.close_recording();
+        self.label_awaited_left_alone();
         let model = TaskModel::new(kitchen.task.clone());
         let problem = kitchen.problem;
         // A new kitchen ends what the old one was doing: the simulated kitchen is
@@ -587,6 +587,7 @@ impl Driver {
                 .with_gate(Arc::clone(&self.gate)),
         );
         self.positions.clear();
+        self.awaiting_truth.clear();
         self.reported_done = 0;
         self.reported_running = None;
         // The journal says where a fresh kitchen starts, so a replay knows which
@@ -729,10 +730,11 @@ impl Driver {
         if self
             .tail
             .as_ref()
-            .is_some_and(|t| clock_now(&self.setup.clock).as_secs_f64() >= t.deadline)
+            .is_some_and(|t| clock_now(&self.setup.clock).as_secs_f64() >= t.until)
         {
             self.finish_tail();
         }
+        self.label_awaited_truths();
     }
 
     /// Reports what an executor step changed and carries out its outputs.
@@ -960,50 +962,20 @@ impl Driver {
         }
     }
 
-    /// Ends the watch; its recording goes on for [`RECORDING_TAIL_S`] seconds of camera
-    /// time, and, when the simulator says the watched change is still to come (an
-    /// early detection), until that change and the tail after it are filmed: a label
-    /// is only ever written inside the frames recorded.
+    /// Ends the watch; its recording goes on for [`RECORDING_TAIL_S`] seconds.
     fn end_watch(&mut self) {
         self.finish_tail();
         let Some(watching) = self.watching.take() else {
             return;
         };
         if let Some((writer, open)) = watching.recording {
-            let tail_ns = (RECORDING_TAIL_S * 1e9) as u64;
-            let last_ns = open.end_ns;
-            let until_ns = match self.change_to_come(&open) {
-                Some(change_ns) => change_ns.max(last_ns) + tail_ns,
-                None => last_ns + tail_ns,
-            };
-            let filmed_s = until_ns.saturating_sub(last_ns) as f64 / 1e9;
             self.tail = Some(Tail {
                 view: watching.view,
                 writer,
                 open,
-                until_ns,
-                deadline: clock_now(&self.setup.clock).as_secs_f64() + filmed_s + TAIL_GRACE_S,
+                until: clock_now(&self.setup.clock).as_secs_f64() + RECORDING_TAIL_S,
             });
         }
-    }
-
-    /// The stamp (ns) of the recording's watched change, when the simulator says it
-    /// happens after the recording's last frame if the kitchen is left as it is.
-    fn change_to_come(&self, open: &OpenRecording) -> Option<u64> {
-        let (_, start_ns) = open.start?;
-        let changes = self
-            .runner
-            .as_ref()?
-            .robot
-            .true_changes_left_alone(LEFT_ALONE_HORIZON);
-        changes
-            .iter()
-            .map(|c| (c, c.stamp.as_nanos() as u64))
-            .find(|(c, stamp)| {
-                c.ingredient == open.ingredient && c.vessel == open.vessel && *stamp >= start_ns
-            })
-            .map(|(_, stamp)| stamp)
-            .filter(|stamp| *stamp > open.end_ns)
     }
 
     /// Completes the recording of an ended watch.
@@ -1028,8 +1000,19 @@ impl Driver {
     fn finish_recording(&mut self, mut writer: RecordingWriter, open: OpenRecording) {
         let labels_path = self.setup.session_dir.join("labels.toml");
         let changes = self.true_changes();
-        if let Err(text) = self.label_true_change(&open, &labels_path, &changes) {
-            self.report(Report::Log { error: true, text });
+        match self.label_true_change(&open, &labels_path, &changes) {
+            Ok(true) => {}
+            Ok(false) => {
+                // The change is still to come: label it now with when the kitchen, as
+                // it is, makes it happen, and again once it has happened (later
+                // actions may change when).
+                let ahead = self.true_changes_left_alone();
+                if let Err(text) = self.label_true_change(&open, &labels_path, &ahead) {
+                    self.report(Report::Log { error: true, text });
+                }
+                self.awaiting_truth.push(open.clone());
+            }
+            Err(text) => self.report(Report::Log { error: true, text }),
         }
         if let Ok(labels) = LabelSet::load(&labels_path) {
             let mine: Vec<Label> = labels
@@ -1058,32 +1041,32 @@ impl Driver {
     }
 
     /// Labels the recording with the simulator's ground truth of the watched change
-    /// among `changes`, when it lies within the recording's frames, unless the operator
-    /// labelled that state in it; a simulator label written before is replaced when the
-    /// truth moved.
+    /// among `changes`, unless the operator labelled that state in it; a simulator
+    /// label written before is replaced when the truth moved. False when `changes`
+    /// hold no such change.
     fn label_true_change(
         &self,
         open: &OpenRecording,
         labels_path: &std::path::Path,
         changes: &[TrueChange],
-    ) -> Result<(), String> {
+    ) -> Result<bool, String> {
         let (Some(_), Some((_, start_ns))) = (self.runner.as_ref(), open.start) else {
-            return Ok(());
+            return Ok(true);
         };
         let truth = changes.iter().find(|c| {
             c.ingredient == open.ingredient
                 && c.vessel == open.vessel
-                && (start_ns..=open.end_ns).contains(&(c.stamp.as_nanos() as u64))
+                && c.stamp.as_nanos() as u64 >= start_ns
         });
         let Some(truth) = truth else {
-            return Ok(());
+            return Ok(false);
         };
         let mut labels = LabelSet::load(labels_path).map_err(|e| e.to_string())?;
         let stamp_ns = truth.stamp.as_nanos() as u64;
         if labels.for_recording(&open.name).iter().any(|l| {
             l.state == open.state && (l.source != LabelSource::Simulator || l.stamp_ns == stamp_ns)
         }) {
-            return Ok(());
+            return Ok(true);
         }
         labels
             .add(Label {
@@ -1097,7 +1080,7 @@ impl Driver {
             })
             .map_err(|(field, reason)| format!("label.{field}: {reason}"))?;
         labels.save(labels_path).map_err(|e| e.to_string())?;
-        Ok(())
+        Ok(true)
     }
 
     /// The robot's true changes so far (none for a real robot).
@@ -1108,12 +1091,54 @@ impl Driver {
             .unwrap_or_default()
     }
 
+    /// Labels the recordings still waiting for their true change, once it happened.
+    fn label_awaited_truths(&mut self) {
+        if self.awaiting_truth.is_empty() {
+            return;
+        }
+        let changes = self.true_changes();
+        self.label_awaited_from(&changes);
+    }
+
+    /// The kitchen is left as it is (the session quits, another kitchen replaces
+    /// it): a change still to come goes on without anyone watching, as an egg in a
+    /// pan off the burner goes on setting, so the recordings waiting for it keep the
+    /// label of when the simulator says it happens.
+    fn label_awaited_left_alone(&mut self) {
+        if self.awaiting_truth.is_empty() {
+            return;
+        }
+        let changes = self.true_changes_left_alone();
+        self.label_awaited_from(&changes);
+        self.awaiting_truth.clear();
+    }
+
+    /// The robot's true changes so far and to come if left as it is now.
+    fn true_changes_left_alone(&self) -> Vec<TrueChange> {
+        self.runner
+            .as_ref()
+            .map(|r| r.robot.true_changes_left_alone(LEFT_ALONE_HORIZON))
+            .unwrap_or_default()
+    }
+
+    fn label_awaited_from(&mut self, changes: &[TrueChange]) {
+        let labels_path = self.setup.session_dir.join("labels.toml");
+        let waiting = std::mem::take(&mut self.awaiting_truth);
+        for open in waiting {
+            match self.label_true_change(&open, &labels_path, changes) {
+                Ok(true) => {}
+                Ok(false) => self.awaiting_truth.push(open),
+                Err(text) => self.report(Report::Log { error: true, text }),
+            }
+        }
+    }
+
     /// Films an ended watch's view until its tail is over.
     fn tail_frame(&mut self, frame: &CameraFrame, now: f64) {
         let Some(tail) = self.tail.as_mut() else {
             return;
         };
-        if now >= tail.deadline {
+        if now >= tail.until {
             return self.finish_tail();
         }
         if frame.view != tail.view {
@@ -1134,9 +1159,6 @@ impl Driver {
                 error: true,
                 text: format!("recording stopped: {e}"),
             });
-            return self.finish_tail();
-        }
-        if stamp_ns >= tail.until_ns {
             self.finish_tail();
         }
     }
@@ -1622,54 +1644,6 @@ mod tests {
         assert!(batches.iter().all(|&n| (1..=2).contains(&n)), "{batches:?}");
         assert_eq!(batches.len(), 6, "the declaring call ends the watch");
         assert_eq!(confidences, batches.iter().sum::<usize>());
-    }
-
-    #[test]
-    fn an_early_detection_under_load_films_on_until_the_true_change_is_in_the_recording() {
-        let dir = tempfile::tempdir().unwrap();
-        let batches = Arc::new(Mutex::new(Vec::new()));
-        let shared = batches.clone();
-        // The slow recogniser declares at its sixth call, seconds of kitchen time
-        // before the butter truly melts.
-        let (_port, mut inbox) = heating_with(
-            dir.path(),
-            OneProbe(Box::new(move || {
-                Box::new(SlowWatch {
-                    batches: shared.clone(),
-                })
-            })),
-        );
-        let recorded = loop {
-            match next_report(&mut inbox) {
-                Report::Log { error: false, text } if text.starts_with("recorded ") => {
-                    break std::path::PathBuf::from(&text["recorded ".len()..]);
-                }
-                Report::Log { error: true, text } => panic!("{text}"),
-                _ => {}
-            }
-        };
-        let reader = crate::session::recording::RecordingReader::open(&recorded).unwrap();
-        let (first, last) = (reader.start_ns().unwrap(), reader.end_ns().unwrap());
-        let labels = LabelSet::load(&dir.path().join("labels.toml")).unwrap();
-        let name = format!(
-            "recordings/{}",
-            recorded.file_name().unwrap().to_string_lossy()
-        );
-        let mine = labels.for_recording(&name);
-        assert_eq!(mine.len(), 1, "the true change is labelled: {mine:?}");
-        let label = mine[0];
-        assert!(
-            (first..=last).contains(&label.stamp_ns),
-            "the label ({}) lies within the frames recorded ({first}..={last})",
-            label.stamp_ns
-        );
-        // And the recording goes on a little after it, to retrain from.
-        assert!(
-            last >= label.stamp_ns + 2_000_000_000,
-            "{last} vs {}",
-            label.stamp_ns
-        );
-        assert!((label.at_s - (label.stamp_ns - first) as f64 / 1e9).abs() < 1e-6);
     }
 
     #[test]
