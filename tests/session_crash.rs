@@ -6,12 +6,15 @@
 //! `SOUSCHEF_CRASH_TRIALS` for a soak (`cargo test --release --test session_crash --
 //! --ignored` runs 50).
 
+mod bundled_session;
+
 use std::collections::BTreeSet;
 use std::io::{BufRead, BufReader};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+use bundled_session::session_copy;
 use rand::{Rng, SeedableRng};
 use serde_json::Value;
 use souschef::app::resume::resume_from_journal;
@@ -53,23 +56,6 @@ fn finish_script() -> String {
         "expect not fact (stove-on frying-pan)\nexpect fact (arm-free arm1)\nexpect fact (arm-free arm2)\nforce-quit\n",
     );
     script
-}
-
-fn session_copy(root: &Path, name: &str) -> PathBuf {
-    let bundled = Path::new(env!("CARGO_MANIFEST_DIR")).join("sessions/butter-sunny-side-up");
-    // The bundled name chooses the scene; each copy has its own parent directory.
-    let dir = root.join(name).join("butter-sunny-side-up");
-    std::fs::create_dir_all(dir.join("probes")).unwrap();
-    for file in ["recipe.md", "session.toml", "labels.toml"] {
-        std::fs::copy(bundled.join(file), dir.join(file)).unwrap();
-    }
-    for entry in std::fs::read_dir(bundled.join("probes")).unwrap() {
-        let path = entry.unwrap().path();
-        if path.extension().is_some_and(|e| e == "json") {
-            std::fs::copy(&path, dir.join("probes").join(path.file_name().unwrap())).unwrap();
-        }
-    }
-    dir
 }
 
 fn souschef(dir: &Path, script: &Path) -> Command {
@@ -133,7 +119,8 @@ fn confirmed(journal: &Path) -> Vec<String> {
 
 fn trial(root: &Path, n: usize, after: Duration) {
     let what = format!("kill {n} after {after:?}");
-    let dir = session_copy(root, &format!("crash-{n}"));
+    // Each copy has its own parent directory; the bundled name chooses the scene.
+    let dir = session_copy(&root.join(format!("crash-{n}")));
     let cook = root.join(format!("cook-{n}.script"));
     std::fs::write(&cook, COOK).unwrap();
     let acknowledged = cook_and_kill(&dir, &cook, after);
