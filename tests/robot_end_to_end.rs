@@ -15,18 +15,20 @@ use std::time::Duration;
 use bundled_session::session_copy;
 use souschef::app::App;
 use souschef::app::clock::{Clock, ScaledClock};
+use souschef::app::execution::TRUE_CHANGE_EVENT;
 use souschef::app::recognition::SessionRecognition;
 use souschef::app::services::{KitchenServices, ServiceOptions, SessionSetup};
 use souschef::app::state::ActionStatus;
 use souschef::headless::{Script, run_script};
 use souschef::robot::sim::Fault;
+use souschef::session::Session;
 use souschef::session::journal::{Event, replay};
 use souschef::session::labels::{LabelSet, LabelSource};
 
 /// The simulated kitchen runs this many times faster than real time.
 const SPEED: f64 = 10.0;
 /// The run's seed unless `SOUSCHEF_E2E_SEED` gives another; the bundled probes were
-/// trained on seeds 11 to 16.
+/// trained on seeds 11 to 22.
 const SEED: u64 = 5;
 
 fn seed() -> u64 {
@@ -161,6 +163,19 @@ fn the_butter_session_cooks_headless_detecting_its_changes_across_a_disconnect()
             _ => None,
         })
         .collect();
+    // The simulator's ground truth of each watched change, as journalled.
+    let truths: Vec<(String, u64, bool)> = journal
+        .entries
+        .iter()
+        .filter_map(|e| match &e.event {
+            Event::Other { name, payload } if name == TRUE_CHANGE_EVENT => Some((
+                payload["state"].as_str()?.to_string(),
+                payload["stamp_ns"].as_u64()?,
+                payload["recorded"].as_bool()?,
+            )),
+            _ => None,
+        })
+        .collect();
     let labels = LabelSet::load(&dir.join("labels.toml")).unwrap();
     let mut errors = Vec::new();
     for state in ["melt", "cooked-egg"] {
@@ -169,19 +184,34 @@ fn the_butter_session_cooks_headless_detecting_its_changes_across_a_disconnect()
             .find(|(s, _)| s == state)
             .unwrap_or_else(|| panic!("no detection of {state}: {detections:?}"))
             .1;
-        let truth = labels
+        let (_, truth, recorded) =
+            truths
+                .iter()
+                .find(|(s, _, _)| s == state)
+                .unwrap_or_else(|| {
+                    panic!("no ground truth of {state} (detected at {detected} ns): {truths:?}")
+                });
+        // A truth the recording holds is its label; one it does not hold labels
+        // nothing, since a label must point at a recorded frame.
+        let label = labels
             .labels()
             .iter()
-            .find(|l| l.state == state && l.source == LabelSource::Simulator)
-            .unwrap_or_else(|| {
-                panic!(
-                    "no ground truth of {state} (detected at {detected} ns): {:?}",
-                    labels.labels()
-                )
-            })
-            .stamp_ns;
-        errors.push((state, (detected as f64 - truth as f64) / 1e9));
+            .find(|l| l.state == state && l.source == LabelSource::Simulator);
+        match (recorded, label) {
+            (true, Some(label)) => assert_eq!(label.stamp_ns, *truth, "{state}"),
+            (false, None) => {}
+            (recorded, label) => panic!("{state}: truth recorded {recorded}, label {label:?}"),
+        }
+        errors.push((state, (detected as f64 - *truth as f64) / 1e9));
     }
+    // Every label lies within the frames of its recording.
+    let findings = Session::open(&dir).unwrap().check();
+    let label_errors: Vec<String> = findings
+        .iter()
+        .filter(|f| f.file == "labels.toml")
+        .map(|f| f.to_string())
+        .collect();
+    assert!(label_errors.is_empty(), "{label_errors:?}");
     let text: Vec<String> = errors
         .iter()
         .map(|(state, error)| format!("{state}: {error:+.2} s"))
@@ -192,8 +222,9 @@ fn the_butter_session_cooks_headless_detecting_its_changes_across_a_disconnect()
         text.join(", ")
     );
     // Both are held to the 2 s the executor aims at. A change that had not happened
-    // when the run ended is labelled with when the kitchen, left as it is, makes it
-    // happen (the egg sets on in the cooling pan), so an early detection is measured.
+    // when the run ended has its truth journalled as when the kitchen, left as it is,
+    // makes it happen (the egg sets on in the cooling pan), so an early detection is
+    // measured.
     assert!(
         errors.iter().all(|(_, error)| error.abs() <= 2.0),
         "a change was detected too far from the truth: {}",

@@ -55,6 +55,13 @@ const CROPS_PER_SECOND: f64 = 5.0;
 const RECORDING_TAIL_S: f64 = 3.0;
 /// How far ahead a kitchen left as it is is followed for changes still to come.
 const LEFT_ALONE_HORIZON: Duration = Duration::from_secs(600);
+/// The journal event of the simulator's ground truth of a watched change: the
+/// recording, the state, its stamp, whether it lies within the recorded frames, and
+/// whether it is when the kitchen left alone makes it happen (the session ended first).
+pub const TRUE_CHANGE_EVENT: &str = "recording.true-change";
+/// Longest a recording goes on after its watch to film a change the simulator says is
+/// still to come (an early detection), in seconds of the kitchen's clock.
+const RECORDING_TAIL_MAX_S: f64 = 20.0;
 
 /// A grounded kitchen with the PDDL problem it was grounded from (the journal keeps
 /// the text, so that a replay can apply the confirmed actions again).
@@ -969,12 +976,43 @@ impl Driver {
             return;
         };
         if let Some((writer, open)) = watching.recording {
+            let until = clock_now(&self.setup.clock).as_secs_f64() + self.tail_length(&open);
             self.tail = Some(Tail {
                 view: watching.view,
                 writer,
                 open,
-                until: clock_now(&self.setup.clock).as_secs_f64() + RECORDING_TAIL_S,
+                until,
             });
+        }
+    }
+
+    /// How long an ended watch's recording goes on: [`RECORDING_TAIL_S`], or, when
+    /// the simulator says the watched change is still to come (the detection was
+    /// early), until a second past it, up to [`RECORDING_TAIL_MAX_S`], so that the
+    /// recording holds the change its label marks.
+    fn tail_length(&self, open: &OpenRecording) -> f64 {
+        let Some((_, start_ns)) = open.start else {
+            return RECORDING_TAIL_S;
+        };
+        let pending = |changes: &[TrueChange]| {
+            changes
+                .iter()
+                .find(|c| {
+                    c.ingredient == open.ingredient
+                        && c.vessel == open.vessel
+                        && c.stamp.as_nanos() as u64 >= start_ns
+                })
+                .map(|c| c.stamp.as_nanos() as u64)
+        };
+        if pending(&self.true_changes()).is_some() {
+            return RECORDING_TAIL_S;
+        }
+        match pending(&self.true_changes_left_alone()) {
+            Some(stamp_ns) if stamp_ns > open.end_ns => {
+                let ahead = (stamp_ns - open.end_ns) as f64 / 1e9 + 1.0;
+                ahead.clamp(RECORDING_TAIL_S, RECORDING_TAIL_MAX_S)
+            }
+            _ => RECORDING_TAIL_S,
         }
     }
 
@@ -1000,18 +1038,10 @@ impl Driver {
     fn finish_recording(&mut self, mut writer: RecordingWriter, open: OpenRecording) {
         let labels_path = self.setup.session_dir.join("labels.toml");
         let changes = self.true_changes();
-        match self.label_true_change(&open, &labels_path, &changes) {
+        match self.label_true_change(&open, &labels_path, &changes, false) {
             Ok(true) => {}
-            Ok(false) => {
-                // The change is still to come: label it now with when the kitchen, as
-                // it is, makes it happen, and again once it has happened (later
-                // actions may change when).
-                let ahead = self.true_changes_left_alone();
-                if let Err(text) = self.label_true_change(&open, &labels_path, &ahead) {
-                    self.report(Report::Log { error: true, text });
-                }
-                self.awaiting_truth.push(open.clone());
-            }
+            // The change is still to come: its truth is journalled once it happens.
+            Ok(false) => self.awaiting_truth.push(open.clone()),
             Err(text) => self.report(Report::Log { error: true, text }),
         }
         if let Ok(labels) = LabelSet::load(&labels_path) {
@@ -1040,15 +1070,18 @@ impl Driver {
         self.last_recording = Some(open);
     }
 
-    /// Labels the recording with the simulator's ground truth of the watched change
-    /// among `changes`, unless the operator labelled that state in it; a simulator
-    /// label written before is replaced when the truth moved. False when `changes`
-    /// hold no such change.
+    /// Journals the simulator's ground truth of the watched change among `changes`
+    /// (`left_alone`: as the kitchen left as it is would make it happen), and labels
+    /// the recording with it when it lies within the recorded frames, unless the
+    /// operator labelled that state in it. A truth outside the frames labels nothing:
+    /// a label must point at a frame of its recording, or training learns the wrong
+    /// side of the change. False when `changes` hold no such change.
     fn label_true_change(
         &self,
         open: &OpenRecording,
         labels_path: &std::path::Path,
         changes: &[TrueChange],
+        left_alone: bool,
     ) -> Result<bool, String> {
         let (Some(_), Some((_, start_ns))) = (self.runner.as_ref(), open.start) else {
             return Ok(true);
@@ -1061,11 +1094,28 @@ impl Driver {
         let Some(truth) = truth else {
             return Ok(false);
         };
-        let mut labels = LabelSet::load(labels_path).map_err(|e| e.to_string())?;
         let stamp_ns = truth.stamp.as_nanos() as u64;
-        if labels.for_recording(&open.name).iter().any(|l| {
-            l.state == open.state && (l.source != LabelSource::Simulator || l.stamp_ns == stamp_ns)
-        }) {
+        let recorded = stamp_ns <= open.end_ns;
+        self.setup.journal.append(Event::Other {
+            name: TRUE_CHANGE_EVENT.to_string(),
+            payload: serde_json::json!({
+                "recording": open.name,
+                "state": open.state,
+                "stamp_ns": stamp_ns,
+                "at_s": (stamp_ns - start_ns) as f64 / 1e9,
+                "recorded": recorded,
+                "left_alone": left_alone,
+            }),
+        })?;
+        if !recorded {
+            return Ok(true);
+        }
+        let mut labels = LabelSet::load(labels_path).map_err(|e| e.to_string())?;
+        if labels
+            .for_recording(&open.name)
+            .iter()
+            .any(|l| l.state == open.state)
+        {
             return Ok(true);
         }
         labels
@@ -1097,7 +1147,7 @@ impl Driver {
             return;
         }
         let changes = self.true_changes();
-        self.label_awaited_from(&changes);
+        self.label_awaited_from(&changes, false);
     }
 
     /// The kitchen is left as it is (the session quits, another kitchen replaces
@@ -1109,7 +1159,7 @@ impl Driver {
             return;
         }
         let changes = self.true_changes_left_alone();
-        self.label_awaited_from(&changes);
+        self.label_awaited_from(&changes, true);
         self.awaiting_truth.clear();
     }
 
@@ -1121,11 +1171,11 @@ impl Driver {
             .unwrap_or_default()
     }
 
-    fn label_awaited_from(&mut self, changes: &[TrueChange]) {
+    fn label_awaited_from(&mut self, changes: &[TrueChange], left_alone: bool) {
         let labels_path = self.setup.session_dir.join("labels.toml");
         let waiting = std::mem::take(&mut self.awaiting_truth);
         for open in waiting {
-            match self.label_true_change(&open, &labels_path, changes) {
+            match self.label_true_change(&open, &labels_path, changes, left_alone) {
                 Ok(true) => {}
                 Ok(false) => self.awaiting_truth.push(open),
                 Err(text) => self.report(Report::Log { error: true, text }),
@@ -1644,6 +1694,108 @@ mod tests {
         assert!(batches.iter().all(|&n| (1..=2).contains(&n)), "{batches:?}");
         assert_eq!(batches.len(), 6, "the declaring call ends the watch");
         assert_eq!(confidences, batches.iter().sum::<usize>());
+    }
+
+    /// A recogniser slower than the camera (30 ms a call, 4 frames a second) that
+    /// declares the change far too early: at its first frame 35 s after its first.
+    struct EarlyWatch {
+        first: Option<Duration>,
+    }
+
+    impl Watch for EarlyWatch {
+        fn encoder(&self) -> String {
+            "early".into()
+        }
+        fn threshold(&self) -> f64 {
+            0.5
+        }
+        fn push_batch(&mut self, frames: &[&CameraFrame]) -> Result<Vec<Reading>, String> {
+            std::thread::sleep(Duration::from_millis(30));
+            Ok(frames
+                .iter()
+                .map(|f| {
+                    let first = *self.first.get_or_insert(f.stamp);
+                    let declare = f.stamp >= first + Duration::from_secs(35);
+                    Reading {
+                        probability: if declare { 0.9 } else { 0.1 },
+                        changed: declare,
+                        crop: None,
+                    }
+                })
+                .collect())
+        }
+        fn max_batch(&self) -> usize {
+            1
+        }
+        fn frames_per_second(&self) -> Option<f64> {
+            Some(4.0)
+        }
+    }
+
+    #[test]
+    fn an_early_detection_under_load_leaves_a_recording_holding_its_true_change() {
+        let dir = tempfile::tempdir().unwrap();
+        let (_port, mut inbox) = heating_with(
+            dir.path(),
+            OneProbe(Box::new(|| Box::new(EarlyWatch { first: None }))),
+        );
+        let deadline = Instant::now() + Duration::from_secs(60);
+        let mut recorded = None;
+        while recorded.is_none() {
+            assert!(Instant::now() < deadline, "the recording never ended");
+            match next_report(&mut inbox) {
+                Report::Log { error: false, text } if text.starts_with("recorded ") => {
+                    recorded = Some(text);
+                }
+                Report::Log { error: true, text } => panic!("{text}"),
+                _ => {}
+            }
+        }
+        let journal = replay(&dir.path().join("journal.jsonl")).unwrap();
+        let detected_ns = journal
+            .entries
+            .iter()
+            .find_map(|e| match &e.event {
+                Event::Detection { log_time_ns, .. } => *log_time_ns,
+                _ => None,
+            })
+            .expect("the early detection is journalled");
+        let truth = journal
+            .entries
+            .iter()
+            .find_map(|e| match &e.event {
+                Event::Other { name, payload } if name == TRUE_CHANGE_EVENT => {
+                    Some(payload.clone())
+                }
+                _ => None,
+            })
+            .expect("the butter melted within the recording's tail");
+        let truth_ns = truth["stamp_ns"].as_u64().unwrap();
+        assert!(truth_ns > detected_ns, "the detection was early");
+        // The melt came within the longest tail, so the recording holds it.
+        assert!(
+            (truth_ns - detected_ns) as f64 / 1e9 < RECORDING_TAIL_MAX_S - 1.0,
+            "{truth}"
+        );
+        assert_eq!(truth["recorded"], true, "{truth}");
+        let name = truth["recording"].as_str().unwrap();
+        let labels = LabelSet::load(&dir.path().join("labels.toml")).unwrap();
+        let label = labels.for_recording(name)[0].clone();
+        assert_eq!(
+            (label.stamp_ns, label.source),
+            (truth_ns, LabelSource::Simulator)
+        );
+        let reader =
+            crate::session::recording::RecordingReader::open(&dir.path().join(name)).unwrap();
+        let (start, end) = (reader.start_ns().unwrap(), reader.end_ns().unwrap());
+        assert!(
+            (start..=end).contains(&truth_ns),
+            "label at {truth_ns} ns, frames {start}..={end} ns"
+        );
+        assert!(
+            end >= truth_ns + 900_000_000,
+            "filmed a second past the change"
+        );
     }
 
     #[test]
