@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
-# Regenerates the bundled sessions' probes exactly: records six simulated timelines
+# Regenerates the bundled sessions' probes exactly: records twelve simulated timelines
 # per visual state with fixed seeds (`souschef sim record`), trains a probe on them
 # with the builtin encoder and the session's gazing areas (`souschef train --session`),
-# and writes it into each session that names the state in its [probes]. Seeds 11-16
-# train; tests evaluate the probes on other seeds.
+# and writes it into each session that names the state in its [probes]. Seeds 11-22
+# train; tests evaluate the probes on other seeds. Twelve, not the paper's few: with six,
+# the butter probe landed up to 4 s off on seeds 1-10; with twelve, within 0.9 s.
 #
 #   bench/bundled-probes.sh [--check]    (--check: fail if a committed probe differs)
 set -euo pipefail
@@ -28,7 +29,7 @@ status=0
 for entry in "${probes[@]}"; do
     read -r label sim ingredient targets <<<"$entry"
     recordings=()
-    for seed in 11 12 13 14 15 16; do
+    for seed in $(seq 11 22); do
         name="$sim-seed$seed.mcap"
         (cd "$work" && ./souschef sim record --state "$sim" --seed "$seed" --fps 10 --out "$name" >/dev/null)
         recordings+=("$name")

@@ -12,7 +12,7 @@ use souschef::session::Session;
 use souschef::vision::detector::DecisionRule;
 use souschef::vision::{Frame, LiveOptions, LiveRecogniser, VisionError, trained_probes};
 
-/// A seed none of the bundled probes was trained on (bench/bundled-probes.sh uses 11-16).
+/// A seed none of the bundled probes was trained on (bench/bundled-probes.sh uses 11-22).
 const FRESH_SEED: u64 = 97;
 
 fn session(name: &str) -> Session {

@@ -1786,7 +1786,7 @@ mod tests {
             (truth_ns, LabelSource::Simulator)
         );
         let reader =
-            crate::session::recording::RecordingReader::open(&dir.path().join(name)).unwrap();
+            crate::session::recording::RecordingReader::open(dir.path().join(name)).unwrap();
         let (start, end) = (reader.start_ns().unwrap(), reader.end_ns().unwrap());
         assert!(
             (start..=end).contains(&truth_ns),

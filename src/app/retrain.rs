@@ -215,9 +215,14 @@ pub fn retrain_probe(
             balanced: previous.as_ref().is_none_or(|p| p.balanced),
             ..ProbeOptions::default()
         },
+        // A rule chosen on held-out timelines is chosen again on the new ones, and so
+        // is the paper's default; a rule the operator set stays.
         detector: previous
             .as_ref()
-            .map_or_else(DetectorConfig::default, |p| p.detector),
+            .filter(|p| {
+                p.metrics.held_out_rule.is_none() && p.detector != DetectorConfig::default()
+            })
+            .map(|p| p.detector),
         ingredient: previous.as_ref().and_then(|p| p.ingredient.clone()),
     };
     let mut trained = training::train(&mut embedder, &spec, &request, &mut |_, _, _| {})?;

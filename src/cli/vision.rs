@@ -68,10 +68,12 @@ pub struct TrainArgs {
     /// The ingredient whose state this is (`butter`), stored in the probe for the executor.
     #[arg(long)]
     ingredient: Option<String>,
-    /// Probability at or above which a frame counts as post-change when run live.
-    #[arg(long, default_value_t = 0.5)]
-    threshold: f64,
-    /// Declare the change live when K of the last N frames reach the threshold.
+    /// Probability at or above which a frame counts as post-change when run live
+    /// (without it and --k-of-n, both are chosen on the timelines held out in turn).
+    #[arg(long)]
+    threshold: Option<f64>,
+    /// Declare the change live when K of the last N frames reach the threshold
+    /// (without it, the first frame does; see --threshold).
     #[arg(long, value_name = "K/N")]
     k_of_n: Option<String>,
     /// Where to write the probe (JSON).
@@ -99,15 +101,17 @@ pub struct EvalRecognizeArgs {
     /// Also run the paper's comparisons: 1 training timeline vs all, content vs entire.
     #[arg(long)]
     compare: bool,
-    /// Probability at or above which a frame counts as post-change.
-    #[arg(long, default_value_t = 0.5)]
-    threshold: f64,
-    /// Decide when K of the last N frames reach the threshold (default: the first frame).
+    /// Probability at or above which a frame counts as post-change (default: the
+    /// probe's own rule; with this or --k-of-n, the paper's first-frame rule at 0.5
+    /// for what is not given).
+    #[arg(long)]
+    threshold: Option<f64>,
+    /// Decide when K of the last N frames reach the threshold.
     #[arg(long, value_name = "K/N")]
     k_of_n: Option<String>,
     /// Seconds from the first frame before any decision.
-    #[arg(long, default_value_t = 0.0)]
-    min_elapsed: f64,
+    #[arg(long)]
+    min_elapsed: Option<f64>,
 }
 
 /// `souschef bench ...`.
@@ -275,13 +279,16 @@ pub fn run_train(args: TrainArgs) -> anyhow::Result<ExitCode> {
     if let Err(e) = embedder.explicit_gaze(kind) {
         return Ok(bad_input(e));
     }
+    let given = args.threshold.is_some() || args.k_of_n.is_some();
     let detector = match decision_rule(args.k_of_n.as_deref()).and_then(|rule| {
         let config = DetectorConfig {
-            threshold: args.threshold,
+            threshold: args
+                .threshold
+                .unwrap_or(DetectorConfig::default().threshold),
             rule,
             min_elapsed: 0.0,
         };
-        config.validate().map(|()| config)
+        config.validate().map(|()| given.then_some(config))
     }) {
         Ok(d) => d,
         Err(e) => return Ok(bad_input(e)),
@@ -325,15 +332,22 @@ pub fn run_train(args: TrainArgs) -> anyhow::Result<ExitCode> {
             .map(|a| format!(", validation accuracy {a:.3}"))
             .unwrap_or_default()
     );
+    println!("detector: {}", describe_detector(probe));
     println!("wrote {}", args.out.display());
     Ok(ExitCode::SUCCESS)
 }
 
-fn detector_config(args: &EvalRecognizeArgs) -> Result<DetectorConfig, VisionError> {
+/// The probe's own rule, or the one given on the command line.
+fn detector_config(args: &EvalRecognizeArgs, probe: &Probe) -> Result<DetectorConfig, VisionError> {
+    let given = args.threshold.is_some() || args.k_of_n.is_some() || args.min_elapsed.is_some();
+    if !given {
+        return Ok(probe.detector);
+    }
+    let paper = DetectorConfig::default();
     let config = DetectorConfig {
-        threshold: args.threshold,
+        threshold: args.threshold.unwrap_or(paper.threshold),
         rule: decision_rule(args.k_of_n.as_deref())?,
-        min_elapsed: args.min_elapsed,
+        min_elapsed: args.min_elapsed.unwrap_or(paper.min_elapsed),
     };
     config.validate()?;
     Ok(config)
@@ -365,7 +379,7 @@ pub fn run_eval(args: EvalRecognizeArgs) -> anyhow::Result<ExitCode> {
         Ok(p) => p,
         Err(e) => return Ok(bad_input(e)),
     };
-    let config = match detector_config(&args) {
+    let config = match detector_config(&args, &probe) {
         Ok(c) => c,
         Err(e) => return Ok(bad_input(e)),
     };
@@ -695,5 +709,23 @@ pub fn run_model(command: ModelCommand) -> anyhow::Result<ExitCode> {
             Ok(bad_input(e))
         }
         Err(e) => Ok(failed(e)),
+    }
+}
+
+/// The probe's decision rule, and what choosing it on held-out timelines measured.
+fn describe_detector(probe: &souschef::vision::Probe) -> String {
+    let d = probe.detector;
+    let rule = match d.rule {
+        DecisionRule::FirstAbove => format!("first frame at p >= {:.2}", d.threshold),
+        DecisionRule::KOfN { k, n } => {
+            format!("{k} of the last {n} frames at p >= {:.2}", d.threshold)
+        }
+    };
+    match probe.metrics.held_out_rule {
+        Some(choice) => format!(
+            "{rule}, chosen on {} held-out timelines: mean |error| {:.2} s (paper's rule {:.2} s)",
+            choice.traces, choice.mean_error_s, choice.paper_rule_error_s
+        ),
+        None => rule,
     }
 }

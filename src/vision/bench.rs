@@ -144,6 +144,7 @@ pub fn random_probe(dim: usize, encoder: &str) -> Probe {
             train_accuracy: 0.0,
             validation_accuracy: None,
             validation_log_loss: None,
+            held_out_rule: None,
         },
     }
 }

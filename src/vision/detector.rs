@@ -167,6 +167,102 @@ impl Detector {
     }
 }
 
+/// A probability trace of a timeline the probe was not fitted on, with the annotated
+/// change time, for choosing a decision rule.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HeldOutTrace {
+    /// `(time, p(post-change))` per frame, seconds from the recording's start.
+    pub trace: Trace,
+    /// The annotated change, seconds from the recording's start.
+    pub annotation: f64,
+}
+
+impl HeldOutTrace {
+    /// Seconds between the change `config` declares on this trace and the annotation;
+    /// a change never declared costs the time from the annotation to the trace's end.
+    pub fn error(&self, config: DetectorConfig) -> f64 {
+        let mut detector = Detector {
+            config,
+            trace: Vec::with_capacity(self.trace.len()),
+            window: VecDeque::new(),
+            detection: None,
+        };
+        for &(t, p) in &self.trace {
+            if let Some(d) = detector.push(t, p) {
+                return (d.time - self.annotation).abs();
+            }
+        }
+        let end = self.trace.last().map_or(self.annotation, |(t, _)| *t);
+        (end - self.annotation).abs()
+    }
+}
+
+/// The decision rule chosen on held-out traces, with what it and the paper's rule
+/// (the first frame at p = 0.5) scored on them.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RuleChoice {
+    /// Threshold and rule chosen; `min_elapsed` is 0.
+    pub config: DetectorConfig,
+    /// Mean |detected - annotated| of the chosen rule over the traces, seconds.
+    pub mean_error_s: f64,
+    /// The same for the paper's rule.
+    pub paper_rule_error_s: f64,
+    /// How many held-out traces the choice was made on.
+    pub traces: usize,
+}
+
+/// Thresholds the choice tries.
+const CANDIDATE_THRESHOLDS: [f64; 7] = [0.5, 0.4, 0.6, 0.3, 0.7, 0.8, 0.9];
+/// k-of-n windows the choice tries, in frames (at 10 frames/s: 0.3 s to 1.5 s).
+const CANDIDATE_WINDOWS: [(usize, usize); 5] = [(2, 3), (3, 5), (5, 8), (8, 10), (12, 15)];
+/// A rule replaces a simpler one only when it is better by more than this (seconds)
+/// and by more than [`RULE_GAIN_SHARE`] of the simpler one's error: held-out traces
+/// are few, and a small gain is noise. Measured: a 0.08 s gain on six butter traces
+/// (threshold 0.8 over 0.5) put unseen seeds 0.14 s further off on average.
+const RULE_GAIN_S: f64 = 0.25;
+/// See [`RULE_GAIN_S`].
+const RULE_GAIN_SHARE: f64 = 0.2;
+
+/// Chooses the threshold and decision rule that land closest to the annotations of
+/// held-out traces (mean absolute error), trying the paper's rule first and simpler
+/// rules before longer windows, so that a longer rule must earn its latency. `None`
+/// without traces.
+pub fn choose_rule(traces: &[HeldOutTrace]) -> Option<RuleChoice> {
+    if traces.is_empty() {
+        return None;
+    }
+    let score = |config: DetectorConfig| {
+        traces.iter().map(|t| t.error(config)).sum::<f64>() / traces.len() as f64
+    };
+    let paper = DetectorConfig::default();
+    let paper_error = score(paper);
+    let mut best = (paper, paper_error);
+    let rules = std::iter::once(DecisionRule::FirstAbove).chain(
+        CANDIDATE_WINDOWS
+            .iter()
+            .map(|&(k, n)| DecisionRule::KOfN { k, n }),
+    );
+    for rule in rules {
+        for threshold in CANDIDATE_THRESHOLDS {
+            let config = DetectorConfig {
+                threshold,
+                rule,
+                min_elapsed: 0.0,
+            };
+            let error = score(config);
+            if error < best.1 - RULE_GAIN_S.max(RULE_GAIN_SHARE * best.1) {
+                best = (config, error);
+            }
+        }
+    }
+    Some(RuleChoice {
+        config: best.0,
+        mean_error_s: best.1,
+        paper_rule_error_s: paper_error,
+        traces: traces.len(),
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -235,5 +331,46 @@ mod tests {
             ..DetectorConfig::default()
         };
         assert!(Detector::new(bad_t).is_err());
+    }
+
+    fn held_out(ps: &[f64], annotation: f64) -> HeldOutTrace {
+        HeldOutTrace {
+            trace: trace(ps),
+            annotation,
+        }
+    }
+
+    #[test]
+    fn the_paper_rule_is_kept_when_nothing_beats_it_clearly() {
+        let traces = [
+            held_out(&[0.1, 0.2, 0.1, 0.9, 0.9, 0.95], 0.3),
+            held_out(&[0.1, 0.1, 0.8, 0.9, 0.9, 0.95], 0.2),
+        ];
+        let choice = choose_rule(&traces).unwrap();
+        assert_eq!(choice.config, DetectorConfig::default());
+        assert!(choice.mean_error_s < 1e-9);
+        assert_eq!(choice.traces, 2);
+    }
+
+    #[test]
+    fn a_window_is_chosen_when_spikes_fire_early_on_held_out_traces() {
+        // An occlusion spike at frame 2, the true change at frame 10 (1.0 s).
+        let mut ps = vec![0.05; 20];
+        ps[2] = 0.9;
+        for p in ps.iter_mut().skip(10) {
+            *p = 0.95;
+        }
+        let traces = [held_out(&ps, 1.0), held_out(&ps, 1.0)];
+        let choice = choose_rule(&traces).unwrap();
+        assert!((choice.paper_rule_error_s - 0.8).abs() < 1e-9);
+        assert!(matches!(choice.config.rule, DecisionRule::KOfN { .. }));
+        assert!(choice.mean_error_s < 0.25, "{choice:?}");
+    }
+
+    #[test]
+    fn a_never_declared_change_costs_the_rest_of_the_trace() {
+        let t = held_out(&[0.1, 0.1, 0.1, 0.1], 0.1);
+        assert!((t.error(DetectorConfig::default()) - 0.2).abs() < 1e-9);
+        assert!(choose_rule(&[]).is_none());
     }
 }

@@ -20,6 +20,7 @@ use serde::{Deserialize, Serialize};
 
 use super::VisionError;
 use super::dataset::TrainingSet;
+use super::detector::{HeldOutTrace, RuleChoice, choose_rule};
 
 /// Objective of L2-regularised logistic regression, as scikit-learn defines it:
 /// `C * sum_i s_i * log(1 + exp(-y_i (w.x_i + b))) + |w|^2 / 2`, with the intercept
@@ -285,6 +286,10 @@ pub struct ProbeMetrics {
     pub validation_accuracy: Option<f64>,
     /// Mean log-loss on the validation split.
     pub validation_log_loss: Option<f64>,
+    /// The decision rule chosen on held-out timelines and how it scored (absent with
+    /// one timeline, and in probes trained before rules were chosen).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub held_out_rule: Option<RuleChoice>,
 }
 
 /// A trained probe: normalisation, weights and where it came from.
@@ -507,6 +512,17 @@ impl Probe {
             }
         };
         lr.c = c;
+        // How the change is declared live: chosen on the same held-out timelines
+        // when there are some, else the paper's rule.
+        let held_out_rule = (set.sources.len() >= 2)
+            .then(|| {
+                let x = match &columns {
+                    None => x_all.clone(),
+                    Some((cols, x_raw, _, _)) => x_raw.select_columns(cols),
+                };
+                choose_rule(&held_out_traces(&lr, &x, set))
+            })
+            .flatten();
         let (model, mean_f, inv_std, normalise, x_all) = match columns {
             None => (
                 lr.fit(&x_all, &set.labels, None),
@@ -544,7 +560,7 @@ impl Probe {
             margin: meta.margin,
             ingredient: None,
             vessel: None,
-            detector: super::DetectorConfig::default(),
+            detector: held_out_rule.map_or_else(super::DetectorConfig::default, |r| r.config),
             training: set.sources.clone(),
             c,
             balanced: options.balanced,
@@ -559,6 +575,7 @@ impl Probe {
                 train_accuracy,
                 validation_accuracy: val_acc,
                 validation_log_loss: val_loss,
+                held_out_rule,
             },
         })
     }
@@ -665,22 +682,15 @@ fn detection_error(model: &LinearModel, fold: &Fold) -> f64 {
     }
 }
 
-/// Chooses C by leaving each timeline out in turn: the score of a C is the mean
-/// distance between the detected and the annotated change on the held-out timelines,
-/// ties going to the lower held-out log-loss. Returns C with the mean held-out
-/// accuracy, log-loss and detection error (seconds).
-fn choose_c_by_timeline(
-    base: &LogisticRegression,
-    x_all: &DMatrix<f64>,
-    set: &TrainingSet,
-) -> (f64, f64, f64, f64) {
+/// One fold per timeline that leaves it out, when the rest still has both classes.
+fn timeline_folds(x_all: &DMatrix<f64>, set: &TrainingSet) -> Vec<Fold> {
     let pick = |idx: &[usize]| -> (DMatrix<f64>, Vec<bool>) {
         (
             x_all.select_rows(idx),
             idx.iter().map(|&i| set.labels[i]).collect(),
         )
     };
-    let mut folds: Vec<Fold> = (0..set.sources.len())
+    (0..set.sources.len())
         .filter_map(|g| {
             let val: Vec<usize> = (0..set.len()).filter(|&i| set.group[i] == g).collect();
             let train: Vec<usize> = (0..set.len()).filter(|&i| set.group[i] != g).collect();
@@ -699,7 +709,43 @@ fn choose_c_by_timeline(
                 }
             })
         })
-        .collect();
+        .collect()
+}
+
+/// The probability traces of each timeline under a fit on the others, at `lr`'s C.
+fn held_out_traces(
+    lr: &LogisticRegression,
+    x: &DMatrix<f64>,
+    set: &TrainingSet,
+) -> Vec<HeldOutTrace> {
+    timeline_folds(x, set)
+        .into_iter()
+        .map(|fold| {
+            let model = lr.fit(&fold.xt, &fold.yt, None);
+            let z = model.decision(&fold.xv);
+            HeldOutTrace {
+                trace: fold
+                    .times
+                    .iter()
+                    .zip(z.iter())
+                    .map(|(t, v)| (*t, sigmoid(*v)))
+                    .collect(),
+                annotation: fold.annotation,
+            }
+        })
+        .collect()
+}
+
+/// Chooses C by leaving each timeline out in turn: the score of a C is the mean
+/// distance between the detected and the annotated change on the held-out timelines,
+/// ties going to the lower held-out log-loss. Returns C with the mean held-out
+/// accuracy, log-loss and detection error (seconds).
+fn choose_c_by_timeline(
+    base: &LogisticRegression,
+    x_all: &DMatrix<f64>,
+    set: &TrainingSet,
+) -> (f64, f64, f64, f64) {
+    let mut folds = timeline_folds(x_all, set);
     let mut lr = base.clone();
     lr.tol = 1e-5;
     lr.max_iter = 300;

@@ -288,8 +288,9 @@ pub struct TrainRequest {
     pub margin: f64,
     /// Regularisation and class weighting.
     pub options: ProbeOptions,
-    /// How the live recogniser decides on the change.
-    pub detector: DetectorConfig,
+    /// How the live recogniser decides on the change; `None` chooses the rule on the
+    /// timelines held out in turn (the paper's rule with a single timeline).
+    pub detector: Option<DetectorConfig>,
     /// The ingredient whose state this is.
     pub ingredient: Option<String>,
 }
@@ -345,7 +346,10 @@ pub fn train(
     };
     let started = Instant::now();
     let mut probe = fit_probe(&timelines, meta, &request.options).map_err(TrainingError::Fit)?;
-    probe.detector = request.detector;
+    if let Some(detector) = request.detector {
+        probe.detector = detector;
+        probe.metrics.held_out_rule = None;
+    }
     probe.ingredient = request.ingredient.clone();
     let vessels: BTreeSet<&str> = timelines
         .iter()
