@@ -34,7 +34,7 @@ use crate::recipe::goals::end_condition;
 use crate::recipe::{Atom, Scene};
 use crate::robot::rosbridge::{RosbridgeConfig, RosbridgeRobot, RosbridgeView, is_websocket_url};
 use crate::robot::sim::world::TaskModel;
-use crate::robot::sim::{Fault, SimConfig, SimKitchen};
+use crate::robot::sim::{CAMERA_BACKLOG, Fault, SimConfig, SimKitchen};
 use crate::robot::{ActionId, TrueChange, ViewInfo};
 use crate::robot::{CameraFrame, ConnectionState, FrameImage, GroundAction, Robot, RobotEvent};
 use crate::session::directory::{RobotConfig, ViewConfig};
@@ -442,7 +442,11 @@ struct Tail {
     view: String,
     writer: RecordingWriter,
     open: OpenRecording,
-    until: f64,
+    /// The stamp (ns) of the last frame to film: frames arrive behind the clock when
+    /// the driver is loaded, so the tail ends by the frames' time, not the clock's.
+    until_ns: u64,
+    /// Clock time (s) at which the tail ends anyway, should frames stop coming.
+    deadline: f64,
 }
 
 struct Driver {
@@ -737,7 +741,7 @@ impl Driver {
         if self
             .tail
             .as_ref()
-            .is_some_and(|t| clock_now(&self.setup.clock).as_secs_f64() >= t.until)
+            .is_some_and(|t| clock_now(&self.setup.clock).as_secs_f64() >= t.deadline)
         {
             self.finish_tail();
         }
@@ -976,20 +980,27 @@ impl Driver {
             return;
         };
         if let Some((writer, open)) = watching.recording {
-            let until = clock_now(&self.setup.clock).as_secs_f64() + self.tail_length(&open);
+            let length = self.tail_length(&open);
+            let until_ns = open.end_ns + (length * 1e9) as u64;
+            // Frames lag the clock by at most the simulator's camera backlog; a robot's
+            // by its link's delay, which this also covers.
+            let slack = CAMERA_BACKLOG.as_secs_f64() + 1.0;
+            let deadline = clock_now(&self.setup.clock).as_secs_f64() + length + slack;
             self.tail = Some(Tail {
                 view: watching.view,
                 writer,
                 open,
-                until,
+                until_ns,
+                deadline,
             });
         }
     }
 
-    /// How long an ended watch's recording goes on: [`RECORDING_TAIL_S`], or, when
-    /// the simulator says the watched change is still to come (the detection was
-    /// early), until a second past it, up to [`RECORDING_TAIL_MAX_S`], so that the
-    /// recording holds the change its label marks.
+    /// How long (s of frame time) an ended watch's recording goes on after its last
+    /// frame: [`RECORDING_TAIL_S`], or, when the simulator says the watched change
+    /// comes later than that frame (the detection was early), until a second past it,
+    /// up to [`RECORDING_TAIL_MAX_S`], so that the recording holds the change its label
+    /// marks.
     fn tail_length(&self, open: &OpenRecording) -> f64 {
         let Some((_, start_ns)) = open.start else {
             return RECORDING_TAIL_S;
@@ -1004,10 +1015,11 @@ impl Driver {
                 })
                 .map(|c| c.stamp.as_nanos() as u64)
         };
-        if pending(&self.true_changes()).is_some() {
-            return RECORDING_TAIL_S;
-        }
-        match pending(&self.true_changes_left_alone()) {
+        // The change may have happened in the kitchen already but not yet in the
+        // frames recorded, when they lag behind it.
+        let truth =
+            pending(&self.true_changes()).or_else(|| pending(&self.true_changes_left_alone()));
+        match truth {
             Some(stamp_ns) if stamp_ns > open.end_ns => {
                 let ahead = (stamp_ns - open.end_ns) as f64 / 1e9 + 1.0;
                 ahead.clamp(RECORDING_TAIL_S, RECORDING_TAIL_MAX_S)
@@ -1184,17 +1196,20 @@ impl Driver {
     }
 
     /// Films an ended watch's view until its tail is over.
-    fn tail_frame(&mut self, frame: &CameraFrame, now: f64) {
+    fn tail_frame(&mut self, frame: &CameraFrame) {
         let Some(tail) = self.tail.as_mut() else {
             return;
         };
-        if now >= tail.until {
-            return self.finish_tail();
-        }
+        // The frames decide, not the clock: after the driver stalled, the frames it
+        // gets at once still reach the tail's end. The deadline (checked on each poll,
+        // after the frames) is for a camera that stopped.
         if frame.view != tail.view {
             return;
         }
         let stamp_ns = frame.stamp.as_nanos() as u64;
+        if stamp_ns > tail.until_ns {
+            return self.finish_tail();
+        }
         tail.open.end_ns = tail.open.end_ns.max(stamp_ns);
         if let Some((format, bytes)) = compressed(&frame.image)
             && let Err(e) = tail.writer.write_image(
@@ -1217,7 +1232,7 @@ impl Driver {
     /// watched view, to be recognised.
     fn record_frame(&mut self, frame: &CameraFrame) -> bool {
         let now = clock_now(&self.setup.clock).as_secs_f64();
-        self.tail_frame(frame, now);
+        self.tail_frame(frame);
         let Some(watching) = self.watching.as_mut() else {
             return false;
         };
@@ -1444,6 +1459,7 @@ mod tests {
     use crate::app::effect::Message;
     use crate::app::runtime::channel;
     use crate::robot::rosbridge::CommandChannel;
+    use crate::robot::sim::DEFAULT_EPOCH;
     use crate::session::journal::replay;
 
     fn bundled_scene() -> (Scene, BTreeSet<Atom>) {
@@ -1526,9 +1542,19 @@ mod tests {
         dir: &std::path::Path,
         recognition: OneProbe,
     ) -> (ExecutionPort, tokio::sync::mpsc::UnboundedReceiver<Message>) {
+        heating_at(dir, recognition, 20.0)
+    }
+
+    /// [`heating_with`] on a kitchen `speed` times faster than real time.
+    fn heating_at(
+        dir: &std::path::Path,
+        recognition: OneProbe,
+        speed: f64,
+    ) -> (ExecutionPort, tokio::sync::mpsc::UnboundedReceiver<Message>) {
         let (task, atoms) = butter_in_the_lit_pan();
         let (reporter, mut inbox) = channel();
         let mut setup = setup(dir);
+        setup.clock = Arc::new(ScaledClock::new(speed));
         setup.recognition = Arc::new(recognition);
         let port = ExecutionPort::spawn(setup, reporter.clone());
         port.start(task, atoms);
@@ -1697,10 +1723,9 @@ mod tests {
     }
 
     /// A recogniser slower than the camera (30 ms a call, 4 frames a second) that
-    /// declares the change far too early: at its first frame 35 s after its first.
-    struct EarlyWatch {
-        first: Option<Duration>,
-    }
+    /// declares the change far too early: at its first frame 35 s into the kitchen's
+    /// run (the butter melts after about 50 s).
+    struct EarlyWatch;
 
     impl Watch for EarlyWatch {
         fn encoder(&self) -> String {
@@ -1714,8 +1739,7 @@ mod tests {
             Ok(frames
                 .iter()
                 .map(|f| {
-                    let first = *self.first.get_or_insert(f.stamp);
-                    let declare = f.stamp >= first + Duration::from_secs(35);
+                    let declare = f.stamp >= DEFAULT_EPOCH + Duration::from_secs(35);
                     Reading {
                         probability: if declare { 0.9 } else { 0.1 },
                         changed: declare,
@@ -1735,10 +1759,10 @@ mod tests {
     #[test]
     fn an_early_detection_under_load_leaves_a_recording_holding_its_true_change() {
         let dir = tempfile::tempdir().unwrap();
-        let (_port, mut inbox) = heating_with(
-            dir.path(),
-            OneProbe(Box::new(|| Box::new(EarlyWatch { first: None }))),
-        );
+        // At 5 times real time, a stall of the loaded driver shorter than 2 s loses
+        // no frame (the camera keeps CAMERA_BACKLOG of kitchen time).
+        let (_port, mut inbox) =
+            heating_at(dir.path(), OneProbe(Box::new(|| Box::new(EarlyWatch))), 5.0);
         let deadline = Instant::now() + Duration::from_secs(60);
         let mut recorded = None;
         while recorded.is_none() {

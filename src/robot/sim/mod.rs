@@ -26,6 +26,13 @@ use super::{
     RobotError, RobotEvent, ViewInfo,
 };
 
+/// The longest stretch of the past a poll films: a camera takes pictures of the
+/// present, so when the kitchen is advanced over a longer stretch at once (its driver
+/// fell behind, on a loaded machine or at a high `--speed`), the frames before it are
+/// never taken. Without this bound a driver that falls behind gets more frames to
+/// handle on its next poll, falls further behind, and memory grows without end.
+pub const CAMERA_BACKLOG: Duration = Duration::from_secs(10);
+
 /// ROS stamp of the simulation's time zero (2023-11-14 22:13:20 UTC), so that frame
 /// stamps look like a robot's.
 pub const DEFAULT_EPOCH: Duration = Duration::from_secs(1_700_000_000);
@@ -98,6 +105,9 @@ pub struct SimKitchen {
     out: Vec<RobotEvent>,
     connected: bool,
     next_frame: Duration,
+    /// Camera frames never taken because the kitchen was advanced over more than
+    /// [`CAMERA_BACKLOG`] at once.
+    skipped_frames: u64,
     /// Portions taken out of a vessel (in a hand or a bowl), by name.
     carried: HashMap<String, Portion>,
     rng: ChaCha8Rng,
@@ -152,6 +162,7 @@ impl SimKitchen {
             out: Vec::new(),
             connected: true,
             next_frame: Duration::ZERO,
+            skipped_frames: 0,
             carried: HashMap::new(),
             rng,
         };
@@ -309,8 +320,23 @@ impl SimKitchen {
         (reason, factor)
     }
 
+    /// Camera frames never taken because a poll covered more than [`CAMERA_BACKLOG`].
+    pub fn skipped_frames(&self) -> u64 {
+        self.skipped_frames
+    }
+
     /// Runs the world from the physics' time to `t`, emitting what happens on the way.
     fn run_until(&mut self, t: Duration) {
+        if self.config.fps > 0.0
+            && let Some(oldest) = t.checked_sub(CAMERA_BACKLOG)
+            && self.next_frame < oldest
+        {
+            // Skip whole frame periods, so the frames keep their times on the grid.
+            let step = 1.0 / self.config.fps;
+            let behind = ((oldest - self.next_frame).as_secs_f64() / step).ceil() as u64;
+            self.next_frame += Duration::from_secs_f64(step * behind as f64);
+            self.skipped_frames += behind * self.views.len() as u64;
+        }
         loop {
             let now = self.physics.now;
             let mut next = t;
@@ -615,6 +641,53 @@ mod tests {
             Box::new(model),
             atoms,
         )
+    }
+
+    fn frame_stamps(events: &[RobotEvent]) -> Vec<Duration> {
+        events
+            .iter()
+            .filter_map(|e| match e {
+                RobotEvent::Frame(f) => Some(f.stamp),
+                _ => None,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_poll_after_a_long_stall_films_only_the_recent_past() {
+        let mut sim = kitchen(10.0);
+        let views = sim.views().len();
+        // Kept up with: every frame of every view, 10 a second from time zero.
+        let mut stamps = Vec::new();
+        for i in 1..=20 {
+            stamps.extend(frame_stamps(&sim.poll(Duration::from_millis(100 * i))));
+        }
+        assert_eq!(stamps.len(), 21 * views);
+        assert_eq!(sim.skipped_frames(), 0);
+        // A driver that stalled for a minute: only the last CAMERA_BACKLOG is filmed,
+        // on the same 10 Hz grid, up to the present.
+        let now = Duration::from_secs(62);
+        let late = frame_stamps(&sim.poll(now));
+        let per_view = (CAMERA_BACKLOG.as_secs_f64() * 10.0).round() as usize;
+        assert!(
+            (per_view * views..=(per_view + 1) * views).contains(&late.len()),
+            "{} frames",
+            late.len()
+        );
+        let epoch = sim.stamp(Duration::ZERO);
+        let newest = late.iter().max().unwrap().saturating_sub(epoch);
+        let oldest = late.iter().min().unwrap().saturating_sub(epoch);
+        assert!(now - newest < Duration::from_millis(100), "{newest:?}");
+        assert!(now - oldest <= CAMERA_BACKLOG, "{oldest:?}");
+        for t in &late {
+            let ms = t.saturating_sub(epoch).as_millis();
+            assert!(ms % 100 < 2 || ms % 100 > 98, "off the grid: {ms} ms");
+        }
+        assert_eq!(
+            sim.skipped_frames() as usize + late.len(),
+            (621 - 21) * views,
+            "every frame period is either filmed or counted as skipped"
+        );
     }
 
     fn run_to_end(sim: &mut SimKitchen, from: f64, id: ActionId) -> (f64, Vec<RobotEvent>) {
