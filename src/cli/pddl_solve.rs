@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 use anyhow::Context;
 
 use souschef::pddl;
-use souschef::pddl::search::{Algorithm, Outcome, Pruning, SearchConfig, solve};
+use souschef::pddl::search::{Algorithm, Outcome, Pruning, SearchConfig, solve_with_axioms};
 
 use super::EXIT_BAD_INPUT;
 
@@ -88,12 +88,25 @@ pub fn run(args: SolveArgs) -> anyhow::Result<ExitCode> {
         }
     };
     let task = &grounded.task;
-    eprintln!(
-        "grounded: {} facts, {} operators in {:.3} s",
-        task.num_facts(),
-        task.operators.len(),
-        start.elapsed().as_secs_f64()
-    );
+    let axioms = &grounded.axioms;
+    if axioms.is_empty() {
+        eprintln!(
+            "grounded: {} facts, {} operators in {:.3} s",
+            task.num_facts(),
+            task.operators.len(),
+            start.elapsed().as_secs_f64()
+        );
+    } else {
+        eprintln!(
+            "grounded: {} facts, {} operators, {} axioms deriving {} facts in {} strata in {:.3} s",
+            task.num_facts(),
+            task.operators.len(),
+            axioms.rules().len(),
+            axioms.num_derived(),
+            axioms.num_strata(),
+            start.elapsed().as_secs_f64()
+        );
+    }
     if let Some(limit) = budget.check() {
         eprintln!(
             "no plan: {limit} after grounding ({} facts, {} operators), before the search started",
@@ -115,7 +128,7 @@ pub fn run(args: SolveArgs) -> anyhow::Result<ExitCode> {
             PruningArg::StubbornSets => Pruning::StubbornSets,
         },
     };
-    let result = solve(task, &config);
+    let result = solve_with_axioms(task, axioms, &config);
     let peak = peak_rss_bytes().unwrap_or(result.stats.peak_memory_bytes);
     eprintln!(
         "{}: {}, peak memory {:.1} MB, total time {:.3} s",

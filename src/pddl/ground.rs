@@ -19,9 +19,12 @@ use explore::{AtomId, Conj, Explorer, Lit};
 use normal::{FormBuilder, Key, Schema, UNBOUND, Universe, simplify};
 
 use super::check::check;
+use super::derived::{NotStratifiable, stratify};
 use super::limits::{Budget, Exceeded};
 use super::syntax::{Diagnostics, Domain, Problem};
-use super::task::{ConditionalEffect, Fact, FactId, FactKind, Operator, State, Task};
+use super::task::{
+    Axiom, Axioms, ConditionalEffect, Fact, FactId, FactKind, Operator, State, Task,
+};
 
 /// Why a task could not be grounded.
 #[derive(Debug, thiserror::Error)]
@@ -31,6 +34,9 @@ pub enum GroundError {
     Invalid(Diagnostics),
     #[error("{location}: error: unknown {what}")]
     Unknown { location: String, what: String },
+    /// A negated derived predicate depends on the rule that negates it.
+    #[error("{0}")]
+    NotStratifiable(#[from] NotStratifiable),
     #[error("{location}: error: {what} is not supported")]
     Unsupported { location: String, what: String },
     #[error("{location}: error: the action cost {term} has no value in the problem's `:init`")]
@@ -105,6 +111,9 @@ pub enum StateError {
 #[derive(Debug, Clone)]
 pub struct GroundedTask {
     pub task: Task,
+    /// The ground `:derived` rules; empty when the domain has none. Search and state
+    /// construction evaluate them on every state of `task`.
+    pub axioms: Axioms,
     /// Objects of the problem (domain constants included).
     pub num_objects: usize,
     facts: HashMap<GroundAtom, FactId>,
@@ -152,6 +161,8 @@ impl GroundedTask {
                 state.insert(complement);
             }
         }
+        // Derived atoms follow from the others, whether listed or not.
+        self.axioms.evaluate(&mut state);
         Ok(state)
     }
 
@@ -178,15 +189,9 @@ struct Prepared {
 
 fn prepare(domain: &Domain, problem: &Problem) -> Result<Prepared, GroundError> {
     check(domain, Some(problem)).map_err(GroundError::Invalid)?;
-    if let Some(rule) = domain.derived.first() {
-        let (line, column) = domain.source.line_column(rule.span.start);
-        return Err(GroundError::Unsupported {
-            location: format!("{}:{line}:{column}", domain.source.name()),
-            what: "grounding and searching with derived predicates (`:derived`)".into(),
-        });
-    }
+    let strata = stratify(domain)?;
     let mut uni = Universe::new(domain, problem)?;
-    let schemas = domain
+    let mut schemas: Vec<Schema> = domain
         .actions
         .iter()
         .map(|a| Schema::new(&mut uni, domain, a))
@@ -194,6 +199,18 @@ fn prepare(domain: &Domain, problem: &Problem) -> Result<Prepared, GroundError> 
         .into_iter()
         .flatten()
         .collect();
+    // Rules ground like actions whose one effect adds their head, so relaxed
+    // reachability derives heads exactly as it adds action effects.
+    for (stratum, rules) in strata.rules.iter().enumerate() {
+        for &r in rules {
+            schemas.extend(Schema::for_rule(
+                &mut uni,
+                domain,
+                &domain.derived[r],
+                stratum as u32,
+            )?);
+        }
+    }
     let mut builder = FormBuilder::new(&mut uni, &problem.source);
     let goal = simplify(builder.condition(&problem.goal, true)?);
     let goal_schema = Schema::formula_only("the goal", builder.var_types, builder.var_names);
@@ -378,11 +395,19 @@ struct Draft<'e> {
     cost: u32,
 }
 
+/// A ground rule before fact numbering: one body disjunct, the head and its stratum.
+struct RuleDraft {
+    body: Conj,
+    head: AtomId,
+    stratum: u32,
+}
+
 struct Build<'e> {
     ex: &'e Explorer<'e>,
     has_metric: bool,
     init: HashSet<AtomId>,
     drafts: Vec<Draft<'e>>,
+    rules: Vec<RuleDraft>,
 }
 
 impl<'e> Build<'e> {
@@ -406,6 +431,7 @@ impl<'e> Build<'e> {
         }
         let reached = |a: AtomId| ex.reached[a as usize];
         let mut drafts = Vec::new();
+        let mut rules = Vec::new();
         for i in order {
             ex.within_budget()?;
             let inst = &ex.instances[i];
@@ -431,12 +457,20 @@ impl<'e> Build<'e> {
                 effects.push((condition, e.add, e.atom));
             }
             for &t in &terms_of[i] {
-                let precondition = ex.terms[t as usize]
+                let precondition: Conj = ex.terms[t as usize]
                     .precondition
                     .iter()
                     .copied()
                     .filter(|l| l.positive || reached(l.atom))
                     .collect();
+                if let Some(stratum) = schema.derives {
+                    rules.extend(inst.effects.iter().map(|e| RuleDraft {
+                        body: precondition.clone(),
+                        head: e.atom,
+                        stratum,
+                    }));
+                    continue;
+                }
                 drafts.push(Draft {
                     name: &schema.name,
                     args: args.clone(),
@@ -451,6 +485,7 @@ impl<'e> Build<'e> {
             has_metric,
             init,
             drafts,
+            rules,
         })
     }
 
@@ -504,6 +539,7 @@ impl<'e> Build<'e> {
             .drafts
             .iter()
             .flat_map(|d| std::iter::once(&d.precondition).chain(d.effects.iter().map(|e| &e.0)))
+            .chain(self.rules.iter().map(|r| &r.body))
             .chain(goal_lits)
         {
             negated.extend(lits.iter().filter(|l| !l.positive).map(|l| l.atom));
@@ -671,6 +707,8 @@ impl<'e> Build<'e> {
                 initial.insert(c);
             }
         }
+        let axioms = self.axioms(&fact_of, &complement_of, &lits_facts, facts.len());
+        axioms.evaluate(&mut initial);
         let mut reachable: Vec<GroundAtom> = (0..ex.atoms.len() as AtomId)
             .filter(|&a| reached(a))
             .map(|a| {
@@ -701,6 +739,7 @@ impl<'e> Build<'e> {
             .map(|(a, &c)| (fact_of[a], c))
             .collect();
         Ok(GroundedTask {
+            axioms,
             task: Task {
                 facts,
                 operators,
@@ -714,6 +753,36 @@ impl<'e> Build<'e> {
             static_atoms,
             reachable,
         })
+    }
+
+    /// The ground rules over the task's facts: every reached derived atom with its
+    /// stratum and complement, and one rule per body disjunct.
+    fn axioms(
+        &self,
+        fact_of: &HashMap<AtomId, FactId>,
+        complement_of: &HashMap<AtomId, FactId>,
+        lits_facts: &dyn Fn(&[Lit]) -> Vec<FactId>,
+        num_facts: usize,
+    ) -> Axioms {
+        let mut stratum_of: BTreeMap<AtomId, u32> = BTreeMap::new();
+        for r in &self.rules {
+            stratum_of.insert(r.head, r.stratum);
+        }
+        let derived: Vec<(FactId, u32, Option<FactId>)> = stratum_of
+            .iter()
+            .filter_map(|(a, &s)| Some((*fact_of.get(a)?, s, complement_of.get(a).copied())))
+            .collect();
+        let rules = self
+            .rules
+            .iter()
+            .filter_map(|r| {
+                Some(Axiom {
+                    body: lits_facts(&r.body),
+                    head: *fact_of.get(&r.head)?,
+                })
+            })
+            .collect();
+        Axioms::new(num_facts, &derived, rules)
     }
 
     /// The operator of a draft, or `None` when none of its effects changes anything.

@@ -8,6 +8,7 @@
 //! plans in the IPC format.
 
 pub mod check;
+pub mod derived;
 pub mod ground;
 pub mod heuristic;
 pub mod limits;

@@ -278,6 +278,194 @@ impl Task {
     }
 }
 
+/// A rule of [`Axioms`]: `head` holds whenever every fact of `body` does.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Axiom {
+    /// Sorted, without duplicates; may be empty.
+    pub body: Vec<FactId>,
+    pub head: FactId,
+}
+
+/// The ground `:derived` rules of a task. A state's derived facts are not set by
+/// operators but computed from its other facts: stratum by stratum, each to a
+/// fixpoint, the complement of a derived fact being set once its stratum is final
+/// (closed world: a derived fact no rule derives is false). Search stores states with
+/// their derived facts computed, so every test of a condition on a state sees them.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Axioms {
+    /// Rules ordered by stratum; those of stratum `s` are `stratum_start[s]..[s + 1]`.
+    rules: Vec<Axiom>,
+    stratum_start: Vec<u32>,
+    /// Derived facts of each stratum with their complement fact, if the task has one.
+    derived: Vec<Vec<(FactId, Option<FactId>)>>,
+    /// Bits of every derived fact and complement of one, cleared before evaluation.
+    derived_mask: Vec<u64>,
+    /// For each fact, the rules of its own stratum whose body contains it.
+    watch_start: Vec<u32>,
+    watch: Vec<u32>,
+}
+
+/// Reusable buffers of [`Axioms::evaluate_words`].
+#[derive(Debug, Clone, Default)]
+pub struct AxiomBuffers {
+    unsatisfied: Vec<u32>,
+    queue: Vec<FactId>,
+}
+
+impl Axioms {
+    /// The rules of a task over `num_facts` facts. `derived` lists every derived fact
+    /// with its stratum and complement fact; a rule belongs to its head's stratum.
+    /// Facts of a body must be derived in a lower or the same stratum, complements of
+    /// derived facts in a lower one (the grounder stratifies before it builds this).
+    pub fn new(
+        num_facts: usize,
+        derived: &[(FactId, u32, Option<FactId>)],
+        rules: Vec<Axiom>,
+    ) -> Axioms {
+        let num_strata = derived.iter().map(|d| d.1 as usize + 1).max().unwrap_or(0);
+        let mut stratum_of = vec![u32::MAX; num_facts];
+        let mut by_stratum = vec![Vec::new(); num_strata];
+        let mut derived_mask = vec![0u64; num_facts.div_ceil(64)];
+        for &(fact, stratum, complement) in derived {
+            stratum_of[fact as usize] = stratum;
+            by_stratum[stratum as usize].push((fact, complement));
+            for f in std::iter::once(fact).chain(complement) {
+                derived_mask[f as usize / 64] |= 1 << (f % 64);
+            }
+        }
+        let mut rules: Vec<Axiom> = rules
+            .into_iter()
+            .filter(|r| stratum_of[r.head as usize] != u32::MAX)
+            .collect();
+        rules.sort_by_key(|r| (stratum_of[r.head as usize], r.head));
+        let mut stratum_start = vec![0u32; num_strata + 1];
+        for r in &rules {
+            stratum_start[stratum_of[r.head as usize] as usize + 1] += 1;
+        }
+        for s in 1..stratum_start.len() {
+            stratum_start[s] += stratum_start[s - 1];
+        }
+        let mut watch_start = vec![0u32; num_facts + 1];
+        let same_stratum =
+            |r: &Axiom, f: FactId| stratum_of[f as usize] == stratum_of[r.head as usize];
+        for r in &rules {
+            for &f in r.body.iter().filter(|&&f| same_stratum(r, f)) {
+                watch_start[f as usize + 1] += 1;
+            }
+        }
+        for f in 1..watch_start.len() {
+            watch_start[f] += watch_start[f - 1];
+        }
+        let mut fill = watch_start.clone();
+        let mut watch = vec![0u32; watch_start[num_facts] as usize];
+        for (i, r) in rules.iter().enumerate() {
+            for &f in r.body.iter().filter(|&&f| same_stratum(r, f)) {
+                watch[fill[f as usize] as usize] = i as u32;
+                fill[f as usize] += 1;
+            }
+        }
+        Axioms {
+            rules,
+            stratum_start,
+            derived: by_stratum,
+            derived_mask,
+            watch_start,
+            watch,
+        }
+    }
+
+    /// True when the task has no derived facts.
+    pub fn is_empty(&self) -> bool {
+        self.derived.is_empty()
+    }
+
+    /// The rules, lowest stratum first.
+    pub fn rules(&self) -> &[Axiom] {
+        &self.rules
+    }
+
+    /// Number of strata.
+    pub fn num_strata(&self) -> usize {
+        self.derived.len()
+    }
+
+    /// Number of derived facts.
+    pub fn num_derived(&self) -> usize {
+        self.derived.iter().map(Vec::len).sum()
+    }
+
+    /// True for a derived fact or the complement of one.
+    pub fn is_derived(&self, fact: FactId) -> bool {
+        let f = fact as usize;
+        self.derived_mask
+            .get(f / 64)
+            .is_some_and(|w| w & (1 << (f % 64)) != 0)
+    }
+
+    /// The complements of derived facts that the task has.
+    pub fn derived_complements(&self) -> impl Iterator<Item = FactId> + '_ {
+        self.derived.iter().flatten().filter_map(|&(_, c)| c)
+    }
+
+    /// Recomputes the derived facts (and their complements) of `state` from its other
+    /// facts.
+    pub fn evaluate(&self, state: &mut State) {
+        self.evaluate_words(&mut state.words, &mut AxiomBuffers::default());
+    }
+
+    /// [`Axioms::evaluate`] on packed words, with buffers kept between calls. Each
+    /// stratum counts, per rule, the body facts that do not hold, and then propagates
+    /// every newly derived fact to the rules of the stratum that wait for it.
+    pub fn evaluate_words(&self, words: &mut [u64], buffers: &mut AxiomBuffers) {
+        if self.is_empty() {
+            return;
+        }
+        for (w, m) in words.iter_mut().zip(&self.derived_mask) {
+            *w &= !m;
+        }
+        let holds = |words: &[u64], f: FactId| words[f as usize / 64] & (1 << (f % 64)) != 0;
+        buffers.unsatisfied.resize(self.rules.len(), 0);
+        for (s, derived) in self.derived.iter().enumerate() {
+            let queue = &mut buffers.queue;
+            queue.clear();
+            let range = self.stratum_start[s] as usize..self.stratum_start[s + 1] as usize;
+            // Counted before anything of the stratum is derived, so that each watched
+            // fact is taken off a counter exactly once, when it is derived.
+            for r in range.clone() {
+                let missing = self.rules[r].body.iter().filter(|&&f| !holds(words, f));
+                buffers.unsatisfied[r] = missing.count() as u32;
+            }
+            for r in range {
+                let head = self.rules[r].head;
+                if buffers.unsatisfied[r] == 0 && !holds(words, head) {
+                    words[head as usize / 64] |= 1 << (head % 64);
+                    queue.push(head);
+                }
+            }
+            while let Some(f) = queue.pop() {
+                let watchers = self.watch_start[f as usize] as usize
+                    ..self.watch_start[f as usize + 1] as usize;
+                for &r in &self.watch[watchers] {
+                    let left = &mut buffers.unsatisfied[r as usize];
+                    *left -= 1;
+                    let head = self.rules[r as usize].head;
+                    if *left == 0 && !holds(words, head) {
+                        words[head as usize / 64] |= 1 << (head % 64);
+                        queue.push(head);
+                    }
+                }
+            }
+            for &(fact, complement) in derived {
+                if let Some(c) = complement
+                    && !holds(words, fact)
+                {
+                    words[c as usize / 64] |= 1 << (c % 64);
+                }
+            }
+        }
+    }
+}
+
 /// A set of facts as a fixed-size bitset.
 #[derive(Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct State {

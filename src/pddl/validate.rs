@@ -1,16 +1,18 @@
 //! The plan validator. It works on the lifted domain, independently of the grounder:
 //! each step's action must exist, take objects of the right types and have its
 //! precondition hold; effects are applied with PDDL semantics (conditions read the old
-//! state, adds win over deletes); at the end the goal must hold.
+//! state, adds win over deletes); at the end the goal must hold. Derived predicates
+//! are evaluated from the lifted rules on every state, stratum by stratum.
 
 use std::collections::{HashMap, HashSet};
 use std::fmt;
 
 use super::check::{TypeTable, check};
+use super::derived::stratify;
 use super::ground::GroundAtom;
 use super::plan::PlanStep;
 use super::syntax::{
-    Action, Atom, Condition, CostValue, Domain, Effect, Name, Problem, Term, TypedName,
+    Action, Atom, Condition, CostValue, DerivedRule, Domain, Effect, Name, Problem, Term, TypedName,
 };
 
 /// A plan that reaches the goal, with its cost.
@@ -307,6 +309,62 @@ impl<'a> World<'a> {
         Ok(())
     }
 
+    /// `basic` together with every derived atom the rules derive from it. Each stratum
+    /// is iterated to its fixpoint, trying every typed binding of each rule's head.
+    fn with_derived(
+        &self,
+        strata: &[Vec<&'a DerivedRule>],
+        basic: &HashSet<GroundAtom>,
+    ) -> HashSet<GroundAtom> {
+        let mut state = basic.clone();
+        for rules in strata {
+            let heads: Vec<(&'a DerivedRule, Vec<Binding<'a>>)> = rules
+                .iter()
+                .map(|rule| (*rule, self.bindings(&rule.head.params)))
+                .collect();
+            let mut changed = true;
+            while changed {
+                changed = false;
+                for (rule, bindings) in &heads {
+                    for binding in bindings {
+                        let atom = GroundAtom {
+                            predicate: rule.head.name.text.clone(),
+                            args: binding.iter().map(|(_, o)| o.clone()).collect(),
+                        };
+                        if state.contains(&atom) {
+                            continue;
+                        }
+                        let mut binding = binding.clone();
+                        if self.holds(&rule.condition, &state, &mut binding) {
+                            state.insert(atom);
+                            changed = true;
+                        }
+                    }
+                }
+            }
+        }
+        state
+    }
+
+    /// Every binding of `params` to objects of their types.
+    fn bindings(&self, params: &'a [TypedName]) -> Vec<Binding<'a>> {
+        let mut out: Vec<Binding<'a>> = vec![Vec::new()];
+        for p in params {
+            let members = self.members(&p.types);
+            out = out
+                .into_iter()
+                .flat_map(|b| {
+                    members.iter().map(move |o| {
+                        let mut b = b.clone();
+                        b.push((p.name.text.as_str(), o.clone()));
+                        b
+                    })
+                })
+                .collect();
+        }
+        out
+    }
+
     fn bind(&self, action: &'a Action, step: &PlanStep) -> Result<Binding<'a>, Reason> {
         if action.params.len() != step.args.len() {
             return Err(Reason::WrongArity {
@@ -346,6 +404,12 @@ pub fn validate(
     };
     check(domain, Some(problem))
         .map_err(|d| fail(None, String::new(), Reason::InvalidTask(d.to_string())))?;
+    let strata: Vec<Vec<&DerivedRule>> = stratify(domain)
+        .map_err(|e| fail(None, String::new(), Reason::InvalidTask(e.to_string())))?
+        .rules
+        .iter()
+        .map(|rules| rules.iter().map(|&r| &domain.derived[r]).collect())
+        .collect();
     let (types, _) = TypeTable::new(domain);
     let mut objects: Vec<(&str, &[Name])> = Vec::new();
     for o in domain.constants.iter().chain(&problem.objects) {
@@ -371,11 +435,12 @@ pub fn validate(
         objects,
         fluents,
     };
-    let mut state: HashSet<GroundAtom> = problem
+    let mut basic: HashSet<GroundAtom> = problem
         .init
         .iter()
         .map(|a| ground_atom(a, &Vec::new()))
         .collect();
+    let mut state = world.with_derived(&strata, &basic);
     let general_cost = problem.metric.is_some();
     let mut total = 0u64;
     for (i, step) in steps.iter().enumerate() {
@@ -405,9 +470,10 @@ pub fn validate(
                 .map_err(|r| fail(Some(i), text.clone(), r))?;
         }
         for d in deletes {
-            state.remove(&d);
+            basic.remove(&d);
         }
-        state.extend(adds);
+        basic.extend(adds);
+        state = world.with_derived(&strata, &basic);
         total += if general_cost { cost } else { 1 };
     }
     if let Some(unmet) = world.first_unmet(&problem.goal, &state, &mut Vec::new()) {

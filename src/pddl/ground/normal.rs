@@ -7,8 +7,8 @@ use std::collections::{HashMap, HashSet};
 use super::GroundError;
 use crate::pddl::check::TypeTable;
 use crate::pddl::syntax::{
-    Action, Atom, Condition, CostValue, Domain, Effect, Name, Problem, SourceFile, Span, Term,
-    TypedName,
+    Action, Atom, Condition, CostValue, DerivedRule, Domain, Effect, Name, Problem, SourceFile,
+    Span, Term, TypedName,
 };
 
 pub type ObjId = u32;
@@ -264,6 +264,8 @@ pub struct Schema {
     pub impossible: bool,
     pub effects: Vec<EffectRule>,
     pub costs: Vec<CostTerm>,
+    /// The stratum of a `:derived` rule; `None` for actions.
+    pub derives: Option<u32>,
 }
 
 /// Builds formulas over numbered variables; shared by schemas and the goal.
@@ -557,6 +559,37 @@ impl Schema {
     }
 }
 
+impl Schema {
+    /// Normalises one `:derived` rule of stratum `stratum`: its head's parameters are
+    /// the schema's, its body the precondition, and adding the head its one effect.
+    pub fn for_rule(
+        uni: &mut Universe,
+        domain: &Domain,
+        rule: &DerivedRule,
+        stratum: u32,
+    ) -> Result<Vec<Schema>, GroundError> {
+        let mut b = FormBuilder::new(uni, &domain.source);
+        let params = b.push_vars(&rule.head.params);
+        let pre = simplify(b.condition(&rule.condition, true)?);
+        let head = LAtom {
+            pred: b.uni.predicate(&rule.head.name, b.src)?,
+            args: params.iter().map(|&v| Arg::Var(v)).collect(),
+        };
+        let effect = EffectRule {
+            vars: Vec::new(),
+            condition: Form::True,
+            add: true,
+            atom: head,
+        };
+        let name = rule.head.name.text.clone();
+        let mut schemas = split_schemas(b, &name, params, pre, vec![effect], Vec::new());
+        for s in &mut schemas {
+            s.derives = Some(stratum);
+        }
+        Ok(schemas)
+    }
+}
+
 /// The schemas of one action or rule: its precondition split on joinable top-level
 /// disjunctions (see [`Schema::new`]), each with the same effects.
 fn split_schemas(
@@ -618,6 +651,7 @@ fn split_schemas(
             impossible: false,
             effects: rules,
             costs,
+            derives: None,
         };
         let is_static = &b.uni.is_static;
         let mut schemas = Vec::with_capacity(variants.len());
@@ -660,6 +694,7 @@ impl Schema {
             impossible: true,
             effects: Vec::new(),
             costs: Vec::new(),
+            derives: None,
         }
     }
 }

@@ -3,7 +3,7 @@
 
 use super::relaxed::{MonotoneQueue, NO_OPERATOR, RelaxedTask, for_each_fact};
 use super::{CostModel, Estimate, Heuristic};
-use crate::pddl::task::{FactId, OpId, Task};
+use crate::pddl::task::{Axioms, FactId, OpId, Task};
 
 const UNREACHED: u64 = u64::MAX;
 const NO_SUPPORTER: u32 = u32::MAX;
@@ -38,8 +38,8 @@ struct Exploration {
 }
 
 impl Exploration {
-    fn new(task: &Task, costs: CostModel) -> Self {
-        let relaxed = RelaxedTask::new(task, costs);
+    fn new(task: &Task, axioms: &Axioms, costs: CostModel) -> Self {
+        let relaxed = RelaxedTask::with_axioms(task, axioms, costs);
         let fresh: Vec<OpState> = relaxed
             .pre_counts()
             .into_iter()
@@ -147,8 +147,13 @@ pub struct MaxHeuristic {
 impl MaxHeuristic {
     /// Builds `h_max` for `task` with the given costs.
     pub fn new(task: &Task, costs: CostModel) -> Self {
+        Self::with_axioms(task, &Axioms::default(), costs)
+    }
+
+    /// Builds it for `task` with its `axioms` as zero-cost relaxed operators.
+    pub fn with_axioms(task: &Task, axioms: &Axioms, costs: CostModel) -> Self {
         MaxHeuristic {
-            exploration: Exploration::new(task, costs),
+            exploration: Exploration::new(task, axioms, costs),
         }
     }
 }
@@ -169,8 +174,13 @@ pub struct AdditiveHeuristic {
 impl AdditiveHeuristic {
     /// Builds `h_add` for `task` with the given costs.
     pub fn new(task: &Task, costs: CostModel) -> Self {
+        Self::with_axioms(task, &Axioms::default(), costs)
+    }
+
+    /// Builds it for `task` with its `axioms` as zero-cost relaxed operators.
+    pub fn with_axioms(task: &Task, axioms: &Axioms, costs: CostModel) -> Self {
         AdditiveHeuristic {
-            exploration: Exploration::new(task, costs),
+            exploration: Exploration::new(task, axioms, costs),
         }
     }
 }
@@ -205,7 +215,13 @@ pub struct FfHeuristic {
 impl FfHeuristic {
     /// Builds `h_FF` for `task` with the given costs.
     pub fn new(task: &Task, costs: CostModel) -> Self {
-        let exploration = Exploration::new(task, costs);
+        Self::with_axioms(task, &Axioms::default(), costs)
+    }
+
+    /// Builds `h_FF` for `task` with its `axioms` as zero-cost relaxed operators; they
+    /// are never counted in the relaxed plan's cost nor preferred.
+    pub fn with_axioms(task: &Task, axioms: &Axioms, costs: CostModel) -> Self {
+        let exploration = Exploration::new(task, axioms, costs);
         let op_cost = task
             .operators
             .iter()

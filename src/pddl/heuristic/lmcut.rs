@@ -26,7 +26,7 @@ use std::collections::HashMap;
 
 use super::relaxed::{MonotoneQueue, NO_OPERATOR, RelaxedTask, for_each_fact};
 use super::{CostModel, Estimate, Heuristic};
-use crate::pddl::task::{FactId, OpId, Task};
+use crate::pddl::task::{Axioms, FactId, OpId, Task};
 
 const UNREACHED: u64 = u64::MAX;
 const NONE: FactId = FactId::MAX;
@@ -160,7 +160,14 @@ pub struct LmCutHeuristic {
 impl LmCutHeuristic {
     /// Builds LM-cut for `task` with its actual operator costs.
     pub fn new(task: &Task) -> Self {
-        let relaxed = RelaxedTask::new(task, CostModel::Actual);
+        Self::with_axioms(task, &Axioms::default())
+    }
+
+    /// Builds LM-cut for `task` with its `axioms` as relaxed operators of cost 0 (they
+    /// share the goal operator's cost slot, which no cut ever lowers: a zero-cost
+    /// operator adding a fact of the goal zone pulls its precondition into the zone).
+    pub fn with_axioms(task: &Task, axioms: &Axioms) -> Self {
+        let relaxed = RelaxedTask::with_axioms(task, axioms, CostModel::Actual);
         let num_ops = task.operators.len();
         let mut groups_start = vec![0u32; num_ops + 1];
         for &o in &relaxed.origin {

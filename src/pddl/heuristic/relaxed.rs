@@ -3,9 +3,10 @@
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
-use crate::pddl::task::{FactId, OpId, Task};
+use crate::pddl::task::{Axioms, FactId, OpId, Task};
 
-/// Marks the relaxed operator that stands for the goal (it has no original operator).
+/// Marks a relaxed operator without an original operator: the goal one and those that
+/// stand for the task's axioms.
 pub const NO_OPERATOR: OpId = OpId::MAX;
 
 /// Which costs a heuristic counts.
@@ -25,6 +26,7 @@ pub enum CostModel {
 /// unconditional adds and one per conditional effect, whose precondition is the
 /// operator's precondition joined with the effect condition. The last relaxed operator
 /// is the goal operator, with the goal as precondition and the goal fact as its effect.
+/// Before it come the task's axioms (see [`RelaxedTask::with_axioms`]).
 #[derive(Debug, Clone)]
 pub struct RelaxedTask {
     /// Facts of the task plus the always-true fact and the goal fact.
@@ -54,6 +56,16 @@ pub struct RelaxedTask {
 impl RelaxedTask {
     /// Builds the relaxation of `task`, counting costs as `costs` says.
     pub fn new(task: &Task, costs: CostModel) -> Self {
+        Self::with_axioms(task, &Axioms::default(), costs)
+    }
+
+    /// Builds the relaxation of `task` with its `axioms`, as Fast Downward relaxes
+    /// them: each rule is a relaxed operator of cost 0 from its body to its head, and
+    /// conditions on the complement of a derived fact are dropped everywhere (a
+    /// negated derived fact can become true by deleting what it is derived from, which
+    /// the delete relaxation cannot express). Dropping conditions only relaxes further,
+    /// so admissible estimates stay admissible.
+    pub fn with_axioms(task: &Task, axioms: &Axioms, costs: CostModel) -> Self {
         let num_task_facts = task.num_facts();
         let true_fact = num_task_facts as FactId;
         let goal_fact = true_fact + 1;
@@ -63,9 +75,13 @@ impl RelaxedTask {
         let mut pre = Vec::new();
         let mut eff_start = vec![0u32];
         let mut eff = Vec::new();
+        let mut dropped = vec![false; num_task_facts];
+        for c in axioms.derived_complements() {
+            dropped[c as usize] = true;
+        }
         let mut push = |op: OpId, op_cost: u64, condition: &[FactId], adds: &[FactId]| {
             let first = pre.len();
-            pre.extend_from_slice(condition);
+            pre.extend(condition.iter().filter(|&&f| !dropped[f as usize]));
             pre[first..].sort_unstable();
             let mut write = first;
             for read in first..pre.len() {
@@ -112,6 +128,9 @@ impl RelaxedTask {
                 condition.extend_from_slice(&effect.condition);
                 push(id as OpId, op_cost, &condition, &effect.add);
             }
+        }
+        for rule in axioms.rules() {
+            push(NO_OPERATOR, 0, &rule.body, &[rule.head]);
         }
         push(NO_OPERATOR, 0, &task.goal, &[goal_fact]);
         let goal_op = origin.len() as u32 - 1;

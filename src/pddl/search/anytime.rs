@@ -15,16 +15,16 @@ use std::collections::BinaryHeap;
 use std::time::Instant;
 
 use super::space::{H_DEAD, Space};
-use super::{Outcome, SearchConfig, SearchStats, eliminate_redundant_actions, lazy};
+use super::{Outcome, SearchConfig, SearchStats, eliminate_redundant_actions_with_axioms, lazy};
 use crate::pddl::heuristic::{CostModel, FfHeuristic, Heuristic};
-use crate::pddl::task::{OpId, Task};
+use crate::pddl::task::{Axioms, OpId, Task};
 
 /// Weights of the restarts after the first plan; the last one repeats.
 const WEIGHTS: [u64; 4] = [5, 3, 2, 1];
 
 /// Runs the anytime search; returns the best plan found within the limits (or why
 /// there is none) and the statistics summed over all runs.
-pub fn anytime(task: &Task, config: &SearchConfig) -> (Outcome, SearchStats) {
+pub fn anytime(task: &Task, axioms: &Axioms, config: &SearchConfig) -> (Outcome, SearchStats) {
     let started = Instant::now();
     let remaining = |config: &SearchConfig| {
         let mut c = config.clone();
@@ -35,17 +35,17 @@ pub fn anytime(task: &Task, config: &SearchConfig) -> (Outcome, SearchStats) {
     };
     let mut stats = SearchStats::default();
     let first = {
-        let mut space = Space::new(task, config);
-        let mut h = FfHeuristic::new(task, CostModel::Unit);
+        let mut space = Space::new(task, axioms, config);
+        let mut h = FfHeuristic::with_axioms(task, axioms, CostModel::Unit);
         let outcome = lazy::lazy_greedy(&mut space, &mut h);
         add_stats(&mut stats, space.finish());
         outcome
     };
     let (mut best_ops, mut best_cost) = match first {
-        Outcome::Plan { ops, .. } => improve(task, config, started, ops),
+        Outcome::Plan { ops, .. } => improve(task, axioms, config, started, ops),
         other => return (other, stats),
     };
-    let mut h = FfHeuristic::new(task, CostModel::Actual);
+    let mut h = FfHeuristic::with_axioms(task, axioms, CostModel::Actual);
     for round in 0.. {
         if best_cost == 0 {
             break;
@@ -56,12 +56,12 @@ pub fn anytime(task: &Task, config: &SearchConfig) -> (Outcome, SearchStats) {
             break;
         }
         c.cost_bound = Some(best_cost);
-        let mut space = Space::new(task, &c);
+        let mut space = Space::new(task, axioms, &c);
         let outcome = weighted_astar(&mut space, &mut h, weight);
         add_stats(&mut stats, space.finish());
         match outcome {
             Outcome::Plan { ops, .. } => {
-                let (ops, cost) = improve(task, config, started, ops);
+                let (ops, cost) = improve(task, axioms, config, started, ops);
                 if cost < best_cost {
                     best_ops = ops;
                     best_cost = cost;
@@ -84,6 +84,7 @@ pub fn anytime(task: &Task, config: &SearchConfig) -> (Outcome, SearchStats) {
 /// Removes redundant actions from a plan within the time left; returns it and its cost.
 fn improve(
     task: &Task,
+    axioms: &Axioms,
     config: &SearchConfig,
     started: Instant,
     ops: Vec<OpId>,
@@ -96,7 +97,7 @@ fn improve(
                 .as_ref()
                 .is_some_and(|c| c.load(std::sync::atomic::Ordering::Relaxed))
     };
-    let ops = eliminate_redundant_actions(task, &task.initial, ops, stop);
+    let ops = eliminate_redundant_actions_with_axioms(task, axioms, &task.initial, ops, stop);
     let cost = task.plan_cost(&ops);
     (ops, cost)
 }

@@ -5,7 +5,7 @@
 //! that a replay exposes at once. The plan stays valid at every step and never costs
 //! more, since action costs are not negative.
 
-use crate::pddl::task::{OpId, State, Task};
+use crate::pddl::task::{Axioms, OpId, State, Task};
 
 /// `plan` (valid from `initial`) with redundant actions removed, pass after pass until
 /// a pass removes nothing or `stop` says to (a time limit, a cancelled search): the
@@ -14,9 +14,24 @@ use crate::pddl::task::{OpId, State, Task};
 pub fn eliminate_redundant_actions(
     task: &Task,
     initial: &State,
+    plan: Vec<OpId>,
+    stop: impl Fn() -> bool,
+) -> Vec<OpId> {
+    eliminate_redundant_actions_with_axioms(task, &Axioms::default(), initial, plan, stop)
+}
+
+/// [`eliminate_redundant_actions`] for a task with derived facts: every replayed state
+/// gets them from `axioms`.
+pub fn eliminate_redundant_actions_with_axioms(
+    task: &Task,
+    axioms: &Axioms,
+    initial: &State,
     mut plan: Vec<OpId>,
     stop: impl Fn() -> bool,
 ) -> Vec<OpId> {
+    let mut initial = initial.clone();
+    axioms.evaluate(&mut initial);
+    let initial = &initial;
     loop {
         let mut removed_any = false;
         let mut state = initial.clone();
@@ -25,7 +40,7 @@ pub fn eliminate_redundant_actions(
             if stop() {
                 return plan;
             }
-            match replay_without(task, &state, &plan[i + 1..]) {
+            match replay_without(task, axioms, &state, &plan[i + 1..]) {
                 Some(kept) => {
                     plan.truncate(i);
                     plan.extend(kept);
@@ -33,6 +48,7 @@ pub fn eliminate_redundant_actions(
                 }
                 None => {
                     state = task.operators[plan[i] as usize].apply(&state);
+                    axioms.evaluate(&mut state);
                     i += 1;
                 }
             }
@@ -45,13 +61,14 @@ pub fn eliminate_redundant_actions(
 
 /// Replays `rest` from `state`, skipping the actions that do not apply; the actions
 /// kept when the goal holds at the end.
-fn replay_without(task: &Task, state: &State, rest: &[OpId]) -> Option<Vec<OpId>> {
+fn replay_without(task: &Task, axioms: &Axioms, state: &State, rest: &[OpId]) -> Option<Vec<OpId>> {
     let mut state = state.clone();
     let mut kept = Vec::with_capacity(rest.len());
     for &op in rest {
         let operator = &task.operators[op as usize];
         if operator.is_applicable(&state) {
             state = operator.apply(&state);
+            axioms.evaluate(&mut state);
             kept.push(op);
         }
     }

@@ -25,8 +25,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use super::heuristic::{CostModel, FfHeuristic, Heuristic, LmCutHeuristic, MaxHeuristic};
-use super::task::{OpId, Task};
-pub use elimination::eliminate_redundant_actions;
+use super::task::{Axioms, OpId, Task};
+pub use elimination::{eliminate_redundant_actions, eliminate_redundant_actions_with_axioms};
 use space::Space;
 
 /// A search algorithm together with its heuristic.
@@ -215,27 +215,35 @@ pub struct SearchResult {
 /// on a worker thread when the caller must stay responsive, and stop it through
 /// [`SearchConfig::cancel`].
 pub fn solve(task: &Task, config: &SearchConfig) -> SearchResult {
+    solve_with_axioms(task, &Axioms::default(), config)
+}
+
+/// [`solve`] for a task with derived facts: every state search builds gets its derived
+/// facts from `axioms`, and the heuristics relax the axioms as zero-cost operators.
+pub fn solve_with_axioms(task: &Task, axioms: &Axioms, config: &SearchConfig) -> SearchResult {
     let started = Instant::now();
-    let mut space = Space::new(task, config);
+    let mut space = Space::new(task, axioms, config);
     let mut outcome = match config.algorithm {
         Algorithm::AstarLmcut => {
-            let mut h = LmCutHeuristic::new(task);
-            astar::astar(&mut space, &mut h, stubborn_sets(task, config).as_mut())
+            let mut h = LmCutHeuristic::with_axioms(task, axioms);
+            let mut pruning = stubborn_sets(task, axioms, config);
+            astar::astar(&mut space, &mut h, pruning.as_mut())
         }
         Algorithm::AstarHmax => {
-            let mut h = MaxHeuristic::new(task, CostModel::Actual);
-            astar::astar(&mut space, &mut h, stubborn_sets(task, config).as_mut())
+            let mut h = MaxHeuristic::with_axioms(task, axioms, CostModel::Actual);
+            let mut pruning = stubborn_sets(task, axioms, config);
+            astar::astar(&mut space, &mut h, pruning.as_mut())
         }
         Algorithm::GbfsFf => {
-            let mut h = FfHeuristic::new(task, CostModel::Unit);
+            let mut h = FfHeuristic::with_axioms(task, axioms, CostModel::Unit);
             gbfs::eager_greedy(&mut space, &mut h)
         }
         Algorithm::LazyFf => {
-            let mut h = FfHeuristic::new(task, CostModel::Unit);
+            let mut h = FfHeuristic::with_axioms(task, axioms, CostModel::Unit);
             lazy::lazy_greedy(&mut space, &mut h)
         }
         Algorithm::AnytimeFf => {
-            let (outcome, stats) = anytime::anytime(task, config);
+            let (outcome, stats) = anytime::anytime(task, axioms, config);
             return SearchResult { outcome, stats };
         }
     };
@@ -252,7 +260,8 @@ pub fn solve(task: &Task, config: &SearchConfig) -> SearchResult {
                     .as_ref()
                     .is_some_and(|c| c.load(Ordering::Relaxed))
         };
-        *ops = eliminate_redundant_actions(task, &task.initial, std::mem::take(ops), stop);
+        let plan = std::mem::take(ops);
+        *ops = eliminate_redundant_actions_with_axioms(task, axioms, &task.initial, plan, stop);
         *cost = task.plan_cost(ops);
     }
     SearchResult {
@@ -261,8 +270,16 @@ pub fn solve(task: &Task, config: &SearchConfig) -> SearchResult {
     }
 }
 
-fn stubborn_sets(task: &Task, config: &SearchConfig) -> Option<pruning::StubbornSets> {
-    (config.pruning == Pruning::StubbornSets).then(|| pruning::StubbornSets::new(task))
+/// Stubborn sets when configured and sound: their interference analysis reads only
+/// operator effects and preconditions, so an operator that changes a derived fact
+/// through the axioms would look independent of those that need it.
+fn stubborn_sets(
+    task: &Task,
+    axioms: &Axioms,
+    config: &SearchConfig,
+) -> Option<pruning::StubbornSets> {
+    (config.pruning == Pruning::StubbornSets && axioms.is_empty())
+        .then(|| pruning::StubbornSets::new(task))
 }
 
 /// Runs A* with any heuristic; for comparing heuristics in tests and benchmarks.
@@ -271,8 +288,10 @@ pub fn astar_with(
     config: &SearchConfig,
     heuristic: &mut dyn Heuristic,
 ) -> SearchResult {
-    let mut space = Space::new(task, config);
-    let outcome = astar::astar(&mut space, heuristic, stubborn_sets(task, config).as_mut());
+    let no_axioms = Axioms::default();
+    let mut space = Space::new(task, &no_axioms, config);
+    let mut pruning = stubborn_sets(task, &no_axioms, config);
+    let outcome = astar::astar(&mut space, heuristic, pruning.as_mut());
     SearchResult {
         outcome,
         stats: space.finish(),

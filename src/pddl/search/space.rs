@@ -9,7 +9,7 @@ use super::registry::{StateId, StateRegistry};
 use super::successors::{SuccessorGenerator, apply, holds};
 use super::{Limit, Outcome, SearchConfig, SearchStats};
 use crate::pddl::heuristic::{Estimate, Heuristic};
-use crate::pddl::task::{OpId, Task};
+use crate::pddl::task::{AxiomBuffers, Axioms, OpId, Task};
 
 /// `h` of a node proven to be a dead end.
 pub const H_DEAD: u32 = u32::MAX;
@@ -39,6 +39,10 @@ pub struct Node {
 /// States, nodes and buffers of one search run.
 pub struct Space<'t> {
     pub task: &'t Task,
+    /// Evaluated on every state built, so that registered states carry their derived
+    /// facts.
+    axioms: &'t Axioms,
+    axiom_buffers: AxiomBuffers,
     pub registry: StateRegistry,
     pub nodes: Vec<Node>,
     generator: SuccessorGenerator,
@@ -62,10 +66,12 @@ pub struct Space<'t> {
 
 impl<'t> Space<'t> {
     /// An empty space for `task` under `config`'s limits.
-    pub fn new(task: &'t Task, config: &SearchConfig) -> Self {
+    pub fn new(task: &'t Task, axioms: &'t Axioms, config: &SearchConfig) -> Self {
         let words = task.initial.words().len();
         Space {
             task,
+            axioms,
+            axiom_buffers: AxiomBuffers::default(),
             registry: StateRegistry::new(words),
             nodes: Vec::new(),
             generator: SuccessorGenerator::new(task),
@@ -85,7 +91,10 @@ impl<'t> Space<'t> {
 
     /// Registers the initial state, with g = 0.
     pub fn register_initial(&mut self) -> StateId {
-        let (id, _) = self.registry.insert(self.task.initial.words());
+        let mut initial = self.task.initial.words().to_vec();
+        self.axioms
+            .evaluate_words(&mut initial, &mut self.axiom_buffers);
+        let (id, _) = self.registry.insert(&initial);
         self.nodes.push(Node {
             g: 0,
             parent: NO_PARENT,
@@ -184,6 +193,8 @@ impl<'t> Space<'t> {
             &self.parent,
             &mut self.child,
         );
+        self.axioms
+            .evaluate_words(&mut self.child, &mut self.axiom_buffers);
         self.stats.generated += 1;
     }
 
