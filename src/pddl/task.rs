@@ -629,3 +629,64 @@ mod tests {
         assert_eq!(o.ipc_line(), "(a x)");
     }
 }
+
+#[cfg(test)]
+mod axiom_tests {
+    use super::*;
+
+    #[test]
+    fn strata_are_evaluated_in_order_and_complements_set_once_final() {
+        // Facts: 0 basic a, 1 basic b, 2 derived p (stratum 0) with complement 3,
+        // 4 derived q (stratum 1). Rules: p <- a; p <- p... (harmless cycle); q <- not p, b.
+        let axioms = Axioms::new(
+            5,
+            &[(2, 0, Some(3)), (4, 1, None)],
+            vec![
+                Axiom {
+                    body: vec![0],
+                    head: 2,
+                },
+                Axiom {
+                    body: vec![2],
+                    head: 2,
+                },
+                Axiom {
+                    body: vec![1, 3],
+                    head: 4,
+                },
+            ],
+        );
+        assert_eq!((axioms.num_strata(), axioms.num_derived()), (2, 2));
+        let mut with_a = State::from_facts(5, [0, 1, 3, 4]);
+        axioms.evaluate(&mut with_a);
+        assert_eq!(with_a.iter().collect::<Vec<_>>(), vec![0, 1, 2]);
+        let mut without_a = State::from_facts(5, [1, 2]);
+        axioms.evaluate(&mut without_a);
+        assert_eq!(without_a.iter().collect::<Vec<_>>(), vec![1, 3, 4]);
+    }
+
+    #[test]
+    fn a_chain_of_rules_in_one_stratum_reaches_its_fixpoint() {
+        // reach(i) <- reach(i - 1) for i = 1..=70 over facts 1..=70, reach(0) <- fact 0;
+        // rules are given backwards so a single pass in order would stop early.
+        let derived: Vec<(FactId, u32, Option<FactId>)> = (1..=71).map(|f| (f, 0, None)).collect();
+        let mut rules: Vec<Axiom> = (2..=71)
+            .rev()
+            .map(|f| Axiom {
+                body: vec![f - 1],
+                head: f,
+            })
+            .collect();
+        rules.push(Axiom {
+            body: vec![0],
+            head: 1,
+        });
+        let axioms = Axioms::new(72, &derived, rules);
+        let mut state = State::from_facts(72, [0]);
+        axioms.evaluate(&mut state);
+        assert_eq!(state.len(), 72);
+        let mut state = State::from_facts(72, [5, 71]);
+        axioms.evaluate(&mut state);
+        assert!(state.is_empty(), "derived facts without support are false");
+    }
+}

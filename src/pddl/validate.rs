@@ -582,4 +582,53 @@ mod tests {
             Reason::GoalUnmet("(imply (robot r2) (= r2 r1))".into())
         );
     }
+
+    const REACH: &str = "(define (domain reach) (:requirements :adl :derived-predicates)
+      (:constants a)
+      (:predicates (edge ?x ?y) (spare ?x ?y) (path ?x ?y) (cut ?x) (home ?x) (visited ?x))
+      (:derived (path ?x ?y) (or (edge ?x ?y) (exists (?z) (and (edge ?x ?z) (path ?z ?y)))))
+      (:derived (cut ?x) (not (exists (?h) (and (home ?h) (path ?h ?x)))))
+      (:action link :parameters (?x ?y) :precondition (spare ?x ?y)
+        :effect (and (edge ?x ?y) (not (spare ?x ?y))))
+      (:action visit :parameters (?x) :precondition (and (path a ?x) (not (cut ?x)))
+        :effect (visited ?x)))";
+    const REACH_PROBLEM: &str = "(define (problem p) (:domain reach) (:objects b c)
+      (:init (home a) (edge a b) (spare b c))
+      (:goal (visited c)))";
+
+    fn run_reach(steps: &[&str]) -> Result<ValidPlan, ValidationFailure> {
+        let d = parse_domain(REACH, "d.pddl").unwrap();
+        let p = parse_problem(REACH_PROBLEM, "p.pddl").unwrap();
+        let steps: Vec<PlanStep> = steps
+            .iter()
+            .map(|s| {
+                let words: Vec<&str> = s.split_whitespace().collect();
+                PlanStep::new(words[0], &words[1..])
+            })
+            .collect();
+        validate(&d, &p, &steps)
+    }
+
+    #[test]
+    fn a_precondition_on_a_derived_fact_that_does_not_hold_fails_the_step() {
+        let err = run_reach(&["visit c"]).unwrap_err();
+        assert_eq!(err.step, Some(0));
+        assert_eq!(err.reason, Reason::Unmet("(path a c)".into()));
+        // (path a b) is derived from the edge alone, so visiting b applies.
+        let err = run_reach(&["visit b"]).unwrap_err();
+        assert_eq!(err.step, None);
+        assert_eq!(err.reason, Reason::GoalUnmet("(visited c)".into()));
+    }
+
+    #[test]
+    fn derived_facts_follow_each_step_through_recursion_and_negation() {
+        // After the link, (path a c) holds through (path b c), and (cut c) no longer does.
+        assert_eq!(
+            run_reach(&["link b c", "visit c"]),
+            Ok(ValidPlan {
+                cost: 2,
+                general_cost: false
+            })
+        );
+    }
 }

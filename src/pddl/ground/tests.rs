@@ -344,3 +344,106 @@ fn grounding_stops_at_the_budget_with_its_size_so_far() {
     );
     assert!(text.contains(" atoms and "), "{text}");
 }
+
+/// Reachability as a recursive derived predicate, with a negated derived predicate one
+/// stratum up: `link` adds edges, `visit` needs a path, the goal needs `(cut d)` false.
+const PATHS: &str = "(define (domain paths) (:requirements :adl :derived-predicates)
+  (:predicates (edge ?x ?y) (path ?x ?y) (spare ?x ?y) (visited ?x) (cut ?x) (home ?x))
+  (:derived (path ?x ?y) (or (edge ?x ?y) (exists (?z) (and (edge ?x ?z) (path ?z ?y)))))
+  (:derived (cut ?x) (not (exists (?h) (and (home ?h) (path ?h ?x)))))
+  (:action link :parameters (?x ?y) :precondition (spare ?x ?y)
+    :effect (and (edge ?x ?y) (not (spare ?x ?y))))
+  (:action visit :parameters (?x) :precondition (and (not (cut ?x)) (not (visited ?x)))
+    :effect (visited ?x)))";
+const PATHS_PROBLEM: &str = "(define (problem p) (:domain paths) (:objects a b c d)
+  (:init (home a) (edge a b) (spare b c) (spare c d) (spare d a))
+  (:goal (and (visited d) (not (cut c)))))";
+
+fn paths_task() -> GroundedTask {
+    grounded(PATHS, PATHS_PROBLEM)
+}
+
+#[test]
+fn derived_facts_of_the_initial_state_follow_the_rules() {
+    let g = paths_task();
+    let s = &g.task.initial;
+    assert!(s.contains(fact(&g, "(path a b)")));
+    assert!(!s.contains(fact(&g, "(path a c)")), "no edge b-c yet");
+    let cut_c = fact(&g, "(cut c)");
+    let cut_b = fact(&g, "(cut b)");
+    assert!(s.contains(cut_c) && !s.contains(cut_b));
+    assert_eq!(g.axioms.num_strata(), 2, "path, then cut above it");
+    // Actions never change derived facts; only the axioms set them.
+    for o in &g.task.operators {
+        assert!(
+            o.add
+                .iter()
+                .chain(&o.delete)
+                .all(|&f| !g.axioms.is_derived(f))
+        );
+    }
+}
+
+#[test]
+fn adding_edges_derives_paths_through_the_recursion_and_lifts_the_negation() {
+    let g = paths_task();
+    let mut state = run(&g, &["(link b c)", "(link c d)"]);
+    g.axioms.evaluate(&mut state);
+    assert!(state.contains(fact(&g, "(path a d)")), "a-b-c-d");
+    assert!(
+        !state.contains(fact(&g, "(path d a)")),
+        "d-a is still spare"
+    );
+    assert!(!state.contains(fact(&g, "(cut d)")));
+    assert!(op(&g, "(visit d)").is_applicable(&state));
+    // Built from atoms, a state gets its derived facts too, listed or not.
+    let atoms = [
+        "(home a)",
+        "(edge a b)",
+        "(spare b c)",
+        "(spare c d)",
+        "(spare d a)",
+    ]
+    .map(|a| GroundAtom::parse(a).unwrap());
+    assert_eq!(g.state_from_atoms(&atoms).unwrap(), g.task.initial);
+}
+
+#[test]
+fn search_with_derived_predicates_finds_a_plan_the_validator_accepts() {
+    use crate::pddl::search::{Algorithm, Outcome, SearchConfig, solve_with_axioms};
+    let d = parse_domain(PATHS, "d.pddl").unwrap();
+    let p = parse_problem(PATHS_PROBLEM, "p.pddl").unwrap();
+    let g = ground(&d, &p).unwrap();
+    for algorithm in Algorithm::ALL {
+        let mut config = SearchConfig::new(algorithm);
+        config.time_limit = Some(std::time::Duration::from_secs(5));
+        let result = solve_with_axioms(&g.task, &g.axioms, &config);
+        let Outcome::Plan { ops, cost } = result.outcome else {
+            panic!("{algorithm}: no plan: {:?}", result.outcome);
+        };
+        // link b c, link c d, visit d: three steps, and none is shorter.
+        assert_eq!(cost, 3, "{algorithm}");
+        let steps = crate::pddl::plan::steps_of(&g.task, &ops);
+        let valid =
+            crate::pddl::validate(&d, &p, &steps).unwrap_or_else(|e| panic!("{algorithm}: {e}"));
+        assert_eq!(valid.cost, 3);
+    }
+}
+
+#[test]
+fn rules_that_negate_their_own_head_are_refused_with_the_place() {
+    let domain = "(define (domain d) (:requirements :adl :derived-predicates)
+  (:predicates (p ?x) (q ?x) (r ?x))
+  (:derived (p ?x) (and (r ?x) (not (q ?x))))
+  (:derived (q ?x) (p ?x))
+  (:action a :parameters (?x) :precondition (p ?x) :effect (r ?x)))";
+    let problem = "(define (problem p) (:domain d) (:objects o) (:init) (:goal (r o)))";
+    let d = parse_domain(domain, "d.pddl").unwrap();
+    let p = parse_problem(problem, "p.pddl").unwrap();
+    let err = ground(&d, &p).unwrap_err();
+    assert!(matches!(err, GroundError::NotStratifiable(_)), "{err}");
+    assert_eq!(
+        err.to_string(),
+        "d.pddl:3:38: error: the derived predicates cannot be stratified: `p` is derived from the negation of `q`, which itself depends on `p`"
+    );
+}
