@@ -123,8 +123,6 @@ fn every_corpus_pair_parses_checks_and_grounds() {
     let failures: Vec<String> = results
         .iter()
         .filter_map(|(p, o)| match o {
-            // Derived predicates are the one feature still missing; they must be named.
-            Outcome::Failed(e) if e.contains("derived") => None,
             Outcome::Failed(e) => Some(format!("{}: {e}", p.display())),
             _ => None,
         })
@@ -157,4 +155,45 @@ fn every_corpus_pair_parses_checks_and_grounds() {
         .map(|(p, _)| p.display().to_string())
         .collect();
     assert!(empty.is_empty(), "pairs without operators: {empty:?}");
+}
+
+/// The corpus domains written with `:derived` rules.
+const AXIOM_DOMAINS: &[&str] = &[
+    "optical-telegraphs",
+    "philosophers",
+    "psr-large",
+    "psr-middle",
+];
+
+/// Each axiom pair grounds with its rules, and greedy search with `h_FF` (axioms as
+/// zero-cost relaxed operators) finds, within a few seconds, a plan that the lifted
+/// validator accepts. Every pair solves in well under a second on one core.
+#[test]
+fn every_axiom_pair_solves_with_a_validated_plan() {
+    use souschef::pddl::search::{Algorithm, Outcome, SearchConfig, solve_with_axioms};
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/pddl/corpus");
+    let mut solved = 0;
+    for name in AXIOM_DOMAINS {
+        for (domain, problem) in pairs_of(&root.join(name)) {
+            let (d, p) = pddl::load_files(&domain, &problem).expect("corpus pair loads");
+            let g = pddl::ground(&d, &p).unwrap_or_else(|e| panic!("{}: {e}", problem.display()));
+            assert!(
+                !g.axioms.rules().is_empty(),
+                "{}: no ground rules",
+                problem.display()
+            );
+            let mut config = SearchConfig::new(Algorithm::GbfsFf);
+            config.time_limit = Some(std::time::Duration::from_secs(10));
+            let result = solve_with_axioms(&g.task, &g.axioms, &config);
+            let Outcome::Plan { ops, cost } = result.outcome else {
+                panic!("{}: no plan: {:?}", problem.display(), result.outcome);
+            };
+            let steps = pddl::plan::steps_of(&g.task, &ops);
+            let valid = pddl::validate(&d, &p, &steps)
+                .unwrap_or_else(|e| panic!("{}: invalid plan: {e}", problem.display()));
+            assert_eq!(valid.cost, cost, "{}", problem.display());
+            solved += 1;
+        }
+    }
+    assert_eq!(solved, 8, "two problems for each of the four axiom domains");
 }

@@ -41,12 +41,17 @@ fn fast_downward() -> Option<PathBuf> {
 }
 
 fn fd_optimal_cost(driver: &Path, domain: &Path, problem: &Path) -> u64 {
+    fd_cost_with(driver, domain, problem, "astar(lmcut())")
+}
+
+/// The cost of the plan Fast Downward finds with `search`.
+fn fd_cost_with(driver: &Path, domain: &Path, problem: &Path, search: &str) -> u64 {
     let work = tempfile::tempdir().expect("temp dir");
     let output = Command::new("python3")
         .arg(driver)
         .arg(domain)
         .arg(problem)
-        .args(["--search", "astar(lmcut())"])
+        .args(["--search", search])
         .current_dir(work.path())
         .output()
         .expect("fast downward runs");
@@ -81,10 +86,55 @@ fn astar_lmcut_finds_the_same_optimal_costs_as_fast_downward() {
     for &(domain_dir, problem) in PROBLEMS {
         let domain = dir().join(domain_dir).join("domain.pddl");
         let problem = dir().join(domain_dir).join(problem);
+        let theirs = fd_optimal_cost(&driver, &domain, &problem);
+        assert_eq!(
+            our_optimal_cost(&domain, &problem),
+            theirs,
+            "optimal cost on {}",
+            problem.display()
+        );
+    }
+}
+
+/// Axiom problems of the IPC corpus. Fast Downward's LM-cut refuses axioms, so its
+/// blind A* (exact, and quick at these sizes) gives the optimal cost instead.
+const AXIOM_PROBLEMS: &[(&str, &str)] = &[
+    ("philosophers", "p01-phil2.pddl"),
+    ("psr-middle", "p01-s17-n2-l2-f30.pddl"),
+    ("psr-large", "p01-s29-n2-l5-f30.pddl"),
+    ("optical-telegraphs", "p01-opt2.pddl"),
+];
+
+#[test]
+fn astar_lmcut_with_derived_predicates_finds_fast_downwards_optimal_costs() {
+    let Some(driver) = fast_downward() else {
+        assert!(
+            std::env::var("SOUSCHEF_REQUIRE_PEERS").as_deref() != Ok("1"),
+            "Fast Downward (up-fast-downward) is required but missing"
+        );
+        eprintln!("note: Fast Downward not installed; skipping the axiom cost comparison");
+        return;
+    };
+    for &(domain_dir, problem) in AXIOM_PROBLEMS {
+        let folder = dir().join("corpus").join(domain_dir);
+        let (domain, problem) = (folder.join("domain.pddl"), folder.join(problem));
+        let theirs = fd_cost_with(&driver, &domain, &problem, "astar(blind())");
+        assert_eq!(
+            our_optimal_cost(&domain, &problem),
+            theirs,
+            "optimal cost on {}",
+            problem.display()
+        );
+    }
+}
+
+/// The cost, checked by the validator, of the plan `astar-lmcut` finds.
+fn our_optimal_cost(domain: &Path, problem: &Path) -> u64 {
+    {
         let output = Command::new(env!("CARGO_BIN_EXE_souschef"))
             .args(["pddl", "solve"])
-            .arg(&domain)
-            .arg(&problem)
+            .arg(domain)
+            .arg(problem)
             .args(["--search", "astar-lmcut"])
             .output()
             .expect("the binary runs");
@@ -95,11 +145,9 @@ fn astar_lmcut_finds_the_same_optimal_costs_as_fast_downward() {
         );
         let text = String::from_utf8_lossy(&output.stdout);
         let steps: Vec<PlanStep> = pddl::parse_plan(&text, "stdout").expect("plan parses");
-        let (d, p) = pddl::load_files(&domain, &problem).expect("fixtures load");
-        let ours = pddl::validate(&d, &p, &steps)
+        let (d, p) = pddl::load_files(domain, problem).expect("fixtures load");
+        pddl::validate(&d, &p, &steps)
             .expect("our plan is valid")
-            .cost;
-        let theirs = fd_optimal_cost(&driver, &domain, &problem);
-        assert_eq!(ours, theirs, "optimal cost on {}", problem.display());
+            .cost
     }
 }
