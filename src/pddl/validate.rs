@@ -4,8 +4,10 @@
 //! state, adds win over deletes); at the end the goal must hold. Derived predicates
 //! are evaluated from the lifted rules on every state, stratum by stratum.
 
+use std::cell::RefCell;
 use std::collections::{HashMap, HashSet};
 use std::fmt;
+use std::rc::Rc;
 
 use super::check::{TypeTable, check};
 use super::derived::stratify;
@@ -89,6 +91,7 @@ struct World<'a> {
     /// Every object (constants included) with its declared types.
     objects: Vec<(&'a str, &'a [Name])>,
     fluents: HashMap<(String, Vec<String>), u32>,
+    members_cache: RefCell<HashMap<Vec<String>, Rc<[String]>>>,
 }
 
 type Binding<'a> = Vec<(&'a str, String)>;
@@ -156,12 +159,23 @@ fn replace_var(text: &str, var: &str, obj: &str) -> String {
 }
 
 impl<'a> World<'a> {
-    fn members(&self, types: &[Name]) -> Vec<String> {
-        self.objects
+    /// The objects of `types`, computed once per type list: rule bodies are evaluated
+    /// for every binding of every state, and each quantifier asks again.
+    fn members(&self, types: &[Name]) -> Rc<[String]> {
+        let key: Vec<String> = types.iter().map(|t| t.text.clone()).collect();
+        if let Some(found) = self.members_cache.borrow().get(&key) {
+            return Rc::clone(found);
+        }
+        let members: Rc<[String]> = self
+            .objects
             .iter()
             .filter(|(_, ot)| self.types.fits(ot, types))
             .map(|(o, _)| o.to_string())
-            .collect()
+            .collect();
+        self.members_cache
+            .borrow_mut()
+            .insert(key, Rc::clone(&members));
+        members
     }
 
     fn holds(
@@ -196,8 +210,8 @@ impl<'a> World<'a> {
         let Some((first, rest)) = vars.split_first() else {
             return self.holds(body, state, binding);
         };
-        for obj in self.members(&first.types) {
-            binding.push((&first.name.text, obj));
+        for obj in self.members(&first.types).iter() {
+            binding.push((&first.name.text, obj.clone()));
             let value = self.quantified(rest, body, state, binding, any);
             binding.pop();
             if value == any {
@@ -223,8 +237,8 @@ impl<'a> World<'a> {
         if let Condition::Forall(vars, body, _) = c
             && vars.len() == 1
         {
-            for obj in self.members(&vars[0].types) {
-                binding.push((&vars[0].name.text, obj));
+            for obj in self.members(&vars[0].types).iter() {
+                binding.push((&vars[0].name.text, obj.clone()));
                 let unmet = self.first_unmet(body, state, binding);
                 binding.pop();
                 if unmet.is_some() {
@@ -300,8 +314,8 @@ impl<'a> World<'a> {
         let Some((first, rest)) = vars.split_first() else {
             return self.effects(body, state, binding, adds, deletes, cost);
         };
-        for obj in self.members(&first.types) {
-            binding.push((&first.name.text, obj));
+        for obj in self.members(&first.types).iter() {
+            binding.push((&first.name.text, obj.clone()));
             let result = self.forall_effects(rest, body, state, binding, adds, deletes, cost);
             binding.pop();
             result?;
@@ -434,6 +448,7 @@ pub fn validate(
         types,
         objects,
         fluents,
+        members_cache: RefCell::new(HashMap::new()),
     };
     let mut basic: HashSet<GroundAtom> = problem
         .init
