@@ -7,7 +7,10 @@
 //! typed object sets into disjunctive normal form, one operator per disjunct. Static
 //! predicates are evaluated away. Negative conditions become complement facts that
 //! every effect keeps in step; a goal that is not a conjunction of literals becomes an
-//! auxiliary zero-cost operator that adds an auxiliary goal fact.
+//! auxiliary zero-cost operator that adds an auxiliary goal fact. `:derived` rules are
+//! stratified (see [`super::derived`]) and ground like actions whose one effect adds
+//! their head, so reachability treats them as rules deriving it; they end up as the
+//! task's [`Axioms`], not as operators.
 
 mod explore;
 mod normal;

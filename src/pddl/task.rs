@@ -4,7 +4,9 @@
 //! index. Every condition in it is positive: the grounder compiles a negative condition
 //! `(not p)` into a complement fact that every effect on `p` keeps in step, and a goal
 //! that is not a conjunction of literals into an auxiliary operator. Heuristics thus see
-//! only positive preconditions, which keeps them simple and well informed.
+//! only positive preconditions, which keeps them simple and well informed. Derived
+//! predicates live beside the task as [`Axioms`], which compute a state's derived facts
+//! (and their complements) from its other facts.
 
 use std::fmt;
 
