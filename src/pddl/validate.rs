@@ -1,16 +1,20 @@
 //! The plan validator. It works on the lifted domain, independently of the grounder:
 //! each step's action must exist, take objects of the right types and have its
 //! precondition hold; effects are applied with PDDL semantics (conditions read the old
-//! state, adds win over deletes); at the end the goal must hold.
+//! state, adds win over deletes); at the end the goal must hold. Derived predicates
+//! are evaluated from the lifted rules on every state, stratum by stratum.
 
+use std::cell::RefCell;
 use std::collections::{HashMap, HashSet};
 use std::fmt;
+use std::rc::Rc;
 
 use super::check::{TypeTable, check};
+use super::derived::stratify;
 use super::ground::GroundAtom;
 use super::plan::PlanStep;
 use super::syntax::{
-    Action, Atom, Condition, CostValue, Domain, Effect, Name, Problem, Term, TypedName,
+    Action, Atom, Condition, CostValue, DerivedRule, Domain, Effect, Name, Problem, Term, TypedName,
 };
 
 /// A plan that reaches the goal, with its cost.
@@ -87,6 +91,7 @@ struct World<'a> {
     /// Every object (constants included) with its declared types.
     objects: Vec<(&'a str, &'a [Name])>,
     fluents: HashMap<(String, Vec<String>), u32>,
+    members_cache: RefCell<HashMap<Vec<String>, Rc<[String]>>>,
 }
 
 type Binding<'a> = Vec<(&'a str, String)>;
@@ -154,12 +159,23 @@ fn replace_var(text: &str, var: &str, obj: &str) -> String {
 }
 
 impl<'a> World<'a> {
-    fn members(&self, types: &[Name]) -> Vec<String> {
-        self.objects
+    /// The objects of `types`, computed once per type list: rule bodies are evaluated
+    /// for every binding of every state, and each quantifier asks again.
+    fn members(&self, types: &[Name]) -> Rc<[String]> {
+        let key: Vec<String> = types.iter().map(|t| t.text.clone()).collect();
+        if let Some(found) = self.members_cache.borrow().get(&key) {
+            return Rc::clone(found);
+        }
+        let members: Rc<[String]> = self
+            .objects
             .iter()
             .filter(|(_, ot)| self.types.fits(ot, types))
             .map(|(o, _)| o.to_string())
-            .collect()
+            .collect();
+        self.members_cache
+            .borrow_mut()
+            .insert(key, Rc::clone(&members));
+        members
     }
 
     fn holds(
@@ -194,8 +210,8 @@ impl<'a> World<'a> {
         let Some((first, rest)) = vars.split_first() else {
             return self.holds(body, state, binding);
         };
-        for obj in self.members(&first.types) {
-            binding.push((&first.name.text, obj));
+        for obj in self.members(&first.types).iter() {
+            binding.push((&first.name.text, obj.clone()));
             let value = self.quantified(rest, body, state, binding, any);
             binding.pop();
             if value == any {
@@ -221,8 +237,8 @@ impl<'a> World<'a> {
         if let Condition::Forall(vars, body, _) = c
             && vars.len() == 1
         {
-            for obj in self.members(&vars[0].types) {
-                binding.push((&vars[0].name.text, obj));
+            for obj in self.members(&vars[0].types).iter() {
+                binding.push((&vars[0].name.text, obj.clone()));
                 let unmet = self.first_unmet(body, state, binding);
                 binding.pop();
                 if unmet.is_some() {
@@ -298,13 +314,69 @@ impl<'a> World<'a> {
         let Some((first, rest)) = vars.split_first() else {
             return self.effects(body, state, binding, adds, deletes, cost);
         };
-        for obj in self.members(&first.types) {
-            binding.push((&first.name.text, obj));
+        for obj in self.members(&first.types).iter() {
+            binding.push((&first.name.text, obj.clone()));
             let result = self.forall_effects(rest, body, state, binding, adds, deletes, cost);
             binding.pop();
             result?;
         }
         Ok(())
+    }
+
+    /// `basic` together with every derived atom the rules derive from it. Each stratum
+    /// is iterated to its fixpoint, trying every typed binding of each rule's head.
+    fn with_derived(
+        &self,
+        strata: &[Vec<&'a DerivedRule>],
+        basic: &HashSet<GroundAtom>,
+    ) -> HashSet<GroundAtom> {
+        let mut state = basic.clone();
+        for rules in strata {
+            let heads: Vec<(&'a DerivedRule, Vec<Binding<'a>>)> = rules
+                .iter()
+                .map(|rule| (*rule, self.bindings(&rule.head.params)))
+                .collect();
+            let mut changed = true;
+            while changed {
+                changed = false;
+                for (rule, bindings) in &heads {
+                    for binding in bindings {
+                        let atom = GroundAtom {
+                            predicate: rule.head.name.text.clone(),
+                            args: binding.iter().map(|(_, o)| o.clone()).collect(),
+                        };
+                        if state.contains(&atom) {
+                            continue;
+                        }
+                        let mut binding = binding.clone();
+                        if self.holds(&rule.condition, &state, &mut binding) {
+                            state.insert(atom);
+                            changed = true;
+                        }
+                    }
+                }
+            }
+        }
+        state
+    }
+
+    /// Every binding of `params` to objects of their types.
+    fn bindings(&self, params: &'a [TypedName]) -> Vec<Binding<'a>> {
+        let mut out: Vec<Binding<'a>> = vec![Vec::new()];
+        for p in params {
+            let members = self.members(&p.types);
+            out = out
+                .into_iter()
+                .flat_map(|b| {
+                    members.iter().map(move |o| {
+                        let mut b = b.clone();
+                        b.push((p.name.text.as_str(), o.clone()));
+                        b
+                    })
+                })
+                .collect();
+        }
+        out
     }
 
     fn bind(&self, action: &'a Action, step: &PlanStep) -> Result<Binding<'a>, Reason> {
@@ -346,6 +418,12 @@ pub fn validate(
     };
     check(domain, Some(problem))
         .map_err(|d| fail(None, String::new(), Reason::InvalidTask(d.to_string())))?;
+    let strata: Vec<Vec<&DerivedRule>> = stratify(domain)
+        .map_err(|e| fail(None, String::new(), Reason::InvalidTask(e.to_string())))?
+        .rules
+        .iter()
+        .map(|rules| rules.iter().map(|&r| &domain.derived[r]).collect())
+        .collect();
     let (types, _) = TypeTable::new(domain);
     let mut objects: Vec<(&str, &[Name])> = Vec::new();
     for o in domain.constants.iter().chain(&problem.objects) {
@@ -370,12 +448,14 @@ pub fn validate(
         types,
         objects,
         fluents,
+        members_cache: RefCell::new(HashMap::new()),
     };
-    let mut state: HashSet<GroundAtom> = problem
+    let mut basic: HashSet<GroundAtom> = problem
         .init
         .iter()
         .map(|a| ground_atom(a, &Vec::new()))
         .collect();
+    let mut state = world.with_derived(&strata, &basic);
     let general_cost = problem.metric.is_some();
     let mut total = 0u64;
     for (i, step) in steps.iter().enumerate() {
@@ -405,9 +485,10 @@ pub fn validate(
                 .map_err(|r| fail(Some(i), text.clone(), r))?;
         }
         for d in deletes {
-            state.remove(&d);
+            basic.remove(&d);
         }
-        state.extend(adds);
+        basic.extend(adds);
+        state = world.with_derived(&strata, &basic);
         total += if general_cost { cost } else { 1 };
     }
     if let Some(unmet) = world.first_unmet(&problem.goal, &state, &mut Vec::new()) {
@@ -514,6 +595,55 @@ mod tests {
         assert_eq!(
             err.reason,
             Reason::GoalUnmet("(imply (robot r2) (= r2 r1))".into())
+        );
+    }
+
+    const REACH: &str = "(define (domain reach) (:requirements :adl :derived-predicates)
+      (:constants a)
+      (:predicates (edge ?x ?y) (spare ?x ?y) (path ?x ?y) (cut ?x) (home ?x) (visited ?x))
+      (:derived (path ?x ?y) (or (edge ?x ?y) (exists (?z) (and (edge ?x ?z) (path ?z ?y)))))
+      (:derived (cut ?x) (not (exists (?h) (and (home ?h) (path ?h ?x)))))
+      (:action link :parameters (?x ?y) :precondition (spare ?x ?y)
+        :effect (and (edge ?x ?y) (not (spare ?x ?y))))
+      (:action visit :parameters (?x) :precondition (and (path a ?x) (not (cut ?x)))
+        :effect (visited ?x)))";
+    const REACH_PROBLEM: &str = "(define (problem p) (:domain reach) (:objects b c)
+      (:init (home a) (edge a b) (spare b c))
+      (:goal (visited c)))";
+
+    fn run_reach(steps: &[&str]) -> Result<ValidPlan, ValidationFailure> {
+        let d = parse_domain(REACH, "d.pddl").unwrap();
+        let p = parse_problem(REACH_PROBLEM, "p.pddl").unwrap();
+        let steps: Vec<PlanStep> = steps
+            .iter()
+            .map(|s| {
+                let words: Vec<&str> = s.split_whitespace().collect();
+                PlanStep::new(words[0], &words[1..])
+            })
+            .collect();
+        validate(&d, &p, &steps)
+    }
+
+    #[test]
+    fn a_precondition_on_a_derived_fact_that_does_not_hold_fails_the_step() {
+        let err = run_reach(&["visit c"]).unwrap_err();
+        assert_eq!(err.step, Some(0));
+        assert_eq!(err.reason, Reason::Unmet("(path a c)".into()));
+        // (path a b) is derived from the edge alone, so visiting b applies.
+        let err = run_reach(&["visit b"]).unwrap_err();
+        assert_eq!(err.step, None);
+        assert_eq!(err.reason, Reason::GoalUnmet("(visited c)".into()));
+    }
+
+    #[test]
+    fn derived_facts_follow_each_step_through_recursion_and_negation() {
+        // After the link, (path a c) holds through (path b c), and (cut c) no longer does.
+        assert_eq!(
+            run_reach(&["link b c", "visit c"]),
+            Ok(ValidPlan {
+                cost: 2,
+                general_cost: false
+            })
         );
     }
 }
