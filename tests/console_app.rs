@@ -637,3 +637,146 @@ fn a_world_in_doubt_allows_only_the_safe_shutdown_until_the_operator_accepts_it(
         [Effect::Plan(_)]
     ));
 }
+
+/// The bundled session's recipe, planned, with its two probes.
+fn egg_app() -> App {
+    let (mut app, _) = app();
+    let calls = [
+        "pour(butter, frying-pan)",
+        "heat(butter, melt)",
+        "pour(egg, frying-pan)",
+        "cook(egg, cooked-egg)",
+    ];
+    app.update(Message::Report(Report::Converted(Ok(Converted {
+        backend: "offline".into(),
+        model: String::new(),
+        calls: calls.iter().map(|c| (c.to_string(), Some(1))).collect(),
+        attempts: vec![vec![]],
+        warnings: vec![],
+    }))));
+    app.update(Message::Report(Report::Planned(Ok(Planned {
+        mode: PlanMode::Stepwise,
+        from_step: 0,
+        steps: calls
+            .iter()
+            .map(|c| waiting_step(c, &[("(move-to stove kitchen)", false)], &[]))
+            .collect(),
+        initial_state: vec!["(robot-at stove)".into()],
+    }))));
+    let mut state = app.state().clone();
+    state.session.probes = souschef::app::services::probe_entries(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("sessions/butter-sunny-side-up"),
+    );
+    App::new(state, Arc::new(ManualClock::new()), Arc::new(ShapeChecker))
+}
+
+fn retrained(effects: Vec<Effect>) -> Option<String> {
+    without_records(effects).into_iter().find_map(|e| match e {
+        Effect::Retrain { state } => Some(state),
+        _ => None,
+    })
+}
+
+fn message(app: &App) -> String {
+    app.state()
+        .message
+        .clone()
+        .map(|(_, m)| m)
+        .unwrap_or_default()
+}
+
+#[test]
+fn retrain_on_a_selected_step_retrains_the_probe_of_the_state_it_waits_on() {
+    let mut app = egg_app();
+    let probes = &app.state().session.probes;
+    assert_eq!(probes.len(), 2, "{probes:?}");
+    run(&mut app, "select-step 4");
+    assert_eq!(
+        retrained(run(&mut app, "retrain")),
+        Some("cooked-egg".into())
+    );
+    assert!(
+        message(&app).contains("`cooked-egg` (step 4)"),
+        "{}",
+        message(&app)
+    );
+    // One retrain at a time.
+    assert_eq!(retrained(run(&mut app, "retrain")), None);
+    assert!(
+        message(&app).contains("being retrained"),
+        "{}",
+        message(&app)
+    );
+    app.update(Message::Report(Report::Retrained(Ok("retrained".into()))));
+
+    run(&mut app, "select-step 2");
+    assert_eq!(retrained(run(&mut app, "retrain")), Some("melt".into()));
+    app.update(Message::Report(Report::Retrained(Ok("retrained".into()))));
+
+    // A step that waits on no food state says so and retrains nothing.
+    run(&mut app, "select-step 3");
+    assert_eq!(retrained(run(&mut app, "retrain")), None);
+    let (level, text) = app.state().message.clone().unwrap();
+    assert_eq!(level, Level::Warn);
+    assert!(
+        text.starts_with("step 3 `pour(egg, frying-pan)` waits on no food state"),
+        "{text}"
+    );
+}
+
+#[test]
+fn retrain_takes_the_state_by_its_key_or_its_probes_name() {
+    let mut app = egg_app();
+    run(&mut app, "select-step 1");
+    assert_eq!(
+        retrained(run(&mut app, "retrain cooked-egg")),
+        Some("cooked-egg".into())
+    );
+    app.update(Message::Report(Report::Retrained(Ok("retrained".into()))));
+    // Recordings made elsewhere name the melt by its probe's state.
+    assert_eq!(
+        retrained(run(&mut app, "retrain melted-butter")),
+        Some("melt".into())
+    );
+    app.update(Message::Report(Report::Retrained(Ok("retrained".into()))));
+    assert_eq!(retrained(run(&mut app, "retrain burnt-toast")), None);
+    assert_eq!(
+        message(&app),
+        "session.toml [probes] has no probe for `burnt-toast` (it has cooked-egg, melt)"
+    );
+}
+
+#[test]
+fn retrain_on_a_step_whose_state_has_no_probe_says_which_state_it_looked_for() {
+    let mut app = egg_app();
+    run(&mut app, "select-step 4");
+    run(&mut app, "edit-step cook(egg, sunny-side-up)");
+    assert_eq!(retrained(run(&mut app, "retrain")), None);
+    assert_eq!(
+        message(&app),
+        "step 4 `cook(egg, sunny-side-up)`: session.toml [probes] has no probe for \
+         `sunny-side-up` (it has cooked-egg, melt)"
+    );
+}
+
+#[test]
+fn retrain_on_the_labelling_screen_retrains_the_state_being_labelled() {
+    let mut app = egg_app();
+    // The step selected on the main screen is not what the labelling screen retrains.
+    run(&mut app, "select-step 4");
+    app.update(Message::Report(Report::RecordingOpened(Ok(
+        new_labelling_view(
+            "rec.mcap",
+            30.0,
+            10.0,
+            vec!["melted-butter".into(), "cooked-egg".into()],
+        ),
+    ))));
+    assert_eq!(retrained(run(&mut app, "retrain")), Some("melt".into()));
+    app.update(Message::Report(Report::Retrained(Ok("retrained".into()))));
+    run(&mut app, "next-label-state");
+    assert_eq!(
+        retrained(run(&mut app, "retrain")),
+        Some("cooked-egg".into())
+    );
+}

@@ -242,8 +242,9 @@ commands! {
     AcceptWorld = "accept-world" NoArg,
     /// Mark a state change now: adds a label to the current recording.
     MarkChange = "mark-change" NoArg,
-    /// Retrain the probe of the current state from all its labelled recordings.
-    Retrain = "retrain" NoArg,
+    /// Retrain a probe from all its labelled recordings: of the state named, else of the
+    /// state being labelled or the one the watched or selected step waits on.
+    Retrain(Option<String>) = "retrain" Optional("state"),
     /// Open the labelling screen (on the named or the latest recording).
     OpenLabelling(Option<String>) = "open-labelling" Optional("recording"),
     /// Go back to the main screen.
@@ -337,7 +338,8 @@ impl Command {
             | Command::InsertStep(text)
             | Command::ToggleFact(text)
             | Command::MoveObject(text)
-            | Command::OpenLabelling(text) => text.clone(),
+            | Command::OpenLabelling(text)
+            | Command::Retrain(text) => text.clone(),
             Command::Jump(seconds) => Some(seconds.to_string()),
             Command::Seek(seconds) => seconds.map(|s| s.to_string()),
             _ => None,
@@ -463,7 +465,7 @@ impl FromStr for Command {
             "safe-shutdown" => Command::SafeShutdown,
             "accept-world" => Command::AcceptWorld,
             "mark-change" => Command::MarkChange,
-            "retrain" => Command::Retrain,
+            "retrain" => Command::Retrain(owned()),
             "open-labelling" => Command::OpenLabelling(owned()),
             "main-screen" => Command::MainScreen,
             "play-pause" => Command::PlayPause,

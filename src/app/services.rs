@@ -17,7 +17,7 @@ use super::labelling::LabellingDesk;
 use super::resume::{Resumed, resume_from_journal};
 use super::runtime::{Reporter, Services};
 use super::state::{ActionStatus, PlanAction};
-use super::state::{LabellingView, Picture, PlanStep, RecipeView, SessionView};
+use super::state::{LabellingView, Picture, PlanStep, ProbeEntry, RecipeView, SessionView};
 use super::update::{CallChecker, ShapeChecker};
 use crate::llm::config::LlmSection;
 use crate::llm::conversion::{Converter, Overrides};
@@ -104,6 +104,7 @@ impl SessionSetup {
             name: self.name.clone(),
             dir: Some(self.dir.clone()),
             unsaved: false,
+            probes: probe_entries(&self.dir),
         }
     }
 
@@ -167,6 +168,28 @@ fn parse_atoms(facts: &[String]) -> Result<BTreeSet<Atom>, String> {
             let predicate = words.next().ok_or_else(|| format!("`{fact}` is empty"))?;
             let args: Vec<&str> = words.collect();
             Ok(Atom::new(predicate, &args))
+        })
+        .collect()
+}
+
+/// The `[probes]` entries of the session in `dir`, each with the state its file was
+/// trained on and whose state it is; none when the directory has no `session.toml`.
+pub fn probe_entries(dir: &Path) -> Vec<ProbeEntry> {
+    let Ok(session) = Session::open(dir) else {
+        return Vec::new();
+    };
+    let index = crate::vision::live::trained_probes(&session);
+    session
+        .config
+        .probes
+        .keys()
+        .map(|key| {
+            let trained: Vec<_> = index.probes.iter().filter(|p| &p.state == key).collect();
+            ProbeEntry {
+                key: key.clone(),
+                trained_state: trained.first().map(|p| p.trained_state.clone()),
+                ingredients: trained.iter().map(|p| p.ingredient.clone()).collect(),
+            }
         })
         .collect()
 }

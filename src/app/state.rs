@@ -559,6 +559,22 @@ pub struct SessionView {
     pub dir: Option<PathBuf>,
     /// True when edits or labels are not yet saved.
     pub unsaved: bool,
+    /// The probes `session.toml` names under `[probes]`, for the retrain command.
+    pub probes: Vec<ProbeEntry>,
+}
+
+/// One `[probes]` entry of the session: the key the retrain command takes, the state
+/// the probe file was trained on (recordings made elsewhere label it so) and whose state
+/// it is.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct ProbeEntry {
+    /// The `[probes]` key: the state as the cooking functions name it (`melt`).
+    pub key: String,
+    /// The state the probe file was trained on (`melted-butter`); none while the file
+    /// is missing or unreadable.
+    pub trained_state: Option<String>,
+    /// The ingredients whose state the probe recognises (empty when not known).
+    pub ingredients: Vec<String>,
 }
 
 /// Everything the console shows. Only [`App::update`](super::App::update) changes it.
