@@ -1,17 +1,18 @@
 //! An edited session survives a restart: a headless script converts the bundled
-//! session, edits a step, switches the planning mode and saves; a second opening of the
-//! same directory shows the edited sequence in that mode, ready to plan. A sequence
-//! file broken by hand is reported with its line and column, the converted sequence
-//! opens instead, and the broken file is kept when the next save replaces it.
+//! session, edits a step, switches the planning mode and saves to the functions file
+//! `session.toml` names; a second opening of the same directory shows the edited
+//! sequence in that mode, ready to plan. A line of that file broken by hand is marked
+//! with its line and why, the good steps open with it, and planning waits for a fix.
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use souschef::app::App;
 use souschef::app::PlanMode;
 use souschef::app::clock::{Clock, ManualClock};
+use souschef::app::effect::{Effect, Message};
 use souschef::app::services::{KitchenServices, SessionSetup};
 use souschef::app::state::{AppState, Level};
+use souschef::app::{App, Command};
 use souschef::headless::{Script, run_script};
 
 fn session_copy(root: &Path) -> PathBuf {
@@ -62,6 +63,10 @@ fn an_edited_sequence_and_mode_survive_a_restart() {
         "{edited:?}"
     );
     assert!(!before.session.unsaved);
+    // One file: the one session.toml names.
+    let written = std::fs::read_to_string(dir.join("functions.txt")).unwrap();
+    assert_eq!(written.lines().collect::<Vec<_>>(), edited);
+    assert!(!dir.join("sequence.txt").exists());
 
     let (app, _) = open(&dir);
     let after = app.state();
@@ -74,7 +79,7 @@ fn an_edited_sequence_and_mode_survive_a_restart() {
     assert_eq!(sections, sections_before);
     assert!(!after.session.unsaved);
     assert!(
-        matches!(&after.message, Some((Level::Info, m)) if m.contains("sequence.txt")),
+        matches!(&after.message, Some((Level::Info, m)) if m.contains("functions.txt")),
         "{:?}",
         after.message
     );
@@ -85,24 +90,59 @@ fn an_edited_sequence_and_mode_survive_a_restart() {
 }
 
 #[test]
-fn a_sequence_broken_by_hand_is_shown_and_the_converted_one_opens() {
+fn a_line_broken_by_hand_is_marked_and_the_good_steps_open_with_it() {
     let root = tempfile::tempdir().unwrap();
     let dir = session_copy(root.path());
-    let broken = "pour(butter, frying-pan)\nheat(butter, melt)\npour(egg frying-pan\n";
-    std::fs::write(dir.join("sequence.txt"), broken).unwrap();
-    let (app, _) = open(&dir);
+    let broken = "pour(butter, frying-pan)\nheat(butter, melt)\npour(egg frying-pan\n\
+                  cook(egg, cooked-egg)\n";
+    std::fs::write(dir.join("functions.txt"), broken).unwrap();
+    let (mut app, _) = open(&dir);
     let state = app.state();
+    let calls: Vec<&str> = state.sequence.iter().map(|s| s.call.as_str()).collect();
+    assert_eq!(
+        calls,
+        [
+            "pour(butter, frying-pan)",
+            "heat(butter, melt)",
+            "pour(egg frying-pan",
+            "cook(egg, cooked-egg)"
+        ]
+    );
+    let marked: Vec<usize> = (0..calls.len())
+        .filter(|&i| state.sequence[i].problem.is_some())
+        .collect();
+    assert_eq!(marked, [2]);
+    let problem = state.sequence[2].problem.clone().unwrap();
+    assert!(problem.starts_with("functions.txt:3:"), "{problem}");
     let Some((Level::Error, message)) = &state.message else {
         panic!("{:?}", state.message);
     };
-    assert!(message.contains("sequence.txt:3:"), "{message}");
-    assert!(message.contains("functions.txt instead"), "{message}");
-    let converted = std::fs::read_to_string(dir.join("functions.txt")).unwrap();
-    assert_eq!(state.sequence.len(), converted.lines().count());
-    // Saving keeps the broken file aside.
+    assert!(message.contains("step 3 marked"), "{message}");
+
+    // Planning waits until the marked step is fixed.
+    let effects = app.update(Message::Command(Command::Plan));
+    assert!(!effects.iter().any(|e| matches!(e, Effect::Plan(_))));
+    let fixed = Command::EditStep(Some("pour(egg, frying-pan)".into()));
+    app.update(Message::Command(Command::SelectStep(3)));
+    app.update(Message::Command(fixed));
+    assert!(app.state().sequence.iter().all(|s| s.problem.is_none()));
+    let effects = app.update(Message::Command(Command::Plan));
+    assert!(
+        effects
+            .iter()
+            .any(|e| matches!(e, Effect::Plan(r) if r.calls.len() == 4))
+    );
+}
+
+#[test]
+fn saving_a_marked_step_keeps_its_text() {
+    let root = tempfile::tempdir().unwrap();
+    let dir = session_copy(root.path());
+    let broken = "pour(butter, frying-pan)\npour(egg frying-pan\n";
+    std::fs::write(dir.join("functions.txt"), broken).unwrap();
     run(&dir, "save\nwait message saved 10s\n");
     assert_eq!(
-        std::fs::read_to_string(dir.join("sequence.rejected.txt")).unwrap(),
+        std::fs::read_to_string(dir.join("functions.txt")).unwrap(),
         broken
     );
 }

@@ -1,13 +1,13 @@
 //! What the console saves in a session directory and reads back when the session opens:
-//! the edited function sequence in `sequence.txt` (one call per line, as the recipe
-//! reader reads it), and in `console.toml` the planning mode, the backend and model of
-//! the conversion, the recipe section of each call, and the world state when the
-//! operator edited it. Both are written atomically.
+//! the function sequence in the one file `session.toml` names (`functions = ...`, one
+//! call per line, as the recipe reader reads it), and in `console.toml` the planning
+//! mode, the backend and model of the conversion, the recipe section of each call, and
+//! the world state when the operator edited it. Both are written atomically.
 //!
-//! A `sequence.txt` edited by hand into something the reader refuses is reported with
-//! file:line:column, the session opens with its converted sequence (`functions.txt`)
-//! instead, and the refused file is kept as `sequence.rejected.txt` before a save
-//! replaces it.
+//! A sequence file with a line the reader refuses still opens: the good calls are kept,
+//! and the bad line is kept as a step marked with its file:line:column and why, so the
+//! operator can fix or delete it; planning waits until then. Saving writes that step's
+//! text back, so nothing typed is lost.
 
 use std::path::{Path, PathBuf};
 
@@ -15,16 +15,14 @@ use serde::{Deserialize, Serialize};
 
 use super::command::PlanMode;
 use super::effect::SavedSession;
+use super::state::SequenceStep;
 use crate::recipe::{self, Scene};
 
-/// The edited sequence, in the session directory.
-pub const SEQUENCE_FILE: &str = "sequence.txt";
-/// A saved sequence that could not be read, kept before a save replaces it.
-pub const REJECTED_FILE: &str = "sequence.rejected.txt";
+/// Where earlier versions kept the edited sequence, next to the functions file; read
+/// when present, and removed once a save has written its steps to the functions file.
+pub const LEGACY_SEQUENCE_FILE: &str = "sequence.txt";
 /// The console's other saved settings, in the session directory.
 pub const CONSOLE_FILE: &str = "console.toml";
-/// The converted sequence the session falls back to.
-pub const CONVERTED_FILE: &str = "functions.txt";
 
 /// What can go wrong saving or reading the console's files.
 #[derive(Debug, thiserror::Error)]
@@ -37,13 +35,6 @@ pub enum SavedError {
         /// The underlying error.
         #[source]
         source: std::io::Error,
-    },
-    /// The sequence file has calls the recipe reader refuses (each error carries its
-    /// file:line:column).
-    #[error("{}", .errors.join("; "))]
-    Sequence {
-        /// The reader's errors.
-        errors: Vec<String>,
     },
     /// `console.toml` is not valid.
     #[error("{path}:{line}:{column}: {message}")]
@@ -82,8 +73,9 @@ struct ConsoleFile {
 /// What the session had saved, as read at open.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Loaded {
-    /// The calls with their recipe sections; empty when nothing was saved.
-    pub calls: Vec<(String, Option<usize>)>,
+    /// The steps in file order with their recipe sections, a line the reader refuses
+    /// marked with its problem; empty when nothing was saved.
+    pub steps: Vec<SequenceStep>,
     /// Where the calls came from.
     pub source: Option<PathBuf>,
     /// The planning mode saved.
@@ -104,16 +96,10 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> SavedError + '_ {
     }
 }
 
-/// Writes the console's files; returns what the status bar says.
-pub fn save(dir: &Path, saved: &SavedSession, scene: Option<&Scene>) -> Result<String, SavedError> {
-    let sequence_path = dir.join(SEQUENCE_FILE);
-    // A hand-edited file that does not read is kept, not overwritten.
-    if let Ok(text) = std::fs::read_to_string(&sequence_path)
-        && read_sequence(&text, &sequence_path, scene).is_err()
-    {
-        let rejected = dir.join(REJECTED_FILE);
-        super::services::write_atomically(&rejected, text.as_bytes()).map_err(io(&rejected))?;
-    }
+/// Writes the sequence to `functions` (relative to `dir`, as `session.toml` names it)
+/// and the console's settings; returns what the status bar says.
+pub fn save(dir: &Path, functions: &Path, saved: &SavedSession) -> Result<String, SavedError> {
+    let sequence_path = dir.join(functions);
     let text: String = saved.calls.iter().map(|c| format!("{c}\n")).collect();
     super::services::write_atomically(&sequence_path, text.as_bytes())
         .map_err(io(&sequence_path))?;
@@ -135,9 +121,17 @@ pub fn save(dir: &Path, saved: &SavedSession, scene: Option<&Scene>) -> Result<S
         column: 1,
         message: e.to_string(),
     })?;
-    let toml =
-        format!("# The console's saved settings; the sequence is in {SEQUENCE_FILE}.\n{toml}");
+    let toml = format!(
+        "# The console's saved settings; the sequence is in {}.\n{toml}",
+        functions.display()
+    );
     super::services::write_atomically(&console_path, toml.as_bytes()).map_err(io(&console_path))?;
+    // The legacy file was read at open, so its steps are the ones just written; left
+    // behind, it would win over them at the next open.
+    let legacy = dir.join(LEGACY_SEQUENCE_FILE);
+    if legacy != sequence_path && legacy.is_file() {
+        std::fs::remove_file(&legacy).map_err(io(&legacy))?;
+    }
     let mut what = format!(
         "saved {} functions to {}, planning mode {}",
         saved.calls.len(),
@@ -153,25 +147,44 @@ pub fn save(dir: &Path, saved: &SavedSession, scene: Option<&Scene>) -> Result<S
     Ok(what)
 }
 
-/// Reads a sequence file's calls, or every error with its file:line:column.
+/// Reads a sequence file line by line: a call the reader accepts is a step; a line it
+/// refuses is a step too, its text kept as written and marked with every problem of
+/// that line (file:line:column and why). Problems not tied to a line are returned.
 fn read_sequence(
     text: &str,
     path: &Path,
     scene: Option<&Scene>,
-) -> Result<Vec<String>, SavedError> {
+) -> (Vec<SequenceStep>, Vec<String>) {
     let report = recipe::analyse_sequence(text, &path.display().to_string(), scene);
-    if report.errors.is_empty() {
-        Ok(report
-            .sequence
-            .calls
+    let lines: Vec<&str> = text.lines().collect();
+    // A file without a single call is one problem of the file, not of its first line.
+    let (on_lines, unplaced): (Vec<_>, Vec<_>) = report.errors.iter().partition(|e| {
+        e.problem != recipe::sequence::SequenceProblem::NoCalls
+            && (1..=lines.len()).contains(&e.span.line)
+    });
+    let mut steps = Vec::new();
+    for (index, line) in lines.iter().enumerate() {
+        let number = index + 1;
+        let problems: Vec<String> = on_lines
             .iter()
+            .filter(|e| e.span.line == number)
             .map(ToString::to_string)
-            .collect())
-    } else {
-        Err(SavedError::Sequence {
-            errors: report.errors.iter().map(ToString::to_string).collect(),
-        })
+            .collect();
+        if !problems.is_empty() {
+            steps.push(SequenceStep {
+                call: line.trim().to_string(),
+                section: None,
+                problem: Some(problems.join("; ")),
+            });
+        } else if let Some(call) = report.sequence.calls.iter().find(|c| c.span.line == number) {
+            steps.push(SequenceStep {
+                call: call.to_string(),
+                section: None,
+                problem: None,
+            });
+        }
     }
+    (steps, unplaced.iter().map(ToString::to_string).collect())
 }
 
 /// 1-based line and column of a byte offset.
@@ -201,10 +214,11 @@ fn read_console(path: &Path) -> Result<Option<ConsoleFile>, SavedError> {
     })
 }
 
-/// Reads what the session saved: the edited sequence (else, when it cannot be read,
-/// the converted one) and the console's settings. Never fails: problems are listed
-/// for the log and whatever could be read is used.
-pub fn load(dir: &Path, scene: Option<&Scene>) -> Loaded {
+/// Reads what the session saved: the sequence in `functions` (relative to `dir`; a
+/// legacy `sequence.txt` wins while it exists, it holds later edits) and the console's
+/// settings. Never fails: problems are listed for the log and whatever could be read
+/// is used.
+pub fn load(dir: &Path, functions: &Path, scene: Option<&Scene>) -> Loaded {
     let mut loaded = Loaded::default();
     let console = match read_console(&dir.join(CONSOLE_FILE)) {
         Ok(console) => console,
@@ -215,71 +229,49 @@ pub fn load(dir: &Path, scene: Option<&Scene>) -> Loaded {
             None
         }
     };
-    let sequence_path = dir.join(SEQUENCE_FILE);
-    let mut from_saved = false;
-    let calls = match std::fs::read_to_string(&sequence_path) {
-        Ok(text) => match read_sequence(&text, &sequence_path, scene) {
-            Ok(calls) => {
-                from_saved = true;
-                loaded.source = Some(sequence_path.clone());
-                Some(calls)
-            }
-            Err(e) => {
-                loaded.problems.push(e.to_string());
-                fall_back(dir, scene, &mut loaded)
-            }
-        },
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
-        Err(e) => {
-            loaded.problems.push(io(&sequence_path)(e).to_string());
-            fall_back(dir, scene, &mut loaded)
-        }
+    let legacy = dir.join(LEGACY_SEQUENCE_FILE);
+    let sequence_path = if legacy.is_file() {
+        legacy
+    } else {
+        dir.join(functions)
     };
-    if let Some(calls) = calls {
-        let sections: Vec<usize> = console
-            .as_ref()
-            .filter(|_| from_saved)
-            .map(|c| c.sections.clone())
-            .filter(|s| s.len() == calls.len())
-            .unwrap_or_default();
-        loaded.calls = calls
-            .into_iter()
-            .enumerate()
-            .map(|(i, c)| (c, sections.get(i).copied().filter(|s| *s > 0)))
-            .collect();
+    match std::fs::read_to_string(&sequence_path) {
+        Ok(text) if text.trim().is_empty() => {}
+        Ok(text) => {
+            // Named as in the session, so that file:line reads the same on any machine.
+            let name = sequence_path.strip_prefix(dir).unwrap_or(&sequence_path);
+            let (mut steps, unplaced) = read_sequence(&text, name, scene);
+            loaded.problems.extend(unplaced);
+            let sections: Vec<usize> = console
+                .as_ref()
+                .map(|c| c.sections.clone())
+                .filter(|s| s.len() == steps.len())
+                .unwrap_or_default();
+            for (step, section) in steps.iter_mut().zip(sections) {
+                step.section = Some(section).filter(|s| *s > 0);
+            }
+            if !steps.is_empty() {
+                loaded.source = Some(sequence_path);
+            }
+            loaded.steps = steps;
+        }
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+        Err(e) => loaded.problems.push(io(&sequence_path)(e).to_string()),
     }
     if let Some(console) = console {
         loaded.mode = Some(console.mode);
         loaded.world = console.world;
-        if from_saved {
-            loaded.backend = console.backend;
-            loaded.model = console.model;
-        }
+        loaded.backend = console.backend;
+        loaded.model = console.model;
     }
     loaded
-}
-
-/// The converted sequence, when the saved one cannot be read.
-fn fall_back(dir: &Path, scene: Option<&Scene>, loaded: &mut Loaded) -> Option<Vec<String>> {
-    let path = dir.join(CONVERTED_FILE);
-    let text = std::fs::read_to_string(&path).ok()?;
-    match read_sequence(&text, &path, scene) {
-        Ok(calls) => {
-            loaded.source = Some(path);
-            Some(calls)
-        }
-        Err(e) => {
-            loaded.problems.push(e.to_string());
-            None
-        }
-    }
 }
 
 /// Opens the console on what was saved: the sequence (ready to plan), the planning
 /// mode, and, unless the kitchen resumed from the journal (`resumed`), the edited world
 /// state. Problems go to the log and the status bar.
 pub fn apply(loaded: Loaded, state: &mut super::state::AppState, resumed: bool) {
-    use super::state::{Level, LogEntry, SequenceStep, WorkStatus};
+    use super::state::{Level, LogEntry, WorkStatus};
     for problem in &loaded.problems {
         state.log.push(LogEntry {
             at: 0.0,
@@ -295,17 +287,22 @@ pub fn apply(loaded: Loaded, state: &mut super::state::AppState, resumed: bool) 
         state.world.before = state.world.facts.clone();
         state.world.edited = true;
     }
-    let n = loaded.calls.len();
+    let n = loaded.steps.len();
+    let marked: Vec<(usize, String)> = loaded
+        .steps
+        .iter()
+        .enumerate()
+        .filter_map(|(i, s)| s.problem.clone().map(|p| (i + 1, p)))
+        .collect();
+    for (number, problem) in &marked {
+        state.log.push(LogEntry {
+            at: 0.0,
+            level: Level::Error,
+            text: format!("step {number} is marked: {problem}"),
+        });
+    }
     if n > 0 {
-        state.sequence = loaded
-            .calls
-            .into_iter()
-            .map(|(call, section)| SequenceStep {
-                call,
-                section,
-                problem: None,
-            })
-            .collect();
+        state.sequence = loaded.steps;
         state.conversion.status = WorkStatus::Done;
         state.conversion.backend = if loaded.backend.is_empty() {
             "saved".to_string()
@@ -319,25 +316,35 @@ pub fn apply(loaded: Loaded, state: &mut super::state::AppState, resumed: bool) 
         .as_ref()
         .and_then(|p| p.file_name())
         .map(|n| n.to_string_lossy().into_owned());
-    let message = match (loaded.problems.first(), source) {
-        (Some(problem), Some(source)) => Some((
+    let message = match (marked.first(), loaded.problems.first(), source) {
+        (Some((number, problem)), _, Some(source)) => Some((
             Level::Error,
             format!(
-                "{problem}; opened the {n} functions of {source} instead (the log lists every problem)"
+                "{problem}; opened {source} with step {number} marked{}: fix it (e) or delete it (d), then plan",
+                match marked.len() {
+                    1 => String::new(),
+                    more => format!(" and {} more", more - 1),
+                }
             ),
         )),
-        (Some(problem), None) => Some((
+        (None, Some(problem), Some(source)) => Some((
+            Level::Error,
+            format!(
+                "{problem}; opened the {n} functions of {source} (the log lists every problem)"
+            ),
+        )),
+        (_, Some(problem), None) => Some((
             Level::Error,
             format!("{problem}; press c to convert the recipe"),
         )),
-        (None, Some(source)) => Some((
+        (_, None, Some(source)) => Some((
             Level::Info,
             format!(
-                "opened the saved sequence ({n} functions, {}) from {source}: p plans it",
+                "opened the sequence ({n} functions, {}) from {source}: p plans it",
                 state.plan.mode.name()
             ),
         )),
-        (None, None) => None,
+        (_, None, None) => None,
     };
     if let Some(message) = message {
         if let Some((level, text)) = &state.message
@@ -384,21 +391,33 @@ mod tests {
         }
     }
 
+    const FUNCTIONS: &str = "functions.txt";
+
+    fn calls(loaded: &Loaded) -> Vec<(String, Option<usize>, Option<String>)> {
+        loaded
+            .steps
+            .iter()
+            .map(|s| (s.call.clone(), s.section, s.problem.clone()))
+            .collect()
+    }
+
     #[test]
     fn a_saved_session_opens_as_it_was_saved() {
         let dir = tempfile::tempdir().unwrap();
         let scene = scene();
-        let said = save(dir.path(), &saved(), Some(&scene)).unwrap();
+        let said = save(dir.path(), Path::new(FUNCTIONS), &saved()).unwrap();
         assert!(said.starts_with("saved 3 functions"), "{said}");
         assert!(said.contains("edited world state (2 facts)"), "{said}");
-        let loaded = load(dir.path(), Some(&scene));
+        assert!(dir.path().join(FUNCTIONS).is_file());
+        assert!(!dir.path().join(LEGACY_SEQUENCE_FILE).exists());
+        let loaded = load(dir.path(), Path::new(FUNCTIONS), Some(&scene));
         assert!(loaded.problems.is_empty(), "{:?}", loaded.problems);
         assert_eq!(
-            loaded.calls,
+            calls(&loaded),
             [
-                ("pour(butter, frying-pan)".to_string(), Some(1)),
-                ("heat(butter, melt)".to_string(), Some(1)),
-                ("pour(egg, frying-pan)".to_string(), None),
+                ("pour(butter, frying-pan)".to_string(), Some(1), None),
+                ("heat(butter, melt)".to_string(), Some(1), None),
+                ("pour(egg, frying-pan)".to_string(), None, None),
             ]
         );
         assert_eq!(loaded.mode, Some(PlanMode::Whole));
@@ -415,7 +434,7 @@ mod tests {
         assert_eq!(state.conversion.status, WorkStatus::Done);
         assert!(state.world.edited);
         assert!(state.world.facts.contains("(at frying-pan stove)"));
-        assert!(matches!(&state.message, Some((Level::Info, m)) if m.contains("sequence.txt")));
+        assert!(matches!(&state.message, Some((Level::Info, m)) if m.contains(FUNCTIONS)));
         // A kitchen resumed from the journal keeps the journal's world state.
         let mut resumed = AppState::default();
         apply(loaded, &mut resumed, true);
@@ -423,60 +442,97 @@ mod tests {
     }
 
     #[test]
-    fn a_wrongly_edited_sequence_is_reported_where_it_is_wrong_and_kept() {
+    fn the_sequence_goes_to_the_file_session_toml_names() {
         let dir = tempfile::tempdir().unwrap();
-        let scene = scene();
+        let named = Path::new("cooking/steps.txt");
+        std::fs::create_dir(dir.path().join("cooking")).unwrap();
+        save(dir.path(), named, &saved()).unwrap();
+        let written = std::fs::read_to_string(dir.path().join(named)).unwrap();
+        assert_eq!(written.lines().count(), 3);
+        assert!(!dir.path().join(FUNCTIONS).exists());
+        let console = std::fs::read_to_string(dir.path().join(CONSOLE_FILE)).unwrap();
+        assert!(
+            console.contains("the sequence is in cooking/steps.txt"),
+            "{console}"
+        );
+        assert_eq!(load(dir.path(), named, None).steps.len(), 3);
+    }
+
+    #[test]
+    fn a_legacy_sequence_file_opens_and_the_next_save_moves_it_to_the_functions_file() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join(FUNCTIONS), "pour(butter, frying-pan)\n").unwrap();
         std::fs::write(
-            dir.path().join(CONVERTED_FILE),
+            dir.path().join(LEGACY_SEQUENCE_FILE),
             "pour(butter, frying-pan)\nheat(butter, melt)\n",
         )
         .unwrap();
-        let broken = "pour(butter, frying-pan)\nsitr-fry(butter, melt, spatula)\n";
-        std::fs::write(dir.path().join(SEQUENCE_FILE), broken).unwrap();
-        let loaded = load(dir.path(), Some(&scene));
-        let problem = loaded.problems.join("\n");
-        assert!(problem.contains("sequence.txt:2:1"), "{problem}");
+        assert_eq!(load(dir.path(), Path::new(FUNCTIONS), None).steps.len(), 2);
+        save(dir.path(), Path::new(FUNCTIONS), &saved()).unwrap();
+        assert!(!dir.path().join(LEGACY_SEQUENCE_FILE).exists());
+        assert_eq!(load(dir.path(), Path::new(FUNCTIONS), None).steps.len(), 3);
+    }
+
+    #[test]
+    fn one_bad_line_is_marked_where_it_is_wrong_and_the_good_steps_are_kept() {
+        let dir = tempfile::tempdir().unwrap();
+        let scene = scene();
+        let text = "pour(butter, frying-pan)\nsitr-fry(butter, melt, spatula)\n\
+                    Then fry the egg.\npour(egg, frying-pan)\n";
+        std::fs::write(dir.path().join(FUNCTIONS), text).unwrap();
+        let loaded = load(dir.path(), Path::new(FUNCTIONS), Some(&scene));
+        assert!(loaded.problems.is_empty(), "{:?}", loaded.problems);
+        let steps = calls(&loaded);
+        assert_eq!(steps.len(), 3, "{steps:?}");
+        assert_eq!(steps[0], ("pour(butter, frying-pan)".into(), None, None));
+        assert_eq!(steps[1].0, "sitr-fry(butter, melt, spatula)");
+        let problem = steps[1].2.clone().unwrap_or_default();
+        assert!(problem.starts_with("functions.txt:2:1: "), "{problem}");
         assert!(problem.contains("stir-fry"), "{problem}");
-        // The converted sequence opens instead.
-        assert_eq!(loaded.calls.len(), 2);
-        assert!(loaded.source.as_ref().unwrap().ends_with(CONVERTED_FILE));
+        assert_eq!(steps[2], ("pour(egg, frying-pan)".into(), None, None));
+
         let mut state = AppState::default();
         apply(loaded, &mut state, false);
-        assert!(
-            matches!(&state.message, Some((Level::Error, m)) if m.contains("functions.txt instead")),
-            "{:?}",
-            state.message
-        );
+        assert_eq!(state.sequence.len(), 3);
+        assert!(state.sequence[1].problem.is_some());
+        let Some((Level::Error, message)) = &state.message else {
+            panic!("{:?}", state.message);
+        };
+        assert!(message.contains("functions.txt:2:1"), "{message}");
+        assert!(message.contains("step 2 marked"), "{message}");
         assert!(
             state
                 .log
                 .iter()
-                .any(|e| e.text.contains("sequence.txt:2:1"))
+                .any(|e| e.text.starts_with("step 2 is marked"))
         );
-        // The broken file is not lost when a save replaces it.
-        save(dir.path(), &saved(), Some(&scene)).unwrap();
-        assert_eq!(
-            std::fs::read_to_string(dir.path().join(REJECTED_FILE)).unwrap(),
-            broken
-        );
-        assert!(load(dir.path(), Some(&scene)).problems.is_empty());
+    }
+
+    #[test]
+    fn a_file_without_calls_is_one_problem_not_a_marked_step() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join(FUNCTIONS), "Melt the butter.\n").unwrap();
+        let loaded = load(dir.path(), Path::new(FUNCTIONS), None);
+        assert!(loaded.steps.is_empty());
+        assert_eq!(loaded.problems.len(), 1, "{:?}", loaded.problems);
+        assert!(loaded.problems[0].starts_with("functions.txt:1:1"));
     }
 
     #[test]
     fn a_broken_console_file_names_its_line_and_column_and_the_sequence_still_opens() {
         let dir = tempfile::tempdir().unwrap();
         let scene = scene();
-        save(dir.path(), &saved(), Some(&scene)).unwrap();
+        save(dir.path(), Path::new(FUNCTIONS), &saved()).unwrap();
         std::fs::write(
             dir.path().join(CONSOLE_FILE),
             "mode = \"whole\"\nmood = \"sunny\"\n",
         )
         .unwrap();
-        let loaded = load(dir.path(), Some(&scene));
+        let loaded = load(dir.path(), Path::new(FUNCTIONS), Some(&scene));
         let problem = loaded.problems.join("\n");
         assert!(problem.contains("console.toml:2:1"), "{problem}");
         assert!(problem.contains("mood"), "{problem}");
-        assert_eq!(loaded.calls.len(), 3);
+        assert_eq!(loaded.steps.len(), 3);
         assert_eq!(loaded.mode, None);
     }
 }

@@ -53,6 +53,8 @@ pub struct SessionSetup {
     /// The scene as the operator sees it named (`all-in-kitchen`, `scene`).
     pub scene_name: String,
     pub scene: Option<Scene>,
+    /// The sequence file, relative to `dir`, as `session.toml` names it (`functions`).
+    pub functions: PathBuf,
 }
 
 impl SessionSetup {
@@ -90,6 +92,7 @@ impl SessionSetup {
             recipe_name: loaded.name.clone(),
             scene_name: loaded.scene.short_name(),
             scene: Some(loaded.scene.scene.clone()),
+            functions: loaded.session.config.functions.clone(),
         }
     }
 
@@ -296,8 +299,12 @@ impl KitchenServices {
         use super::state::Level;
         let mut state = initial_state(&self.setup);
         state.robot.backend = self.options.robot.name().to_string();
-        let loaded = super::saved::load(&self.setup.dir, self.setup.scene.as_ref());
-        let go_on = if loaded.calls.is_empty() {
+        let loaded = super::saved::load(
+            &self.setup.dir,
+            &self.setup.functions,
+            self.setup.scene.as_ref(),
+        );
+        let go_on = if loaded.steps.is_empty() {
             "convert (c), then plan (p) to go on from here"
         } else {
             "plan (p) to go on from here"
@@ -641,7 +648,7 @@ impl Services for KitchenServices {
     }
 
     fn save(&self, saved: &SavedSession) -> Result<String, String> {
-        super::saved::save(&self.setup.dir, saved, self.setup.scene.as_ref())
+        super::saved::save(&self.setup.dir, &self.setup.functions, saved)
             .map_err(|e| format!("cannot save: {e}"))
     }
 
