@@ -36,7 +36,15 @@ fn without_records(effects: Vec<Effect>) -> Vec<Effect> {
 }
 
 fn planned_app() -> App {
-    let (mut app, _) = app();
+    planned_app_saved(&[])
+}
+
+/// The planned app of a session that had `saved` as its saved sequence.
+fn planned_app_saved(saved: &[&str]) -> App {
+    let (app, _) = app();
+    let mut state = app.state().clone();
+    state.session.saved.calls = saved.iter().map(|c| c.to_string()).collect();
+    let mut app = App::new(state, Arc::new(ManualClock::new()), Arc::new(ShapeChecker));
     run(&mut app, "convert");
     app.update(Message::Report(Report::Converted(Ok(Converted {
         backend: "offline".into(),
@@ -779,4 +787,81 @@ fn retrain_on_the_labelling_screen_retrains_the_state_being_labelled() {
         retrained(run(&mut app, "retrain")),
         Some("cooked-egg".into())
     );
+}
+
+/// Runs every action of the planned app to its end, the last leaving `facts`.
+fn cook_to_the_end(app: &mut App, facts: &[&str]) {
+    while let Some((step, action)) = app.state().plan.current() {
+        run(app, "approve");
+        let last = app.state().plan.current().is_some_and(|at| {
+            at == (step, action)
+                && step + 1 == app.state().plan.steps.len()
+                && action + 1 == app.state().plan.steps[step].actions.len()
+        });
+        let after: &[&str] = if last { facts } else { &["(robot-at stove)"] };
+        done(app, step, action, after);
+    }
+}
+
+const SAFE_END: [&str; 3] = ["(arm-free arm1)", "(arm-free arm2)", "(robot-at stove)"];
+
+#[test]
+fn the_end_of_a_recipe_checks_off_each_part_of_the_end_condition() {
+    let mut app = planned_app();
+    cook_to_the_end(&mut app, &SAFE_END);
+    assert_eq!(app.state().plan.current(), None);
+    let (level, text) = app.state().message.clone().unwrap();
+    assert_eq!(level, Level::Info);
+    assert_eq!(
+        text,
+        "the recipe is done and the end condition holds: ✓ burners off  ✓ tap closed  ✓ hands free"
+    );
+    // Approving again says the same, not that nothing is left to approve.
+    run(&mut app, "approve");
+    assert_eq!(app.state().message.clone().unwrap().1, text);
+}
+
+#[test]
+fn the_end_of_a_recipe_says_which_part_of_the_end_condition_does_not_hold() {
+    let mut app = planned_app();
+    cook_to_the_end(
+        &mut app,
+        &[
+            "(arm-free arm2)",
+            "(holding arm1 spatula)",
+            "(stove-on frying-pan)",
+        ],
+    );
+    let (level, text) = app.state().message.clone().unwrap();
+    assert_eq!(level, Level::Warn);
+    assert_eq!(
+        text,
+        "every action of the plan is done, but the end condition does not hold: \
+         ✗ burners off (the burner under the frying-pan is on)  ✓ tap closed  \
+         ✗ hands free (arm1 holds spatula); safe-shutdown plans the rest"
+    );
+}
+
+#[test]
+fn quitting_after_a_finished_cook_of_the_saved_sequence_asks_nothing() {
+    // The session opened with this sequence saved; converting gave it back.
+    let mut app = planned_app_saved(&["pour(butter, frying-pan)", "heat(butter, melted-butter)"]);
+    assert!(!app.state().session.unsaved);
+    cook_to_the_end(&mut app, &SAFE_END);
+    assert!(!app.state().session.unsaved);
+    assert_eq!(without_records(run(&mut app, "quit")), [Effect::Quit]);
+}
+
+#[test]
+fn an_undone_edit_leaves_nothing_unsaved() {
+    let mut app = planned_app_saved(&["pour(butter, frying-pan)", "heat(butter, melted-butter)"]);
+    run(&mut app, "select-step 2");
+    run(&mut app, "edit-step heat(butter, melt)");
+    assert!(app.state().session.unsaved);
+    run(&mut app, "edit-step heat(butter, melted-butter)");
+    assert!(!app.state().session.unsaved);
+    run(&mut app, "switch-mode");
+    assert!(app.state().session.unsaved);
+    run(&mut app, "switch-mode");
+    assert!(!app.state().session.unsaved);
 }

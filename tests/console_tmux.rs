@@ -122,8 +122,11 @@ fn the_console_starts_plans_approves_stops_and_quits_in_a_real_terminal() {
     // The very first key press must reach the console: an unanswered terminal query at
     // start-up once swallowed it.
     tmux.keys(&["c"]);
-    let screen = tmux.wait_for("the converted sequence", |s| s.contains("pour(butter"));
-    assert!(screen.contains("offline"), "{screen}");
+    // The session opens on its functions file already; the conversion's backend shows
+    // once the recipe is converted again.
+    tmux.wait_for("the converted sequence", |s| {
+        s.contains("pour(butter") && s.contains("offline")
+    });
 
     tmux.keys(&["?"]);
     tmux.wait_for("the help overlay", |s| {
@@ -170,7 +173,8 @@ fn the_console_starts_plans_approves_stops_and_quits_in_a_real_terminal() {
     });
 
     // Quitting with the bowl still held asks first; running the shutdown makes the
-    // kitchen safe, and then only the unsaved work is asked about.
+    // kitchen safe, and then there is nothing to ask about: the converted sequence is
+    // the one the session's functions file holds.
     tmux.keys(&["q"]);
     tmux.wait_for("the unsafe-kitchen question", |s| {
         s.contains("The kitchen is not safe") && s.contains("Quit anyway?")
@@ -181,10 +185,6 @@ fn the_console_starts_plans_approves_stops_and_quits_in_a_real_terminal() {
         s.contains("✓ +(place small-bowl")
     });
     tmux.keys(&["q"]);
-    tmux.wait_for("the unsaved-work question", |s| {
-        s.contains("unsaved changes")
-    });
-    tmux.keys(&["y"]);
     let deadline = Instant::now() + Duration::from_secs(10);
     while tmux.alive() && Instant::now() < deadline {
         std::thread::sleep(Duration::from_millis(50));

@@ -287,6 +287,14 @@ pub fn apply(loaded: Loaded, state: &mut super::state::AppState, resumed: bool) 
         state.world.before = state.world.facts.clone();
         state.world.edited = true;
     }
+    state.session.saved = super::state::SavedBaseline {
+        calls: loaded.steps.iter().map(|s| s.call.clone()).collect(),
+        mode: state.plan.mode,
+        world: state
+            .world
+            .edited
+            .then(|| state.world.facts.iter().cloned().collect()),
+    };
     let n = loaded.steps.len();
     let marked: Vec<(usize, String)> = loaded
         .steps

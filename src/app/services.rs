@@ -108,6 +108,7 @@ impl SessionSetup {
             dir: Some(self.dir.clone()),
             unsaved: false,
             probes: probe_entries(&self.dir),
+            saved: Default::default(),
         }
     }
 

@@ -557,10 +557,22 @@ impl LabellingView {
 pub struct SessionView {
     pub name: String,
     pub dir: Option<PathBuf>,
-    /// True when edits or labels are not yet saved.
+    /// True when the sequence, the planning mode or an edit of the world differs from
+    /// what the session has saved; [`App::update`](super::App::update) keeps it so.
     pub unsaved: bool,
+    /// What the session has saved, as last read or written.
+    pub saved: SavedBaseline,
     /// The probes `session.toml` names under `[probes]`, for the retrain command.
     pub probes: Vec<ProbeEntry>,
+}
+
+/// What a save would change on disk, as the session last saved it: the calls, the
+/// planning mode and the operator's edit of the world (none when there is none).
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct SavedBaseline {
+    pub calls: Vec<String>,
+    pub mode: PlanMode,
+    pub world: Option<Vec<String>>,
 }
 
 /// One `[probes]` entry of the session: the key the retrain command takes, the state

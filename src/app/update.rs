@@ -12,8 +12,8 @@ use super::effect::{
 };
 use super::state::{
     ActionStatus, AppState, Attempt, ExecMode, LabellingView, Level, LineInput, LogEntry, Overlay,
-    PlanStep, ProbeEntry, PromptPurpose, Question, Screen, SequenceStep, TextEdit, TimelineLabel,
-    WorkStatus,
+    PlanStep, ProbeEntry, PromptPurpose, Question, SavedBaseline, Screen, SequenceStep, TextEdit,
+    TimelineLabel, WorkStatus,
 };
 use crate::recipe::Kind;
 
@@ -70,6 +70,8 @@ pub struct App {
     state: AppState,
     clock: Arc<dyn Clock>,
     checker: Arc<dyn CallChecker>,
+    /// What the save in flight writes; the session's baseline once it is written.
+    saving: Option<SavedBaseline>,
 }
 
 impl App {
@@ -79,6 +81,7 @@ impl App {
             state,
             clock,
             checker,
+            saving: None,
         }
     }
 
@@ -106,8 +109,32 @@ impl App {
             Message::Report(report) => self.report(report, &mut out),
             Message::Tick => self.tick(&mut out),
         }
+        // Derived rather than flagged by each edit, so that undoing an edit, or a
+        // conversion that gives back the saved sequence, leaves nothing to ask about.
+        self.state.session.unsaved = self.has_unsaved_changes();
         self.state.revision += 1;
         out
+    }
+
+    /// True when a save would change the session on disk: the sequence or the planning
+    /// mode differ from the saved ones, or an edit of the world is not saved. An edit of
+    /// the world counts only until a plan or an action replaces it; after that the
+    /// journal, not the saved edit, tells where the kitchen is.
+    fn has_unsaved_changes(&self) -> bool {
+        let state = &self.state;
+        let saved = &state.session.saved;
+        let calls_differ = state.sequence.len() != saved.calls.len()
+            || state
+                .sequence
+                .iter()
+                .zip(&saved.calls)
+                .any(|(step, call)| step.call != *call);
+        let world_unsaved = state.world.edited
+            && saved
+                .world
+                .as_ref()
+                .is_none_or(|facts| !facts.iter().eq(state.world.facts.iter()));
+        calls_differ || state.plan.mode != saved.mode || world_unsaved
     }
 
     fn now(&self) -> f64 {
@@ -241,7 +268,6 @@ impl App {
                 let mode = mode.unwrap_or(self.state.plan.mode.toggled());
                 if mode != self.state.plan.mode {
                     self.state.plan.mode = mode;
-                    self.state.session.unsaved = true;
                     self.mark_plan_stale();
                 }
                 self.say(format!("planning mode: {}", mode.name()));
@@ -481,14 +507,20 @@ impl App {
 
     fn save(&mut self, out: &mut Vec<Effect>) {
         let world = &self.state.world;
-        out.push(Effect::Save(SavedSession {
+        let saved = SavedSession {
             calls: self.state.sequence.iter().map(|s| s.call.clone()).collect(),
             sections: self.state.sequence.iter().map(|s| s.section).collect(),
             mode: self.state.plan.mode,
             world: world.edited.then(|| world.facts.iter().cloned().collect()),
             backend: self.state.conversion.backend.clone(),
             model: self.state.conversion.model.clone(),
-        }));
+        };
+        self.saving = Some(SavedBaseline {
+            calls: saved.calls.clone(),
+            mode: saved.mode,
+            world: saved.world.clone(),
+        });
+        out.push(Effect::Save(saved));
     }
 
     fn convert(&mut self, out: &mut Vec<Effect>) {
@@ -588,7 +620,6 @@ impl App {
 
     fn sequence_edited(&mut self) {
         self.revalidate();
-        self.state.session.unsaved = true;
         self.mark_plan_stale();
     }
 
@@ -841,7 +872,7 @@ impl App {
             if self.state.plan.steps.is_empty() {
                 self.warn("nothing to approve: plan first");
             } else {
-                self.say("every action of the plan is done");
+                self.plan_done();
             }
             self.state.exec = ExecMode::Manual;
             return;
@@ -865,13 +896,41 @@ impl App {
         out.push(Effect::Execute { step, action, text });
     }
 
+    /// Says that the plan is done and whether the kitchen is left as the end condition
+    /// asks, one mark per part of it, so the operator need not read the world pane.
+    fn plan_done(&mut self) {
+        if self.state.world.facts.is_empty() {
+            return self.say("every action of the plan is done");
+        }
+        let checks = super::world::end_checks(&self.state.world.facts);
+        let marks: Vec<String> = checks
+            .iter()
+            .map(|c| match c.holds() {
+                true => format!("✓ {}", c.label),
+                false => format!("✗ {} ({})", c.label, c.failing.join(", ")),
+            })
+            .collect();
+        if checks.iter().all(super::world::EndCheck::holds) {
+            self.say(format!(
+                "the recipe is done and the end condition holds: {}",
+                marks.join("  ")
+            ));
+        } else {
+            self.warn(format!(
+                "every action of the plan is done, but the end condition does not hold: {}; \
+                 safe-shutdown plans the rest",
+                marks.join("  ")
+            ));
+        }
+    }
+
     /// After an action completes, run the next one when the mode allows it.
     fn continue_execution(&mut self, finished_step: usize, out: &mut Vec<Effect>) {
         let next = self.state.plan.current();
         let go = match (self.state.exec, next) {
             (_, None) => {
                 self.state.exec = ExecMode::Manual;
-                self.say("every action of the plan is done");
+                self.plan_done();
                 false
             }
             (ExecMode::Step, Some((step, _))) => {
@@ -1124,18 +1183,21 @@ impl App {
                     view.frame_at = Some(at);
                 }
             }
-            Report::LabelWritten(Ok(text)) | Report::Saved(Ok(text)) => {
-                if text.starts_with("saved") {
-                    self.state.session.unsaved = false;
+            Report::Saved(Ok(text)) => {
+                if let Some(saved) = self.saving.take() {
+                    self.state.session.saved = saved;
                 }
                 self.say(text);
             }
+            Report::LabelWritten(Ok(text)) => self.say(text),
             Report::Retrained(Ok(text)) => {
                 self.state.recognition.retraining = None;
                 self.say(text);
             }
-            Report::LabelWritten(Err(error)) | Report::Saved(Err(error)) => {
-                self.log(Level::Error, error)
+            Report::LabelWritten(Err(error)) => self.log(Level::Error, error),
+            Report::Saved(Err(error)) => {
+                self.saving = None;
+                self.log(Level::Error, error);
             }
             Report::Retrained(Err(error)) => {
                 self.state.recognition.retraining = None;
@@ -1170,7 +1232,6 @@ impl App {
             .collect();
         self.revalidate();
         self.state.selected_step = 0;
-        self.state.session.unsaved = true;
         self.mark_plan_stale();
         self.say(format!("converted: {n} functions; plan them next"));
         self.record(out, "converted", json!({"functions": n}));

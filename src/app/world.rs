@@ -34,7 +34,15 @@ fn subject_of(fact: &str) -> String {
 /// What keeps the kitchen in `facts` from the end condition (burners off, tap closed,
 /// hands free), in the operator's words; empty when it is safe to leave.
 pub fn unsafe_conditions(facts: &BTreeSet<String>) -> Vec<String> {
-    crate::recipe::goals::end_condition()
+    unsafe_conditions_of(&crate::recipe::goals::end_condition(), facts)
+}
+
+/// What keeps each of `literals` from holding in `facts`, in words.
+fn unsafe_conditions_of(
+    literals: &[crate::recipe::Literal],
+    facts: &BTreeSet<String>,
+) -> Vec<String> {
+    literals
         .iter()
         .filter(|literal| !literal.holds_in(|atom| facts.contains(&atom.to_string())))
         .map(|literal| {
@@ -56,6 +64,48 @@ pub fn unsafe_conditions(facts: &BTreeSet<String>) -> Vec<String> {
             }
         })
         .collect()
+}
+
+/// One part of the end condition as the operator checks it, e.g. "burners off", and
+/// what keeps it from holding (empty when it holds).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct EndCheck {
+    pub label: String,
+    pub failing: Vec<String>,
+}
+
+impl EndCheck {
+    /// True when this part of the end condition holds.
+    pub fn holds(&self) -> bool {
+        self.failing.is_empty()
+    }
+}
+
+/// The end condition in the parts an operator checks (burners off, tap closed, hands
+/// free), in that order, each with what keeps it from holding in `facts`.
+pub fn end_checks(facts: &BTreeSet<String>) -> Vec<EndCheck> {
+    let mut checks: Vec<EndCheck> = Vec::new();
+    for literal in crate::recipe::goals::end_condition() {
+        let label = match literal.atom.predicate.as_str() {
+            "stove-on" => "burners off".to_string(),
+            "tap-open" => "tap closed".to_string(),
+            "arm-free" => "hands free".to_string(),
+            _ => literal.to_string(),
+        };
+        let failing = unsafe_conditions_of(std::slice::from_ref(&literal), facts);
+        match checks.iter_mut().find(|c| c.label == label) {
+            Some(check) => check.failing.extend(failing),
+            None => checks.push(EndCheck { label, failing }),
+        }
+    }
+    let order = |c: &EndCheck| match c.label.as_str() {
+        "burners off" => 0,
+        "tap closed" => 1,
+        "hands free" => 2,
+        _ => 3,
+    };
+    checks.sort_by_key(order);
+    checks
 }
 
 /// Groups facts by subject; `removed` facts are listed in their group too, so a
