@@ -62,6 +62,12 @@ fn fresh_session_says_what_to_do_next() {
     state.plan = Default::default();
     state.world = Default::default();
     state.recognition = Default::default();
+    // Before the first approval no kitchen runs: the status bar says so, not that the
+    // robot is disconnected.
+    state.robot = souschef::app::state::RobotView {
+        backend: "sim".into(),
+        ..Default::default()
+    };
     state.robot.moving = false;
     insta::assert_snapshot!(render(&state, 80, 24, Theme::color()).backend());
 }

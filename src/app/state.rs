@@ -74,6 +74,10 @@ impl LineInput {
             TextEdit::Right => self.cursor = (self.cursor + 1).min(len),
             TextEdit::Home => self.cursor = 0,
             TextEdit::End => self.cursor = len,
+            TextEdit::Clear => {
+                self.text.clear();
+                self.cursor = 0;
+            }
             _ => {}
         }
     }
@@ -93,6 +97,8 @@ pub enum TextEdit {
     Complete,
     /// Run what was typed.
     Submit,
+    /// Clear the line (ctrl-u, as in shells and readline).
+    Clear,
     /// Leave without running anything.
     Cancel,
 }
@@ -450,7 +456,9 @@ impl RecognitionView {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Connection {
+    /// Before the first approval: the kitchen is started on demand.
     #[default]
+    NotStarted,
     Disconnected,
     Connecting,
     Connected,
@@ -647,6 +655,15 @@ mod tests {
         input.edit(&TextEdit::Delete);
         assert_eq!(input.text, "öxr");
         assert_eq!(input.cursor, 0);
+    }
+
+    #[test]
+    fn clear_empties_the_line_and_puts_the_cursor_at_its_start() {
+        let mut input = LineInput::with_text("heat(butter, melt)");
+        input.edit(&TextEdit::Clear);
+        assert_eq!((input.text.as_str(), input.cursor), ("", 0));
+        input.edit(&TextEdit::Insert('p'));
+        assert_eq!(input.text, "p");
     }
 
     #[test]

@@ -635,6 +635,9 @@ fn draw_status(frame: &mut Frame, state: &AppState, ui: &Ui, area: Rect) {
         crate::app::state::Connection::Connected => "connected",
         crate::app::state::Connection::Connecting => "connecting",
         crate::app::state::Connection::Disconnected => "disconnected",
+        // The kitchen starts at the first approval; "disconnected" before then reads
+        // as a fault.
+        crate::app::state::Connection::NotStarted => "kitchen not started",
     };
     let backend = if robot.backend.is_empty() {
         "robot"

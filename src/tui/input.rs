@@ -55,6 +55,7 @@ fn text_edit(event: &KeyEvent) -> Option<TextEdit> {
         KeyCode::Char('c') if ctrl => TextEdit::Cancel,
         KeyCode::Char('a') if ctrl => TextEdit::Home,
         KeyCode::Char('e') if ctrl => TextEdit::End,
+        KeyCode::Char('u') if ctrl => TextEdit::Clear,
         KeyCode::Char(c) if !ctrl => TextEdit::Insert(c),
         KeyCode::Backspace => TextEdit::Backspace,
         KeyCode::Delete => TextEdit::Delete,
@@ -98,6 +99,12 @@ mod tests {
         assert_eq!(
             messages(&ctrl_space, &state, &keymap, size),
             [Message::Command(Command::Stop)]
+        );
+        // ctrl-u clears the line while typing, whatever the keymap binds it to.
+        let ctrl_u = key(KeyCode::Char('u'), KeyModifiers::CONTROL);
+        assert_eq!(
+            messages(&ctrl_u, &state, &keymap, size),
+            [Message::Text(TextEdit::Clear)]
         );
     }
 
