@@ -36,7 +36,15 @@ fn without_records(effects: Vec<Effect>) -> Vec<Effect> {
 }
 
 fn planned_app() -> App {
-    let (mut app, _) = app();
+    planned_app_saved(&[])
+}
+
+/// The planned app of a session that had `saved` as its saved sequence.
+fn planned_app_saved(saved: &[&str]) -> App {
+    let (app, _) = app();
+    let mut state = app.state().clone();
+    state.session.saved.calls = saved.iter().map(|c| c.to_string()).collect();
+    let mut app = App::new(state, Arc::new(ManualClock::new()), Arc::new(ShapeChecker));
     run(&mut app, "convert");
     app.update(Message::Report(Report::Converted(Ok(Converted {
         backend: "offline".into(),
@@ -636,4 +644,224 @@ fn a_world_in_doubt_allows_only_the_safe_shutdown_until_the_operator_accepts_it(
         &without_records(run(&mut app, "plan"))[..],
         [Effect::Plan(_)]
     ));
+}
+
+/// The bundled session's recipe, planned, with its two probes.
+fn egg_app() -> App {
+    let (mut app, _) = app();
+    let calls = [
+        "pour(butter, frying-pan)",
+        "heat(butter, melt)",
+        "pour(egg, frying-pan)",
+        "cook(egg, cooked-egg)",
+    ];
+    app.update(Message::Report(Report::Converted(Ok(Converted {
+        backend: "offline".into(),
+        model: String::new(),
+        calls: calls.iter().map(|c| (c.to_string(), Some(1))).collect(),
+        attempts: vec![vec![]],
+        warnings: vec![],
+    }))));
+    app.update(Message::Report(Report::Planned(Ok(Planned {
+        mode: PlanMode::Stepwise,
+        from_step: 0,
+        steps: calls
+            .iter()
+            .map(|c| waiting_step(c, &[("(move-to stove kitchen)", false)], &[]))
+            .collect(),
+        initial_state: vec!["(robot-at stove)".into()],
+    }))));
+    let mut state = app.state().clone();
+    state.session.probes = souschef::app::services::probe_entries(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("sessions/butter-sunny-side-up"),
+    );
+    App::new(state, Arc::new(ManualClock::new()), Arc::new(ShapeChecker))
+}
+
+fn retrained(effects: Vec<Effect>) -> Option<String> {
+    without_records(effects).into_iter().find_map(|e| match e {
+        Effect::Retrain { state } => Some(state),
+        _ => None,
+    })
+}
+
+fn message(app: &App) -> String {
+    app.state()
+        .message
+        .clone()
+        .map(|(_, m)| m)
+        .unwrap_or_default()
+}
+
+#[test]
+fn retrain_on_a_selected_step_retrains_the_probe_of_the_state_it_waits_on() {
+    let mut app = egg_app();
+    let probes = &app.state().session.probes;
+    assert_eq!(probes.len(), 2, "{probes:?}");
+    run(&mut app, "select-step 4");
+    assert_eq!(
+        retrained(run(&mut app, "retrain")),
+        Some("cooked-egg".into())
+    );
+    assert!(
+        message(&app).contains("`cooked-egg` (step 4)"),
+        "{}",
+        message(&app)
+    );
+    // One retrain at a time.
+    assert_eq!(retrained(run(&mut app, "retrain")), None);
+    assert!(
+        message(&app).contains("being retrained"),
+        "{}",
+        message(&app)
+    );
+    app.update(Message::Report(Report::Retrained(Ok("retrained".into()))));
+
+    run(&mut app, "select-step 2");
+    assert_eq!(retrained(run(&mut app, "retrain")), Some("melt".into()));
+    app.update(Message::Report(Report::Retrained(Ok("retrained".into()))));
+
+    // A step that waits on no food state says so and retrains nothing.
+    run(&mut app, "select-step 3");
+    assert_eq!(retrained(run(&mut app, "retrain")), None);
+    let (level, text) = app.state().message.clone().unwrap();
+    assert_eq!(level, Level::Warn);
+    assert!(
+        text.starts_with("step 3 `pour(egg, frying-pan)` waits on no food state"),
+        "{text}"
+    );
+}
+
+#[test]
+fn retrain_takes_the_state_by_its_key_or_its_probes_name() {
+    let mut app = egg_app();
+    run(&mut app, "select-step 1");
+    assert_eq!(
+        retrained(run(&mut app, "retrain cooked-egg")),
+        Some("cooked-egg".into())
+    );
+    app.update(Message::Report(Report::Retrained(Ok("retrained".into()))));
+    // Recordings made elsewhere name the melt by its probe's state.
+    assert_eq!(
+        retrained(run(&mut app, "retrain melted-butter")),
+        Some("melt".into())
+    );
+    app.update(Message::Report(Report::Retrained(Ok("retrained".into()))));
+    assert_eq!(retrained(run(&mut app, "retrain burnt-toast")), None);
+    assert_eq!(
+        message(&app),
+        "session.toml [probes] has no probe for `burnt-toast` (it has cooked-egg, melt)"
+    );
+}
+
+#[test]
+fn retrain_on_a_step_whose_state_has_no_probe_says_which_state_it_looked_for() {
+    let mut app = egg_app();
+    run(&mut app, "select-step 4");
+    run(&mut app, "edit-step cook(egg, sunny-side-up)");
+    assert_eq!(retrained(run(&mut app, "retrain")), None);
+    assert_eq!(
+        message(&app),
+        "step 4 `cook(egg, sunny-side-up)`: session.toml [probes] has no probe for \
+         `sunny-side-up` (it has cooked-egg, melt)"
+    );
+}
+
+#[test]
+fn retrain_on_the_labelling_screen_retrains_the_state_being_labelled() {
+    let mut app = egg_app();
+    // The step selected on the main screen is not what the labelling screen retrains.
+    run(&mut app, "select-step 4");
+    app.update(Message::Report(Report::RecordingOpened(Ok(
+        new_labelling_view(
+            "rec.mcap",
+            30.0,
+            10.0,
+            vec!["melted-butter".into(), "cooked-egg".into()],
+        ),
+    ))));
+    assert_eq!(retrained(run(&mut app, "retrain")), Some("melt".into()));
+    app.update(Message::Report(Report::Retrained(Ok("retrained".into()))));
+    run(&mut app, "next-label-state");
+    assert_eq!(
+        retrained(run(&mut app, "retrain")),
+        Some("cooked-egg".into())
+    );
+}
+
+/// Runs every action of the planned app to its end, the last leaving `facts`.
+fn cook_to_the_end(app: &mut App, facts: &[&str]) {
+    while let Some((step, action)) = app.state().plan.current() {
+        run(app, "approve");
+        let last = app.state().plan.current().is_some_and(|at| {
+            at == (step, action)
+                && step + 1 == app.state().plan.steps.len()
+                && action + 1 == app.state().plan.steps[step].actions.len()
+        });
+        let after: &[&str] = if last { facts } else { &["(robot-at stove)"] };
+        done(app, step, action, after);
+    }
+}
+
+const SAFE_END: [&str; 3] = ["(arm-free arm1)", "(arm-free arm2)", "(robot-at stove)"];
+
+#[test]
+fn the_end_of_a_recipe_checks_off_each_part_of_the_end_condition() {
+    let mut app = planned_app();
+    cook_to_the_end(&mut app, &SAFE_END);
+    assert_eq!(app.state().plan.current(), None);
+    let (level, text) = app.state().message.clone().unwrap();
+    assert_eq!(level, Level::Info);
+    assert_eq!(
+        text,
+        "the recipe is done and the end condition holds: ✓ burners off  ✓ tap closed  ✓ hands free"
+    );
+    // Approving again says the same, not that nothing is left to approve.
+    run(&mut app, "approve");
+    assert_eq!(app.state().message.clone().unwrap().1, text);
+}
+
+#[test]
+fn the_end_of_a_recipe_says_which_part_of_the_end_condition_does_not_hold() {
+    let mut app = planned_app();
+    cook_to_the_end(
+        &mut app,
+        &[
+            "(arm-free arm2)",
+            "(holding arm1 spatula)",
+            "(stove-on frying-pan)",
+        ],
+    );
+    let (level, text) = app.state().message.clone().unwrap();
+    assert_eq!(level, Level::Warn);
+    assert_eq!(
+        text,
+        "every action of the plan is done, but the end condition does not hold: \
+         ✗ burners off (the burner under the frying-pan is on)  ✓ tap closed  \
+         ✗ hands free (arm1 holds spatula); safe-shutdown plans the rest"
+    );
+}
+
+#[test]
+fn quitting_after_a_finished_cook_of_the_saved_sequence_asks_nothing() {
+    // The session opened with this sequence saved; converting gave it back.
+    let mut app = planned_app_saved(&["pour(butter, frying-pan)", "heat(butter, melted-butter)"]);
+    assert!(!app.state().session.unsaved);
+    cook_to_the_end(&mut app, &SAFE_END);
+    assert!(!app.state().session.unsaved);
+    assert_eq!(without_records(run(&mut app, "quit")), [Effect::Quit]);
+}
+
+#[test]
+fn an_undone_edit_leaves_nothing_unsaved() {
+    let mut app = planned_app_saved(&["pour(butter, frying-pan)", "heat(butter, melted-butter)"]);
+    run(&mut app, "select-step 2");
+    run(&mut app, "edit-step heat(butter, melt)");
+    assert!(app.state().session.unsaved);
+    run(&mut app, "edit-step heat(butter, melted-butter)");
+    assert!(!app.state().session.unsaved);
+    run(&mut app, "switch-mode");
+    assert!(app.state().session.unsaved);
+    run(&mut app, "switch-mode");
+    assert!(!app.state().session.unsaved);
 }

@@ -17,7 +17,7 @@ use super::labelling::LabellingDesk;
 use super::resume::{Resumed, resume_from_journal};
 use super::runtime::{Reporter, Services};
 use super::state::{ActionStatus, PlanAction};
-use super::state::{LabellingView, Picture, PlanStep, RecipeView, SessionView};
+use super::state::{LabellingView, Picture, PlanStep, ProbeEntry, RecipeView, SessionView};
 use super::update::{CallChecker, ShapeChecker};
 use crate::llm::config::LlmSection;
 use crate::llm::conversion::{Converter, Overrides};
@@ -53,6 +53,8 @@ pub struct SessionSetup {
     /// The scene as the operator sees it named (`all-in-kitchen`, `scene`).
     pub scene_name: String,
     pub scene: Option<Scene>,
+    /// The sequence file, relative to `dir`, as `session.toml` names it (`functions`).
+    pub functions: PathBuf,
 }
 
 impl SessionSetup {
@@ -90,6 +92,7 @@ impl SessionSetup {
             recipe_name: loaded.name.clone(),
             scene_name: loaded.scene.short_name(),
             scene: Some(loaded.scene.scene.clone()),
+            functions: loaded.session.config.functions.clone(),
         }
     }
 
@@ -104,6 +107,8 @@ impl SessionSetup {
             name: self.name.clone(),
             dir: Some(self.dir.clone()),
             unsaved: false,
+            probes: probe_entries(&self.dir),
+            saved: Default::default(),
         }
     }
 
@@ -167,6 +172,28 @@ fn parse_atoms(facts: &[String]) -> Result<BTreeSet<Atom>, String> {
             let predicate = words.next().ok_or_else(|| format!("`{fact}` is empty"))?;
             let args: Vec<&str> = words.collect();
             Ok(Atom::new(predicate, &args))
+        })
+        .collect()
+}
+
+/// The `[probes]` entries of the session in `dir`, each with the state its file was
+/// trained on and whose state it is; none when the directory has no `session.toml`.
+pub fn probe_entries(dir: &Path) -> Vec<ProbeEntry> {
+    let Ok(session) = Session::open(dir) else {
+        return Vec::new();
+    };
+    let index = crate::vision::live::trained_probes(&session);
+    session
+        .config
+        .probes
+        .keys()
+        .map(|key| {
+            let trained: Vec<_> = index.probes.iter().filter(|p| &p.state == key).collect();
+            ProbeEntry {
+                key: key.clone(),
+                trained_state: trained.first().map(|p| p.trained_state.clone()),
+                ingredients: trained.iter().map(|p| p.ingredient.clone()).collect(),
+            }
         })
         .collect()
 }
@@ -273,8 +300,12 @@ impl KitchenServices {
         use super::state::Level;
         let mut state = initial_state(&self.setup);
         state.robot.backend = self.options.robot.name().to_string();
-        let loaded = super::saved::load(&self.setup.dir, self.setup.scene.as_ref());
-        let go_on = if loaded.calls.is_empty() {
+        let loaded = super::saved::load(
+            &self.setup.dir,
+            &self.setup.functions,
+            self.setup.scene.as_ref(),
+        );
+        let go_on = if loaded.steps.is_empty() {
             "convert (c), then plan (p) to go on from here"
         } else {
             "plan (p) to go on from here"
@@ -618,7 +649,7 @@ impl Services for KitchenServices {
     }
 
     fn save(&self, saved: &SavedSession) -> Result<String, String> {
-        super::saved::save(&self.setup.dir, saved, self.setup.scene.as_ref())
+        super::saved::save(&self.setup.dir, &self.setup.functions, saved)
             .map_err(|e| format!("cannot save: {e}"))
     }
 

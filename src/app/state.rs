@@ -74,6 +74,10 @@ impl LineInput {
             TextEdit::Right => self.cursor = (self.cursor + 1).min(len),
             TextEdit::Home => self.cursor = 0,
             TextEdit::End => self.cursor = len,
+            TextEdit::Clear => {
+                self.text.clear();
+                self.cursor = 0;
+            }
             _ => {}
         }
     }
@@ -93,6 +97,8 @@ pub enum TextEdit {
     Complete,
     /// Run what was typed.
     Submit,
+    /// Clear the line (ctrl-u, as in shells and readline).
+    Clear,
     /// Leave without running anything.
     Cancel,
 }
@@ -450,7 +456,9 @@ impl RecognitionView {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Connection {
+    /// Before the first approval: the kitchen is started on demand.
     #[default]
+    NotStarted,
     Disconnected,
     Connecting,
     Connected,
@@ -557,8 +565,36 @@ impl LabellingView {
 pub struct SessionView {
     pub name: String,
     pub dir: Option<PathBuf>,
-    /// True when edits or labels are not yet saved.
+    /// True when the sequence, the planning mode or an edit of the world differs from
+    /// what the session has saved; [`App::update`](super::App::update) keeps it so.
     pub unsaved: bool,
+    /// What the session has saved, as last read or written.
+    pub saved: SavedBaseline,
+    /// The probes `session.toml` names under `[probes]`, for the retrain command.
+    pub probes: Vec<ProbeEntry>,
+}
+
+/// What a save would change on disk, as the session last saved it: the calls, the
+/// planning mode and the operator's edit of the world (none when there is none).
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct SavedBaseline {
+    pub calls: Vec<String>,
+    pub mode: PlanMode,
+    pub world: Option<Vec<String>>,
+}
+
+/// One `[probes]` entry of the session: the key the retrain command takes, the state
+/// the probe file was trained on (recordings made elsewhere label it so) and whose state
+/// it is.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct ProbeEntry {
+    /// The `[probes]` key: the state as the cooking functions name it (`melt`).
+    pub key: String,
+    /// The state the probe file was trained on (`melted-butter`); none while the file
+    /// is missing or unreadable.
+    pub trained_state: Option<String>,
+    /// The ingredients whose state the probe recognises (empty when not known).
+    pub ingredients: Vec<String>,
 }
 
 /// Everything the console shows. Only [`App::update`](super::App::update) changes it.
@@ -619,6 +655,15 @@ mod tests {
         input.edit(&TextEdit::Delete);
         assert_eq!(input.text, "öxr");
         assert_eq!(input.cursor, 0);
+    }
+
+    #[test]
+    fn clear_empties_the_line_and_puts_the_cursor_at_its_start() {
+        let mut input = LineInput::with_text("heat(butter, melt)");
+        input.edit(&TextEdit::Clear);
+        assert_eq!((input.text.as_str(), input.cursor), ("", 0));
+        input.edit(&TextEdit::Insert('p'));
+        assert_eq!(input.text, "p");
     }
 
     #[test]

@@ -12,8 +12,10 @@ use super::effect::{
 };
 use super::state::{
     ActionStatus, AppState, Attempt, ExecMode, LabellingView, Level, LineInput, LogEntry, Overlay,
-    PlanStep, PromptPurpose, Question, Screen, SequenceStep, TextEdit, TimelineLabel, WorkStatus,
+    PlanStep, ProbeEntry, PromptPurpose, Question, SavedBaseline, Screen, SequenceStep, TextEdit,
+    TimelineLabel, WorkStatus,
 };
+use crate::recipe::Kind;
 
 /// Checks the function sequence as the operator edits it (live validation).
 pub trait CallChecker: Send + Sync {
@@ -68,6 +70,8 @@ pub struct App {
     state: AppState,
     clock: Arc<dyn Clock>,
     checker: Arc<dyn CallChecker>,
+    /// What the save in flight writes; the session's baseline once it is written.
+    saving: Option<SavedBaseline>,
 }
 
 impl App {
@@ -77,6 +81,7 @@ impl App {
             state,
             clock,
             checker,
+            saving: None,
         }
     }
 
@@ -104,8 +109,32 @@ impl App {
             Message::Report(report) => self.report(report, &mut out),
             Message::Tick => self.tick(&mut out),
         }
+        // Derived rather than flagged by each edit, so that undoing an edit, or a
+        // conversion that gives back the saved sequence, leaves nothing to ask about.
+        self.state.session.unsaved = self.has_unsaved_changes();
         self.state.revision += 1;
         out
+    }
+
+    /// True when a save would change the session on disk: the sequence or the planning
+    /// mode differ from the saved ones, or an edit of the world is not saved. An edit of
+    /// the world counts only until a plan or an action replaces it; after that the
+    /// journal, not the saved edit, tells where the kitchen is.
+    fn has_unsaved_changes(&self) -> bool {
+        let state = &self.state;
+        let saved = &state.session.saved;
+        let calls_differ = state.sequence.len() != saved.calls.len()
+            || state
+                .sequence
+                .iter()
+                .zip(&saved.calls)
+                .any(|(step, call)| step.call != *call);
+        let world_unsaved = state.world.edited
+            && saved
+                .world
+                .as_ref()
+                .is_none_or(|facts| !facts.iter().eq(state.world.facts.iter()));
+        calls_differ || state.plan.mode != saved.mode || world_unsaved
     }
 
     fn now(&self) -> f64 {
@@ -239,7 +268,6 @@ impl App {
                 let mode = mode.unwrap_or(self.state.plan.mode.toggled());
                 if mode != self.state.plan.mode {
                     self.state.plan.mode = mode;
-                    self.state.session.unsaved = true;
                     self.mark_plan_stale();
                 }
                 self.say(format!("planning mode: {}", mode.name()));
@@ -286,19 +314,7 @@ impl App {
                 out.push(Effect::MarkChange { at });
                 self.say(format!("change marked at {at:.1} s"));
             }
-            Command::Retrain => match self.retrain_state() {
-                Some(_) if self.state.recognition.retraining.is_some() => {
-                    self.warn("a probe is already being retrained: wait for it to finish");
-                }
-                Some(state) => {
-                    self.say(format!(
-                        "retraining the probe of `{state}` from its labelled recordings"
-                    ));
-                    self.state.recognition.retraining = Some(state.clone());
-                    out.push(Effect::Retrain { state });
-                }
-                None => self.warn("no food state to retrain: select a heat/boil/cook/stir step"),
-            },
+            Command::Retrain(state) => self.retrain(state, out),
             Command::OpenLabelling(name) => out.push(Effect::OpenRecording { name }),
             Command::MainScreen => self.state.screen = Screen::Main,
             Command::PlayPause
@@ -491,14 +507,20 @@ impl App {
 
     fn save(&mut self, out: &mut Vec<Effect>) {
         let world = &self.state.world;
-        out.push(Effect::Save(SavedSession {
+        let saved = SavedSession {
             calls: self.state.sequence.iter().map(|s| s.call.clone()).collect(),
             sections: self.state.sequence.iter().map(|s| s.section).collect(),
             mode: self.state.plan.mode,
             world: world.edited.then(|| world.facts.iter().cloned().collect()),
             backend: self.state.conversion.backend.clone(),
             model: self.state.conversion.model.clone(),
-        }));
+        };
+        self.saving = Some(SavedBaseline {
+            calls: saved.calls.clone(),
+            mode: saved.mode,
+            world: saved.world.clone(),
+        });
+        out.push(Effect::Save(saved));
     }
 
     fn convert(&mut self, out: &mut Vec<Effect>) {
@@ -598,7 +620,6 @@ impl App {
 
     fn sequence_edited(&mut self) {
         self.revalidate();
-        self.state.session.unsaved = true;
         self.mark_plan_stale();
     }
 
@@ -754,21 +775,79 @@ impl App {
         })
     }
 
-    /// The state to retrain: the watched one, else the selected step's, else the one
-    /// watched last (whose recording the operator just marked).
-    fn retrain_state(&self) -> Option<String> {
-        let r = &self.state.recognition;
-        if let Some(state) = r.target.as_deref().and_then(watched_state) {
-            return Some(state);
+    fn retrain(&mut self, state: Option<String>, out: &mut Vec<Effect>) {
+        if let Some(busy) = &self.state.recognition.retraining {
+            let text = format!("the probe of `{busy}` is being retrained: wait for it to finish");
+            return self.warn(text);
         }
+        match self.retrain_target(state) {
+            Ok((key, why)) => {
+                self.say(format!(
+                    "retraining the probe of `{key}` ({why}) from its labelled recordings"
+                ));
+                self.state.recognition.retraining = Some(key.clone());
+                out.push(Effect::Retrain { state: key });
+            }
+            Err(problem) => self.warn(problem),
+        }
+    }
+
+    /// The `[probes]` key to retrain, with where it came from: the state named, else on
+    /// the labelling screen the state being labelled, else the watched step's, the
+    /// selected step's, or the one watched last (whose recording was just marked).
+    fn retrain_target(&self, named: Option<String>) -> Result<(String, String), String> {
+        let probes = &self.state.session.probes;
+        if let Some(state) = named {
+            return probe_key(probes, None, &state).map(|key| (key, "named".to_string()));
+        }
+        if self.state.screen == Screen::Labelling {
+            let Some(state) = self.state.labelling.as_ref().and_then(|v| v.state()) else {
+                return Err("no recording is open to label: name the state (retrain STATE)".into());
+            };
+            return probe_key(probes, None, state)
+                .map(|key| (key, "the state being labelled".to_string()))
+                .map_err(|e| format!("the state being labelled: {e}"));
+        }
+        let r = &self.state.recognition;
+        if let Some((ingredient, state)) = r.target.as_deref().and_then(awaited_food_state) {
+            return probe_key(probes, Some(&ingredient), &state)
+                .map(|key| (key, "the watched step".to_string()));
+        }
+        // The sequence is what the operator edits; a plan made before an edit is stale.
+        let index = self.state.selected_step;
         let selected = self
             .state
-            .plan
-            .steps
-            .get(self.state.selected_step)
-            .filter(|step| waits_on_food(&step.function))
-            .and_then(|step| target_state(&step.function));
-        selected.or_else(|| r.last_target.as_deref().and_then(watched_state))
+            .sequence
+            .get(index)
+            .map(|s| s.call.as_str())
+            .or_else(|| {
+                self.state
+                    .plan
+                    .steps
+                    .get(index)
+                    .map(|s| s.function.as_str())
+            });
+        let Some(call) = selected else {
+            return Err(
+                "no step is selected: select a heat/boil/cook/stir step, or name the \
+                 state (retrain STATE)"
+                    .into(),
+            );
+        };
+        if let Some((ingredient, state)) = awaited_food_state(call) {
+            return probe_key(probes, Some(&ingredient), &state)
+                .map(|key| (key, format!("step {}", index + 1)))
+                .map_err(|e| format!("step {} `{call}`: {e}", index + 1));
+        }
+        if let Some((ingredient, state)) = r.last_target.as_deref().and_then(awaited_food_state) {
+            return probe_key(probes, Some(&ingredient), &state)
+                .map(|key| (key, "the step watched last".to_string()));
+        }
+        Err(format!(
+            "step {} `{call}` waits on no food state: select a heat/boil/cook/stir step, or \
+             name the state (retrain STATE)",
+            index + 1
+        ))
     }
 
     fn approve_next(&mut self, out: &mut Vec<Effect>) {
@@ -793,7 +872,7 @@ impl App {
             if self.state.plan.steps.is_empty() {
                 self.warn("nothing to approve: plan first");
             } else {
-                self.say("every action of the plan is done");
+                self.plan_done();
             }
             self.state.exec = ExecMode::Manual;
             return;
@@ -817,13 +896,41 @@ impl App {
         out.push(Effect::Execute { step, action, text });
     }
 
+    /// Says that the plan is done and whether the kitchen is left as the end condition
+    /// asks, one mark per part of it, so the operator need not read the world pane.
+    fn plan_done(&mut self) {
+        if self.state.world.facts.is_empty() {
+            return self.say("every action of the plan is done");
+        }
+        let checks = super::world::end_checks(&self.state.world.facts);
+        let marks: Vec<String> = checks
+            .iter()
+            .map(|c| match c.holds() {
+                true => format!("✓ {}", c.label),
+                false => format!("✗ {} ({})", c.label, c.failing.join(", ")),
+            })
+            .collect();
+        if checks.iter().all(super::world::EndCheck::holds) {
+            self.say(format!(
+                "the recipe is done and the end condition holds: {}",
+                marks.join("  ")
+            ));
+        } else {
+            self.warn(format!(
+                "every action of the plan is done, but the end condition does not hold: {}; \
+                 safe-shutdown plans the rest",
+                marks.join("  ")
+            ));
+        }
+    }
+
     /// After an action completes, run the next one when the mode allows it.
     fn continue_execution(&mut self, finished_step: usize, out: &mut Vec<Effect>) {
         let next = self.state.plan.current();
         let go = match (self.state.exec, next) {
             (_, None) => {
                 self.state.exec = ExecMode::Manual;
-                self.say("every action of the plan is done");
+                self.plan_done();
                 false
             }
             (ExecMode::Step, Some((step, _))) => {
@@ -1076,18 +1183,21 @@ impl App {
                     view.frame_at = Some(at);
                 }
             }
-            Report::LabelWritten(Ok(text)) | Report::Saved(Ok(text)) => {
-                if text.starts_with("saved") {
-                    self.state.session.unsaved = false;
+            Report::Saved(Ok(text)) => {
+                if let Some(saved) = self.saving.take() {
+                    self.state.session.saved = saved;
                 }
                 self.say(text);
             }
+            Report::LabelWritten(Ok(text)) => self.say(text),
             Report::Retrained(Ok(text)) => {
                 self.state.recognition.retraining = None;
                 self.say(text);
             }
-            Report::LabelWritten(Err(error)) | Report::Saved(Err(error)) => {
-                self.log(Level::Error, error)
+            Report::LabelWritten(Err(error)) => self.log(Level::Error, error),
+            Report::Saved(Err(error)) => {
+                self.saving = None;
+                self.log(Level::Error, error);
             }
             Report::Retrained(Err(error)) => {
                 self.state.recognition.retraining = None;
@@ -1122,7 +1232,6 @@ impl App {
             .collect();
         self.revalidate();
         self.state.selected_step = 0;
-        self.state.session.unsaved = true;
         self.mark_plan_stale();
         self.say(format!("converted: {n} functions; plan them next"));
         self.record(out, "converted", json!({"functions": n}));
@@ -1258,27 +1367,83 @@ impl App {
 /// The food state a watched target waits for: a ground action `(heat butter
 /// frying-pan melt)` or a function call `heat(butter, melt)`.
 pub fn watched_state(target: &str) -> Option<String> {
-    if target.trim_start().starts_with('(') {
-        crate::robot::GroundAction::parse(target).and_then(|a| a.target_state().map(str::to_string))
-    } else {
-        target_state(target)
-    }
+    awaited_food_state(target).map(|(_, state)| state)
 }
 
-/// The target state of a wait-on-food call or action: its last argument that names a
-/// state, e.g. `melted-butter` of `heat(butter, melted-butter)`.
-pub fn target_state(call: &str) -> Option<String> {
-    let inner = call
-        .trim()
-        .trim_start_matches('(')
-        .trim_end_matches(')')
-        .replace(['(', ')', ','], " ");
-    let words: Vec<&str> = inner.split_whitespace().collect();
-    match words.first().copied() {
-        Some("heat" | "boil" | "cook") => words.get(2).map(|s| s.to_string()),
-        Some("stir" | "stir-fry") => words.get(2).map(|s| s.to_string()),
-        _ => None,
+/// The (ingredient, state) a step or action waits on: of a ground action `(heat butter
+/// frying-pan melt)`, or of a cooking-function call `heat(butter, melt)` read by the
+/// recipe's own reader; none for steps the robot ends by itself.
+pub fn awaited_food_state(text: &str) -> Option<(String, String)> {
+    let text = text.trim();
+    if text.starts_with('(') {
+        let action = crate::robot::GroundAction::parse(text)?;
+        let state = action.target_state()?.to_string();
+        return Some((action.ingredient()?.to_string(), state));
     }
+    let report = crate::recipe::sequence::analyse_sequence(text, "step", None);
+    let [call] = &report.sequence.calls[..] else {
+        return None;
+    };
+    if !report.errors.is_empty() {
+        return None;
+    }
+    let params = call.function.params();
+    // Only a target state is awaited: a heat level (set-stove) is set, not waited on.
+    let state = params.iter().position(|p| p.kind == Kind::State)?;
+    let ingredient = params.iter().position(|p| p.kind.is_a(Kind::Ingredient))?;
+    Some((
+        call.arg(ingredient).to_string(),
+        call.arg(state).to_string(),
+    ))
+}
+
+/// The `[probes]` key of the probe that recognises `state` (of `ingredient`, when
+/// known). Recordings made elsewhere label a state with the probe's own name
+/// (`melted-butter` for `melt`), so that name is accepted too.
+pub fn probe_key(
+    probes: &[ProbeEntry],
+    ingredient: Option<&str>,
+    state: &str,
+) -> Result<String, String> {
+    let named: Vec<&ProbeEntry> = probes
+        .iter()
+        .filter(|p| p.key == state || p.trained_state.as_deref() == Some(state))
+        .collect();
+    if named.is_empty() {
+        let known: Vec<&str> = probes.iter().map(|p| p.key.as_str()).collect();
+        return Err(if known.is_empty() {
+            format!(
+                "session.toml names no probes: add `{state} = \"probes/{state}.json\"` under [probes]"
+            )
+        } else {
+            format!(
+                "session.toml [probes] has no probe for `{state}` (it has {})",
+                known.join(", ")
+            )
+        });
+    }
+    let fits = |p: &&&ProbeEntry| match ingredient {
+        Some(ingredient) => {
+            p.ingredients.is_empty() || p.ingredients.iter().any(|i| i == ingredient)
+        }
+        None => true,
+    };
+    let chosen = named
+        .iter()
+        .filter(fits)
+        .min_by_key(|p| p.key != state)
+        .ok_or_else(|| {
+            let whose: Vec<&str> = named
+                .iter()
+                .flat_map(|p| p.ingredients.iter().map(String::as_str))
+                .collect();
+            format!(
+                "the probe of `{state}` recognises it of {}, not of {}",
+                whose.join(", "),
+                ingredient.unwrap_or_default()
+            )
+        })?;
+    Ok(chosen.key.clone())
 }
 
 fn common_prefix<'a>(mut names: impl Iterator<Item = &'a str>) -> String {
