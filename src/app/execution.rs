@@ -314,6 +314,19 @@ struct OpenRecording {
     end_ns: u64,
 }
 
+impl OpenRecording {
+    /// The true change among `changes` of what this recording watches, from its first
+    /// frame on; `None` before the first frame.
+    fn truth_in<'c>(&self, changes: &'c [TrueChange]) -> Option<&'c TrueChange> {
+        let (_, start_ns) = self.start?;
+        changes.iter().find(|c| {
+            c.ingredient == self.ingredient
+                && c.vessel == self.vessel
+                && c.stamp.as_nanos() as u64 >= start_ns
+        })
+    }
+}
+
 enum Order {
     Start {
         kitchen: KitchenTask,
@@ -1002,23 +1015,11 @@ impl Driver {
     /// up to [`RECORDING_TAIL_MAX_S`], so that the recording holds the change its label
     /// marks.
     fn tail_length(&self, open: &OpenRecording) -> f64 {
-        let Some((_, start_ns)) = open.start else {
-            return RECORDING_TAIL_S;
-        };
-        let pending = |changes: &[TrueChange]| {
-            changes
-                .iter()
-                .find(|c| {
-                    c.ingredient == open.ingredient
-                        && c.vessel == open.vessel
-                        && c.stamp.as_nanos() as u64 >= start_ns
-                })
-                .map(|c| c.stamp.as_nanos() as u64)
-        };
         // The change may have happened in the kitchen already but not yet in the
         // frames recorded, when they lag behind it.
-        let truth =
-            pending(&self.true_changes()).or_else(|| pending(&self.true_changes_left_alone()));
+        let stamp =
+            |changes: Vec<TrueChange>| open.truth_in(&changes).map(|c| c.stamp.as_nanos() as u64);
+        let truth = stamp(self.true_changes()).or_else(|| stamp(self.true_changes_left_alone()));
         match truth {
             Some(stamp_ns) if stamp_ns > open.end_ns => {
                 let ahead = (stamp_ns - open.end_ns) as f64 / 1e9 + 1.0;
@@ -1098,12 +1099,7 @@ impl Driver {
         let (Some(_), Some((_, start_ns))) = (self.runner.as_ref(), open.start) else {
             return Ok(true);
         };
-        let truth = changes.iter().find(|c| {
-            c.ingredient == open.ingredient
-                && c.vessel == open.vessel
-                && c.stamp.as_nanos() as u64 >= start_ns
-        });
-        let Some(truth) = truth else {
+        let Some(truth) = open.truth_in(changes) else {
             return Ok(false);
         };
         let stamp_ns = truth.stamp.as_nanos() as u64;

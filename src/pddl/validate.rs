@@ -519,9 +519,14 @@ mod tests {
       (:goal (and (at b r2) (forall (?r - room) (imply (robot ?r) (= ?r r1)))))
       (:metric minimize (total-cost)))";
 
-    fn run(steps: &[&str]) -> Result<ValidPlan, ValidationFailure> {
-        let d = parse_domain(DOMAIN, "d.pddl").unwrap();
-        let p = parse_problem(PROBLEM, "p.pddl").unwrap();
+    /// Validates `steps` (each `name arg...`) on the domain and problem texts.
+    fn validate_texts(
+        domain: &str,
+        problem: &str,
+        steps: &[&str],
+    ) -> Result<ValidPlan, ValidationFailure> {
+        let d = parse_domain(domain, "d.pddl").unwrap();
+        let p = parse_problem(problem, "p.pddl").unwrap();
         let steps: Vec<PlanStep> = steps
             .iter()
             .map(|s| {
@@ -530,6 +535,10 @@ mod tests {
             })
             .collect();
         validate(&d, &p, &steps)
+    }
+
+    fn run(steps: &[&str]) -> Result<ValidPlan, ValidationFailure> {
+        validate_texts(DOMAIN, PROBLEM, steps)
     }
 
     #[test]
@@ -612,16 +621,7 @@ mod tests {
       (:goal (visited c)))";
 
     fn run_reach(steps: &[&str]) -> Result<ValidPlan, ValidationFailure> {
-        let d = parse_domain(REACH, "d.pddl").unwrap();
-        let p = parse_problem(REACH_PROBLEM, "p.pddl").unwrap();
-        let steps: Vec<PlanStep> = steps
-            .iter()
-            .map(|s| {
-                let words: Vec<&str> = s.split_whitespace().collect();
-                PlanStep::new(words[0], &words[1..])
-            })
-            .collect();
-        validate(&d, &p, &steps)
+        validate_texts(REACH, REACH_PROBLEM, steps)
     }
 
     #[test]
