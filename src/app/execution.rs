@@ -355,10 +355,23 @@ enum Order {
     },
 }
 
-/// A handle on the driver thread; dropping it ends the thread.
+/// A handle on the driver thread; dropping it ends the thread and waits for it, so
+/// that the recording it films is finished before the process exits.
 pub struct ExecutionPort {
     orders: Sender<Order>,
     gate: Arc<StopGate>,
+    driver: Option<std::thread::JoinHandle<()>>,
+}
+
+impl Drop for ExecutionPort {
+    fn drop(&mut self) {
+        // Closing the orders channel is what tells the driver to finish.
+        let (closed, _) = channel();
+        drop(std::mem::replace(&mut self.orders, closed));
+        if let Some(driver) = self.driver.take() {
+            let _ = driver.join();
+        }
+    }
 }
 
 impl ExecutionPort {
@@ -369,10 +382,15 @@ impl ExecutionPort {
         let driver_gate = Arc::clone(&gate);
         // When the thread cannot start, the orders channel is closed and every order
         // reports that the kitchen is not running.
-        let _driver = std::thread::Builder::new()
+        let driver = std::thread::Builder::new()
             .name("execution".into())
-            .spawn(move || Driver::new(setup, reports, driver_gate).run(inbox));
-        ExecutionPort { orders, gate }
+            .spawn(move || Driver::new(setup, reports, driver_gate).run(inbox))
+            .ok();
+        ExecutionPort {
+            orders,
+            gate,
+            driver,
+        }
     }
 
     /// Builds (or rebuilds) the kitchen from a task and its current atoms.
