@@ -218,6 +218,8 @@ commands! {
     EditStep(Option<String>) = "edit-step" Optional("function call"),
     /// Insert a function call after the selected step.
     InsertStep(Option<String>) = "insert-step" Optional("function call"),
+    /// Insert a function call before the selected step.
+    InsertStepBefore(Option<String>) = "insert-step-before" Optional("function call"),
     /// Delete the selected step.
     DeleteStep = "delete-step" NoArg,
     /// Move the selected step one place up.
@@ -228,6 +230,12 @@ commands! {
     ToggleFact(Option<String>) = "toggle-fact" Optional("(fact args)"),
     /// Move an object to a spot in the world state.
     MoveObject(Option<String>) = "move-object" Optional("object spot"),
+    /// Undo the last edit of the sequence, the world or a label.
+    Undo = "undo" NoArg,
+    /// Redo the last edit undone.
+    Redo = "redo" NoArg,
+    /// Show the selected line (a step, a log entry, a message) in full.
+    Details = "details" NoArg,
     /// Approve the next action.
     Approve = "approve" NoArg,
     /// Approve every remaining action of the current step.
@@ -336,6 +344,7 @@ impl Command {
             Command::SwitchMode(mode) => mode.map(|m| m.name().to_string()),
             Command::EditStep(text)
             | Command::InsertStep(text)
+            | Command::InsertStepBefore(text)
             | Command::ToggleFact(text)
             | Command::MoveObject(text)
             | Command::OpenLabelling(text)
@@ -453,6 +462,10 @@ impl FromStr for Command {
             }),
             "edit-step" => Command::EditStep(owned()),
             "insert-step" => Command::InsertStep(owned()),
+            "insert-step-before" => Command::InsertStepBefore(owned()),
+            "undo" => Command::Undo,
+            "redo" => Command::Redo,
+            "details" => Command::Details,
             "delete-step" => Command::DeleteStep,
             "move-step-up" => Command::MoveStepUp,
             "move-step-down" => Command::MoveStepDown,

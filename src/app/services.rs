@@ -147,6 +147,18 @@ impl CallChecker for SceneChecker {
         }
         results
     }
+
+    fn check_fact(&self, fact: &str, calls: &[String]) -> Result<(), String> {
+        let atom = parse_atoms(&[fact.to_string()])?
+            .into_iter()
+            .next()
+            .ok_or_else(|| format!("`{fact}` is not a fact"))?;
+        // Mixtures and target states the recipe names are objects of its kitchen too.
+        let text: String = calls.iter().map(|c| format!("{c}\n")).collect();
+        let report = recipe::analyse_sequence(&text, "sequence", Some(&self.scene));
+        let scene = report.sequence.extend_scene(&self.scene);
+        kitchen()?.check_fact(&scene, &atom)
+    }
 }
 
 /// The kitchen domain, parsed once.

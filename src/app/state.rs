@@ -108,6 +108,7 @@ pub enum TextEdit {
 pub enum PromptPurpose {
     EditStep,
     InsertStep,
+    InsertStepBefore,
     ToggleFact,
     MoveObject,
     Seek,
@@ -118,7 +119,8 @@ impl PromptPurpose {
     pub fn label(self) -> &'static str {
         match self {
             PromptPurpose::EditStep => "edit step",
-            PromptPurpose::InsertStep => "insert step",
+            PromptPurpose::InsertStep => "insert step after",
+            PromptPurpose::InsertStepBefore => "insert step before",
             PromptPurpose::ToggleFact => "toggle fact",
             PromptPurpose::MoveObject => "move object (object spot)",
             PromptPurpose::Seek => "seek to (seconds)",
@@ -140,6 +142,14 @@ pub enum Question {
     /// The world shown may not be the kitchen's (the journal lost events, an action's
     /// outcome is unknown): plan the safe shutdown from it?
     Doubt { why: String },
+    /// Convert again, replacing a sequence that has edits or a plan that has run.
+    Reconvert { why: String },
+    /// Plan from step 1, which starts the kitchen again from the scene, although
+    /// actions of the plan have run.
+    PlanFromStart { done: usize },
+    /// Move the label of `state` from `from` to `to` seconds (one change per state and
+    /// recording).
+    MoveLabel { state: String, from: f64, to: f64 },
 }
 
 impl Question {
@@ -161,6 +171,19 @@ impl Question {
                 "{why}. Plan the safe shutdown from the world shown? Otherwise check the kitchen, \
                  correct the world and accept-world"
             ),
+            Question::Reconvert { why } => {
+                format!("{why}. Convert again and replace the sequence (undo brings it back)?")
+            }
+            Question::PlanFromStart { done } => format!(
+                "{done} action{} of this plan ran. Planning from step 1 starts the kitchen \
+                 again from the scene; replan-from-state goes on from where it is. Plan from \
+                 step 1 anyway?",
+                if *done == 1 { "" } else { "s" }
+            ),
+            Question::MoveLabel { state, from, to } => format!(
+                "`{state}` is labelled at {from:.2} s (one change per state and recording). \
+                 Move the label to {to:.2} s?"
+            ),
         }
     }
 }
@@ -177,6 +200,17 @@ pub enum Overlay {
         input: LineInput,
     },
     Confirm(Question),
+    /// A text shown in full, wrapped and scrolled: a step, a log entry, a message.
+    Detail(Detail),
+}
+
+/// What the detail view shows.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Detail {
+    pub title: String,
+    pub text: String,
+    /// The first line shown (of the wrapped text).
+    pub scroll: usize,
 }
 
 /// The progress of a piece of slow work.

@@ -18,6 +18,7 @@ use crate::pddl::{Domain, PlanStep, Problem, parse_domain, parse_problem, valida
 
 use super::compile::{self, Translated, may_realise, problem_text, step_problem_name};
 use super::explain::{Explanation, explain_step};
+use super::function::Kind;
 use super::goals::{Literal, StepGoal, StepKind};
 use super::scene::{Atom, Scene};
 
@@ -223,6 +224,58 @@ impl Kitchen {
     /// The domain text.
     pub fn text(&self) -> &str {
         &self.text
+    }
+
+    /// Why `atom` cannot be a fact of `scene`'s kitchen: a predicate the domain does not
+    /// have, the wrong number of arguments, or an argument that is no object of the scene
+    /// or not of the type the predicate wants. An operator's edit of the world is checked
+    /// with it, so that a fact no step could use is refused where it is typed.
+    pub fn check_fact(&self, scene: &Scene, atom: &Atom) -> Result<(), String> {
+        let predicates = &self.domain.predicates;
+        let Some(signature) = predicates.iter().find(|p| p.name.text == atom.predicate) else {
+            let known: Vec<&str> = predicates.iter().map(|p| p.name.text.as_str()).collect();
+            return Err(format!(
+                "the kitchen domain has no predicate `{}` (it has {})",
+                atom.predicate,
+                known.join(", ")
+            ));
+        };
+        let wanted: Vec<String> = signature
+            .params
+            .iter()
+            .map(|p| format!("{} - {}", p.name.text, param_type(&p.types)))
+            .collect();
+        if signature.params.len() != atom.args.len() {
+            return Err(format!(
+                "`{}` takes {} argument{} ({}), not {}",
+                atom.predicate,
+                signature.params.len(),
+                if signature.params.len() == 1 { "" } else { "s" },
+                wanted.join(" "),
+                atom.args.len()
+            ));
+        }
+        for (arg, param) in atom.args.iter().zip(&signature.params) {
+            let Some(kind) = scene.kind_of(arg) else {
+                let mut names: Vec<&str> = scene.all_names().collect();
+                names.sort_unstable();
+                return Err(format!(
+                    "the kitchen has no object `{arg}` (it has {})",
+                    names.join(", ")
+                ));
+            };
+            let ty = param_type(&param.types);
+            let fits = ty == "object" || Kind::from_name(ty).is_some_and(|k| kind.is_a(k));
+            if !fits {
+                return Err(format!(
+                    "`{arg}` is a {}, but `{}` wants a {ty} there ({})",
+                    kind.name(),
+                    atom.predicate,
+                    wanted.join(" ")
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// `state` with the scene's static facts (of predicates no action changes, such as
@@ -1347,6 +1400,11 @@ fn improve_by_windows(
         }
     }
     plan
+}
+
+/// The type a parameter is declared with (`object` when none is written).
+fn param_type(types: &[crate::pddl::syntax::Name]) -> &str {
+    types.first().map_or("object", |t| t.text.as_str())
 }
 
 #[cfg(test)]

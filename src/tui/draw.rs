@@ -15,6 +15,7 @@ use super::keymap::Keymap;
 use super::layout::main_layout;
 use super::picture::Pictures;
 use super::theme::Theme;
+use super::wrap::{truncate, wrap, wrapped_row};
 use crate::app::command::{Command, Pane, complete};
 use crate::app::state::{
     ActionStatus, AppState, ExecMode, LabellingView, Level, Overlay, Screen, StepStatus, WorkStatus,
@@ -56,6 +57,7 @@ pub fn draw(frame: &mut Frame, state: &AppState, ui: &mut Ui) {
         Overlay::Help => draw_help(frame, state, ui, area),
         Overlay::Palette(_) => draw_completions(frame, state, ui, area),
         Overlay::Confirm(question) => draw_question(frame, ui, &question.text(), area),
+        Overlay::Detail(detail) => draw_detail(frame, ui, detail, area),
         Overlay::None | Overlay::Prompt { .. } => {}
     }
 }
@@ -177,6 +179,7 @@ fn draw_conversion(frame: &mut Frame, state: &AppState, ui: &Ui, area: Rect) {
         Pane::Conversion,
         title(ui, Pane::Conversion.title(), extra),
     );
+    let width = usize::from(area.width.saturating_sub(2));
     let mut items: Vec<ListItem> = Vec::new();
     let mut selected_row = None;
     if state.sequence.is_empty() {
@@ -188,13 +191,20 @@ fn draw_conversion(frame: &mut Frame, state: &AppState, ui: &Ui, area: Rect) {
                 ui.key(Screen::Main, &Command::Convert)
             ),
         };
-        items.push(ListItem::new(Line::styled(hint, t.dim)));
+        items.push(ListItem::new(wrapped_row("", t.dim, &hint, t.dim, width)));
     }
     for (i, step) in state.sequence.iter().enumerate() {
         if i == state.selected_step {
             selected_row = Some(items.len());
         }
-        let mark = if step.problem.is_some() { "!" } else { " " };
+        let holds = goal_already_holds(state, i);
+        let mark = if step.problem.is_some() {
+            "!"
+        } else if holds {
+            "="
+        } else {
+            " "
+        };
         let mut spans = vec![
             Span::styled(format!("{mark}{:>2} ", i + 1), t.dim),
             Span::styled(
@@ -211,7 +221,9 @@ fn draw_conversion(frame: &mut Frame, state: &AppState, ui: &Ui, area: Rect) {
         }
         let mut lines = vec![Line::from(spans)];
         if let Some(problem) = &step.problem {
-            lines.push(Line::styled(format!("     {problem}"), t.error));
+            lines.extend(wrapped_row("     ", t.error, problem, t.error, width));
+        } else if holds {
+            lines.extend(wrapped_row("     ", t.dim, GOAL_HOLDS, t.dim, width));
         }
         items.push(ListItem::new(lines));
     }
@@ -227,17 +239,20 @@ fn draw_conversion(frame: &mut Frame, state: &AppState, ui: &Ui, area: Rect) {
         )));
         for (n, attempt) in c.attempts.iter().enumerate() {
             for error in &attempt.errors {
-                items.push(ListItem::new(Line::styled(
-                    format!("  #{}: {error}", n + 1),
-                    t.warn,
+                let prefix = format!("  #{}: ", n + 1);
+                items.push(ListItem::new(wrapped_row(
+                    &prefix, t.warn, error, t.warn, width,
                 )));
             }
         }
     }
     for warning in &c.warnings {
-        items.push(ListItem::new(Line::styled(
-            format!("warning: {warning}"),
+        items.push(ListItem::new(wrapped_row(
+            "warning: ",
             t.warn,
+            warning,
+            t.warn,
+            width,
         )));
     }
     let mut list_state = ListState::default().with_selected(selected_row);
@@ -247,6 +262,21 @@ fn draw_conversion(frame: &mut Frame, state: &AppState, ui: &Ui, area: Rect) {
             .block(block)
             .highlight_style(if focused { t.selected } else { t.title });
     frame.render_stateful_widget(list, area, &mut list_state);
+}
+
+/// What the panes say of a function whose goal already holds when it is reached.
+const GOAL_HOLDS: &str = "= its goal already holds here: nothing to do";
+
+/// True for a function step (not the end) that was planned with no action because its
+/// goal already held.
+fn goal_already_holds(state: &AppState, index: usize) -> bool {
+    // A stale plan's steps need not be the sequence's any more.
+    let is_function = index < state.sequence.len() && !state.plan.stale;
+    state
+        .plan
+        .steps
+        .get(index)
+        .is_some_and(|s| is_function && s.explanation.is_none() && s.actions.is_empty())
 }
 
 fn step_symbol(status: StepStatus) -> &'static str {
@@ -285,6 +315,7 @@ fn draw_plan(frame: &mut Frame, state: &AppState, ui: &Ui, area: Rect) {
     extra.extend(work_status_span(ui, &plan.status));
     let block = pane_block(state, ui, Pane::Plan, title(ui, Pane::Plan.title(), extra));
     let current = plan.current();
+    let width = usize::from(area.width.saturating_sub(2));
     let mut items: Vec<ListItem> = Vec::new();
     let mut selected_row = None;
     if plan.steps.is_empty() {
@@ -297,7 +328,7 @@ fn draw_plan(frame: &mut Frame, state: &AppState, ui: &Ui, area: Rect) {
                 ui.key(Screen::Main, &Command::Plan)
             ),
         };
-        items.push(ListItem::new(Line::styled(hint, t.dim)));
+        items.push(ListItem::new(wrapped_row("", t.dim, &hint, t.dim, width)));
     }
     for (s, step) in plan.steps.iter().enumerate() {
         if s == state.selected_step {
@@ -310,14 +341,24 @@ fn draw_plan(frame: &mut Frame, state: &AppState, ui: &Ui, area: Rect) {
             StepStatus::Failed | StepStatus::Unplanned => t.failed,
             StepStatus::Waiting => t.title,
         };
-        items.push(ListItem::new(Line::from(vec![
-            Span::styled(format!("{} {:>2} ", step_symbol(status), s + 1), style),
-            Span::styled(step.function.clone(), style),
-        ])));
+        let holds = goal_already_holds(state, s);
+        let symbol = if holds { "=" } else { step_symbol(status) };
+        let prefix = format!("{symbol} {:>2} ", s + 1);
+        items.push(ListItem::new(wrapped_row(
+            &prefix,
+            style,
+            &step.function,
+            style,
+            width,
+        )));
         if let Some(explanation) = &step.explanation {
-            items.push(ListItem::new(Line::styled(
-                format!("     no plan: {explanation}"),
-                t.error,
+            let text = format!("no plan: {explanation}");
+            items.push(ListItem::new(wrapped_row(
+                "     ", t.error, &text, t.error, width,
+            )));
+        } else if holds {
+            items.push(ListItem::new(wrapped_row(
+                "     ", t.dim, GOAL_HOLDS, t.dim, width,
             )));
         }
         for (a, action) in step.actions.iter().enumerate() {
@@ -340,10 +381,14 @@ fn draw_plan(frame: &mut Frame, state: &AppState, ui: &Ui, area: Rect) {
             } else if is_current {
                 style = style.patch(t.current);
             }
-            items.push(ListItem::new(Line::from(vec![
-                Span::styled(format!("  {marker}{state_mark} {fill}"), style),
-                Span::styled(action.text.clone(), style),
-            ])));
+            let prefix = format!("  {marker}{state_mark} {fill}");
+            items.push(ListItem::new(wrapped_row(
+                &prefix,
+                style,
+                &action.text,
+                style,
+                width,
+            )));
         }
     }
     let focused = state.focus == Pane::Plan;
@@ -380,6 +425,7 @@ fn draw_world(frame: &mut Frame, state: &AppState, ui: &Ui, area: Rect) {
     let mut items: Vec<ListItem> = Vec::new();
     let mut selected_row = None;
     let mut fact_index = 0;
+    let width = usize::from(area.width.saturating_sub(2));
     if world.facts.is_empty() {
         items.push(ListItem::new(Line::styled(
             "no world state yet: it comes with the plan",
@@ -392,10 +438,10 @@ fn draw_world(frame: &mut Frame, state: &AppState, ui: &Ui, area: Rect) {
             .as_ref()
             .map(|p| format!(" @ {p}"))
             .unwrap_or_default();
-        items.push(ListItem::new(Line::from(vec![
-            Span::styled(group.subject.clone(), t.title),
-            Span::styled(place, t.dim),
-        ])));
+        let heading = format!("{}{place}", group.subject);
+        items.push(ListItem::new(wrapped_row(
+            "", t.title, &heading, t.title, width,
+        )));
         for fact in &group.facts {
             let (mark, style) = if removed.contains(fact) {
                 ("-", t.removed)
@@ -410,9 +456,9 @@ fn draw_world(frame: &mut Frame, state: &AppState, ui: &Ui, area: Rect) {
                     (" ", t.text)
                 }
             };
-            items.push(ListItem::new(Line::styled(
-                format!(" {mark} {fact}"),
-                style,
+            let prefix = format!(" {mark} ");
+            items.push(ListItem::new(wrapped_row(
+                &prefix, style, fact, style, width,
             )));
         }
     }
@@ -554,25 +600,46 @@ fn draw_confidence_chart(
 
 fn draw_log(frame: &mut Frame, state: &AppState, ui: &Ui, area: Rect) {
     let t = &ui.theme;
-    let block = pane_block(state, ui, Pane::Log, title(ui, Pane::Log.title(), vec![]));
-    let height = block.inner(area).height as usize;
-    let end = state.log.len().saturating_sub(state.log_scroll);
-    let start = end.saturating_sub(height);
-    let lines: Vec<Line> = state.log[start..end]
-        .iter()
-        .map(|entry| {
-            let style = match entry.level {
-                Level::Info => t.text,
-                Level::Warn => t.warn,
-                Level::Error => t.error,
-            };
-            Line::from(vec![
-                Span::styled(format!("{:>7.1} ", entry.at), t.dim),
-                Span::styled(entry.text.clone(), style),
-            ])
-        })
-        .collect();
-    frame.render_widget(Paragraph::new(lines).block(block), area);
+    let focused = state.focus == Pane::Log;
+    let extra = vec![Span::styled("times: s on the kitchen clock", t.dim)];
+    let mut block = pane_block(state, ui, Pane::Log, title(ui, Pane::Log.title(), extra));
+    if state.log_scroll > 0 {
+        block = block.title_bottom(Line::styled(
+            format!(" {} newer below ", state.log_scroll),
+            t.dim,
+        ));
+    }
+    let inner = block.inner(area);
+    let height = usize::from(inner.height);
+    let width = usize::from(inner.width);
+    // The selected entry is the lowest shown; older ones fill the pane above it, each
+    // wrapped whole, so a scrolled log shows any entry completely.
+    let Some(selected) = state.log.len().checked_sub(1 + state.log_scroll) else {
+        frame.render_widget(Paragraph::new("").block(block), area);
+        return;
+    };
+    let mut rows: Vec<Line> = Vec::new();
+    for (i, entry) in state.log[..=selected].iter().enumerate().rev() {
+        let mut style = match entry.level {
+            Level::Info => t.text,
+            Level::Warn => t.warn,
+            Level::Error => t.error,
+        };
+        if focused && i == selected && state.log_scroll > 0 {
+            style = style.patch(t.selected);
+        }
+        let prefix = format!("{:>7.1}s ", entry.at);
+        let lines = wrapped_row(&prefix, t.dim, &entry.text, style, width);
+        for line in lines.into_iter().rev() {
+            rows.push(line);
+        }
+        if rows.len() >= height {
+            break;
+        }
+    }
+    rows.truncate(height);
+    rows.reverse();
+    frame.render_widget(Paragraph::new(rows).block(block), area);
 }
 
 fn draw_message_line(frame: &mut Frame, state: &AppState, ui: &Ui, area: Rect) {
@@ -586,14 +653,25 @@ fn draw_message_line(frame: &mut Frame, state: &AppState, ui: &Ui, area: Rect) {
             t,
         ),
         _ => match &state.message {
-            Some((level, text)) => Line::styled(
-                text.clone(),
-                match level {
+            Some((level, text)) => {
+                let style = match level {
                     Level::Info => t.text,
                     Level::Warn => t.warn,
                     Level::Error => t.error,
-                },
-            ),
+                };
+                // One line only: a cut message says which key shows it whole.
+                let key = ui.key(state.screen, &Command::Details);
+                let hint = format!(" ({key}: all of it)");
+                let width = usize::from(area.width);
+                let (shown, cut) = truncate(text, width);
+                if cut {
+                    let room = width.saturating_sub(hint.chars().count());
+                    let (shown, _) = truncate(text, room);
+                    Line::from(vec![Span::styled(shown, style), Span::styled(hint, t.dim)])
+                } else {
+                    Line::styled(shown, style)
+                }
+            }
             None => Line::default(),
         },
     };
@@ -711,22 +789,52 @@ fn draw_help(frame: &mut Frame, state: &AppState, ui: &Ui, area: Rect) {
         .map(|l| l.command.chars().count())
         .max()
         .unwrap_or(0);
-    let lines: Vec<Line> = help
+    let outer = area.inner(ratatui::layout::Margin::new(1, 1));
+    let width = outer.width.min(110);
+    let doc_width =
+        usize::from(width.saturating_sub(2)).saturating_sub(key_width + command_width + 4);
+    let mut lines: Vec<Line> = Vec::new();
+    // Stop keys that print (space) type into the palette and prompts instead.
+    let typing_stop: Vec<String> = ui
+        .keymap
+        .stop_keys_while_typing()
         .iter()
-        .skip(state.help_scroll)
-        .map(|l| {
-            Line::from(vec![
-                Span::styled(format!("{:>key_width$}  ", l.keys.join(", ")), t.key),
-                Span::styled(format!("{:<command_width$}  ", l.command), t.title),
-                Span::styled(l.doc, t.text),
-            ])
-        })
+        .map(ToString::to_string)
         .collect();
-    let rect = popup(
-        area.inner(ratatui::layout::Margin::new(1, 1)),
-        110,
-        lines.len() as u16 + 2,
-    );
+    if !typing_stop.is_empty() {
+        let note = format!(
+            "While typing in the palette or a prompt, space types a space: {} stops the robot there.",
+            typing_stop.join(", ")
+        );
+        lines.extend(wrapped_row(
+            "",
+            t.dim,
+            &note,
+            t.warn,
+            usize::from(width.saturating_sub(2)),
+        ));
+    }
+    for l in &help {
+        let keys = format!("{:>key_width$}  ", l.keys.join(", "));
+        let command = format!("{:<command_width$}  ", l.command);
+        for (i, part) in wrap(l.doc, doc_width.max(20)).into_iter().enumerate() {
+            if i == 0 {
+                lines.push(Line::from(vec![
+                    Span::styled(keys.clone(), t.key),
+                    Span::styled(command.clone(), t.title),
+                    Span::styled(part, t.text),
+                ]));
+            } else {
+                let indent = " ".repeat(key_width + command_width + 4);
+                lines.push(Line::from(vec![
+                    Span::raw(indent),
+                    Span::styled(part, t.text),
+                ]));
+            }
+        }
+    }
+    let lines: Vec<Line> = lines.into_iter().skip(state.help_scroll).collect();
+    let rect = popup(outer, width, lines.len() as u16 + 2);
     frame.render_widget(Clear, rect);
     let files = ui.keymap.files.join(" + ");
     let block = Block::default()
@@ -797,7 +905,7 @@ fn draw_question(frame: &mut Frame, ui: &Ui, text: &str, area: Rect) {
     ])
     .wrap(Wrap { trim: true });
     let inner_width = usize::from(width.saturating_sub(2)).max(1);
-    let lines = (text.chars().count().div_ceil(inner_width) + 2) as u16;
+    let lines = (wrap(text, inner_width).len() + 2) as u16;
     let rect = popup(area, width, lines + 2);
     frame.render_widget(Clear, rect);
     let block = Block::default()
@@ -806,6 +914,43 @@ fn draw_question(frame: &mut Frame, ui: &Ui, text: &str, area: Rect) {
         .border_style(t.warn)
         .title(Line::styled(" Question ", t.title));
     frame.render_widget(body.block(block), rect);
+}
+
+fn draw_detail(frame: &mut Frame, ui: &Ui, detail: &crate::app::state::Detail, area: Rect) {
+    let t = &ui.theme;
+    let outer = area.inner(ratatui::layout::Margin::new(2, 1));
+    let width = outer.width.min(120);
+    let inner_width = usize::from(width.saturating_sub(2)).max(1);
+    let lines = wrap(&detail.text, inner_width);
+    let room = usize::from(outer.height.saturating_sub(2)).max(1);
+    let last_start = lines.len().saturating_sub(room);
+    let start = detail.scroll.min(last_start);
+    let height = lines.len().min(room) as u16 + 2;
+    let rect = popup(outer, width, height);
+    let shown: Vec<Line> = lines
+        .iter()
+        .skip(start)
+        .take(room)
+        .map(|l| Line::styled(l.clone(), t.text))
+        .collect();
+    let position = if lines.len() > room {
+        format!(
+            " lines {}-{} of {} · ",
+            start + 1,
+            start + shown.len(),
+            lines.len()
+        )
+    } else {
+        " ".to_string()
+    };
+    let close = ui.key(Screen::Main, &Command::Close);
+    let block = Block::default()
+        .borders(Borders::ALL)
+        .border_style(t.border_focused)
+        .title(Line::styled(format!(" {} ", detail.title), t.title))
+        .title_bottom(Line::styled(format!("{position}{close} closes "), t.dim));
+    frame.render_widget(Clear, rect);
+    frame.render_widget(Paragraph::new(shown).block(block), rect);
 }
 
 fn draw_labelling(frame: &mut Frame, state: &AppState, ui: &mut Ui, area: Rect) {

@@ -14,6 +14,7 @@ pub mod sample;
 pub mod terminal;
 
 pub mod theme;
+pub mod wrap;
 
 pub use draw::{Ui, draw};
 pub use keymap::Keymap;

@@ -51,7 +51,9 @@ impl App {
             }
             Some(text) => {
                 let i = self.state.selected_step;
-                self.state.sequence[i] = App::unchecked(&text, current.section);
+                let section = current.section;
+                self.remember_sequence(format!("edit of step {}", i + 1));
+                self.state.sequence[i] = App::unchecked(&text, section);
                 self.sequence_edited();
                 self.report_problem(i);
             }
@@ -68,20 +70,28 @@ impl App {
         }
     }
 
-    pub(super) fn insert_step(&mut self, text: Option<String>) {
+    /// Inserts a call after the selected step (or before it, as vim's `O` does).
+    pub(super) fn insert_step(&mut self, text: Option<String>, after: bool) {
         match text {
             None => {
                 self.state.overlay = Overlay::Prompt {
-                    purpose: PromptPurpose::InsertStep,
+                    purpose: if after {
+                        PromptPurpose::InsertStep
+                    } else {
+                        PromptPurpose::InsertStepBefore
+                    },
                     input: LineInput::default(),
                 };
             }
             Some(text) => {
-                let at = if self.state.sequence.is_empty() {
-                    0
-                } else {
-                    (self.state.selected_step + 1).min(self.state.sequence.len())
+                let len = self.state.sequence.len();
+                let selected = self.state.selected_step.min(len);
+                let at = match (len, after) {
+                    (0, _) => 0,
+                    (_, true) => (selected + 1).min(len),
+                    (_, false) => selected,
                 };
+                self.remember_sequence(format!("insertion of step {}", at + 1));
                 self.state.sequence.insert(at, App::unchecked(&text, None));
                 self.state.selected_step = at;
                 self.sequence_edited();
@@ -96,6 +106,7 @@ impl App {
             self.warn("no step selected to delete");
             return;
         }
+        self.remember_sequence(format!("deletion of step {}", i + 1));
         let removed = self.state.sequence.remove(i);
         self.say(format!("deleted step {}: {}", i + 1, removed.call));
         self.state.selected_step = i.min(self.state.sequence.len().saturating_sub(1));
@@ -108,9 +119,16 @@ impl App {
         if i >= self.state.sequence.len() || j < 0 || j as usize >= self.state.sequence.len() {
             return;
         }
+        self.remember_sequence(format!("move of step {}", i + 1));
         self.state.sequence.swap(i, j as usize);
         self.state.selected_step = j as usize;
         self.sequence_edited();
+    }
+
+    /// Why the kitchen cannot have `fact`, as the checker of the scene sees it.
+    fn check_fact(&self, fact: &str) -> Result<(), String> {
+        let calls: Vec<String> = self.state.sequence.iter().map(|s| s.call.clone()).collect();
+        self.checker.check_fact(fact, &calls)
     }
 
     pub(super) fn selected_fact(&self) -> Option<String> {
@@ -138,15 +156,21 @@ impl App {
             Ok(fact) => fact,
             Err(problem) => return self.warn(problem),
         };
+        let adding = !self.state.world.facts.contains(&fact);
+        if adding && let Err(problem) = self.check_fact(&fact) {
+            return self.warn(format!("{fact} not added: {problem}"));
+        }
+        let verb = if adding { "added" } else { "removed" };
+        self.remember_world(format!("{verb} {fact}"));
         let world = &mut self.state.world;
         let mut facts = world.facts.clone();
-        let added = facts.insert(fact.clone());
-        if !added {
+        if adding {
+            facts.insert(fact.clone());
+        } else {
             facts.remove(&fact);
         }
         world.advance(facts);
         world.edited = true;
-        let verb = if added { "added" } else { "removed" };
         self.say(format!("{verb} {fact}; re-plan from the state to use it"));
         self.sequence_edited();
     }
@@ -163,6 +187,12 @@ impl App {
         let [object, spot] = words[..] else {
             return self.warn(format!("move-object wants `object spot`, got `{text}`"));
         };
+        let (object, spot) = (object.to_ascii_lowercase(), spot.to_ascii_lowercase());
+        let fact = format!("(at {object} {spot})");
+        if let Err(problem) = self.check_fact(&fact) {
+            return self.warn(format!("{object} not moved: {problem}"));
+        }
+        self.remember_world(format!("move of {object} to {spot}"));
         let world = &mut self.state.world;
         let at_prefix = format!("(at {object} ");
         let mut facts: Vec<String> = world
@@ -172,7 +202,7 @@ impl App {
             .filter(|f| !(f.starts_with("(holding ") && f.ends_with(&format!(" {object})"))))
             .cloned()
             .collect();
-        facts.push(format!("(at {object} {spot})"));
+        facts.push(fact);
         world.advance(facts);
         world.edited = true;
         self.say(format!("moved {object} to {spot}"));

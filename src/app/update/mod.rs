@@ -18,12 +18,14 @@ use super::state::{
 use crate::recipe::Kind;
 
 mod approval;
+mod details;
 mod editing;
 mod planning;
 mod probes;
 mod reports;
 mod text;
 mod timeline;
+mod undo;
 
 pub use editing::normalize_fact;
 pub use probes::{awaited_food_state, probe_key, watched_state};
@@ -34,6 +36,12 @@ pub trait CallChecker: Send + Sync {
     /// For each call, in order: its canonical form, or what is wrong with it. Calls are
     /// checked in context, so a mixture made by an earlier call is known to later ones.
     fn check(&self, calls: &[String]) -> Vec<Result<String, String>>;
+
+    /// Why `fact` (canonical `(pred arg ...)`) cannot be a fact of the kitchen the calls
+    /// cook in; nothing when it can, or when no kitchen is known.
+    fn check_fact(&self, _fact: &str, _calls: &[String]) -> Result<(), String> {
+        Ok(())
+    }
 }
 
 /// Checks only the shape `name(arg, ...)`; used when no scene is known.
@@ -84,6 +92,8 @@ pub struct App {
     checker: Arc<dyn CallChecker>,
     /// What the save in flight writes; the session's baseline once it is written.
     saving: Option<SavedBaseline>,
+    /// The operator's edits that can be undone and redone.
+    history: undo::History,
 }
 
 impl App {
@@ -94,6 +104,7 @@ impl App {
             clock,
             checker,
             saving: None,
+            history: undo::History::default(),
         }
     }
 
@@ -206,6 +217,27 @@ impl App {
             }
             return;
         }
+        if let Overlay::Detail(detail) = &mut self.state.overlay {
+            // The detail view scrolls with the moving keys; any other command closes it
+            // and then does what it says.
+            let step = match command {
+                Command::Down => Some(1),
+                Command::Up => Some(-1),
+                Command::PageDown => Some(10),
+                Command::PageUp => Some(-10),
+                Command::First => Some(isize::MIN / 2),
+                Command::Last => Some(isize::MAX / 2),
+                _ => None,
+            };
+            if let Some(step) = step {
+                detail.scroll = (detail.scroll as isize + step).clamp(0, 10_000) as usize;
+                return;
+            }
+            self.state.overlay = Overlay::None;
+            if matches!(command, Command::Close | Command::Details) {
+                return;
+            }
+        }
         match command {
             Command::NoOp | Command::Stop => {}
             Command::Help => {
@@ -285,7 +317,11 @@ impl App {
                 self.say(format!("planning mode: {}", mode.name()));
             }
             Command::EditStep(text) => self.edit_step(text),
-            Command::InsertStep(text) => self.insert_step(text),
+            Command::InsertStep(text) => self.insert_step(text, true),
+            Command::InsertStepBefore(text) => self.insert_step(text, false),
+            Command::Undo => self.undo(out),
+            Command::Redo => self.redo(out),
+            Command::Details => self.open_details(),
             Command::DeleteStep => self.delete_step(),
             Command::MoveStepUp => self.move_step(-1),
             Command::MoveStepDown => self.move_step(1),
@@ -361,14 +397,20 @@ impl App {
             s.help_scroll = (s.help_scroll as isize + delta).clamp(0, 200) as usize;
             return;
         }
+        // Each pane selects among its own lines: the plan has the end step past the
+        // last function, the sequence has not.
         let (value, len) = match s.focus {
             Pane::Recipe => (&mut s.recipe_scroll, s.recipe.lines.len()),
-            Pane::Conversion | Pane::Plan => (
-                &mut s.selected_step,
-                s.sequence.len().max(s.plan.steps.len()),
-            ),
+            Pane::Conversion => (&mut s.selected_step, s.sequence.len()),
+            Pane::Plan if s.plan.steps.is_empty() => (&mut s.selected_step, s.sequence.len()),
+            Pane::Plan => (&mut s.selected_step, s.plan.steps.len()),
             Pane::World => (&mut s.selected_fact, s.world.facts.len()),
-            Pane::Log => (&mut s.log_scroll, s.log.len()),
+            Pane::Log => {
+                // The log's selection counts from its newest entry: down goes newer.
+                let max = s.log.len().saturating_sub(1) as isize;
+                s.log_scroll = (s.log_scroll as isize - delta).clamp(0, max) as usize;
+                return;
+            }
             Pane::Recognition => return,
         };
         let max = len.saturating_sub(1) as isize;
@@ -406,6 +448,9 @@ impl App {
             (Question::ReplanAfterFailure { .. }, true) => {
                 self.command(Command::ReplanFromState, out);
             }
+            (Question::Reconvert { .. }, true) => self.start_conversion(out),
+            (Question::PlanFromStart { .. }, true) => self.start_planning(0, None, out),
+            (Question::MoveLabel { state, to, .. }, true) => self.place_label(&state, to, out),
             (Question::ConfirmState { target, .. }, false) => {
                 self.say(format!(
                     "still waiting for `{target}`; confirm-change when it is"
@@ -493,3 +538,6 @@ pub fn waiting_step(function: &str, actions: &[(&str, bool)], state_after: &[&st
         explanation: None,
     }
 }
+
+#[cfg(test)]
+mod tests;

@@ -53,7 +53,40 @@ impl App {
         }
     }
 
+    /// Converts the recipe; asks first when that would replace edits of the sequence
+    /// or a plan that has started running.
     pub(super) fn convert(&mut self, out: &mut Vec<Effect>) {
+        let sequence_edited = !self.state.sequence.is_empty()
+            && !self.state.sequence.iter().map(|s| &s.call).eq(self
+                .state
+                .session
+                .saved
+                .calls
+                .iter());
+        let done = self.actions_done();
+        let why = if done > 0 {
+            Some(format!("{done} action{} of the plan ran", plural(done)))
+        } else if sequence_edited {
+            Some("The sequence has changes that are not saved".to_string())
+        } else {
+            None
+        };
+        match why {
+            Some(why) if self.state.conversion.status != WorkStatus::Running => {
+                self.state.overlay = Overlay::Confirm(Question::Reconvert { why });
+            }
+            _ => self.start_conversion(out),
+        }
+    }
+
+    /// The number of actions of the plan that have run.
+    pub(super) fn actions_done(&self) -> usize {
+        let steps = &self.state.plan.steps;
+        let actions = steps.iter().flat_map(|s| &s.actions);
+        actions.filter(|a| a.status == ActionStatus::Done).count()
+    }
+
+    pub(super) fn start_conversion(&mut self, out: &mut Vec<Effect>) {
         if self.state.conversion.status == WorkStatus::Running {
             self.warn("a conversion is already running");
             return;
@@ -80,18 +113,34 @@ impl App {
             .map(|s| s.state_after.clone())
     }
 
+    /// Plans from step `from` (0-based) and the state `start`; none starts the kitchen
+    /// again from the scene (or where the journal left it), so that asks first when
+    /// actions of the plan have run.
     pub(super) fn plan(&mut self, from: usize, start: Option<Vec<String>>, out: &mut Vec<Effect>) {
+        if !self.may_plan() {
+            return;
+        }
+        let done = self.actions_done();
+        if start.is_none() && done > 0 {
+            self.state.overlay = Overlay::Confirm(Question::PlanFromStart { done });
+            return;
+        }
+        self.send_plan(from, start, out);
+    }
+
+    /// True when a plan may be asked for now; else says why not.
+    fn may_plan(&mut self) -> bool {
         if self.state.plan.status == WorkStatus::Running {
             self.warn("planning is already running");
-            return;
+            return false;
         }
         if self.state.robot.moving {
             self.warn("wait for the running action to end (or stop) before re-planning");
-            return;
+            return false;
         }
         if self.state.sequence.is_empty() {
             self.warn("no function sequence yet: convert the recipe first");
-            return;
+            return false;
         }
         if let Some((i, step)) = self
             .state
@@ -102,8 +151,23 @@ impl App {
         {
             let problem = step.problem.clone().unwrap_or_default();
             self.warn(format!("step {} is not valid: {problem}", i + 1));
-            return;
+            return false;
         }
+        true
+    }
+
+    pub(super) fn start_planning(
+        &mut self,
+        from: usize,
+        start: Option<Vec<String>>,
+        out: &mut Vec<Effect>,
+    ) {
+        if self.may_plan() {
+            self.send_plan(from, start, out);
+        }
+    }
+
+    fn send_plan(&mut self, from: usize, start: Option<Vec<String>>, out: &mut Vec<Effect>) {
         let from = from.min(self.state.sequence.len().saturating_sub(1));
         self.state.plan.status = WorkStatus::Running;
         self.say(format!(
@@ -118,4 +182,8 @@ impl App {
             start,
         }));
     }
+}
+
+fn plural(n: usize) -> &'static str {
+    if n == 1 { "" } else { "s" }
 }

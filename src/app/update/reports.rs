@@ -60,6 +60,7 @@ impl App {
                 );
                 self.state.world.advance(facts);
                 self.state.world.edited = false;
+                self.history.forget_world();
                 if self.state.recognition.target.is_some() && waits_on_food(&text) {
                     self.state.recognition.last_target = self.state.recognition.target.take();
                 }
@@ -95,6 +96,7 @@ impl App {
                     let facts: std::collections::BTreeSet<String> = facts.into_iter().collect();
                     if facts != self.state.world.facts {
                         self.state.world.advance(facts);
+                        self.history.forget_world();
                     }
                 }
                 for step in &mut self.state.plan.steps {
@@ -147,6 +149,7 @@ impl App {
                 self.record(out, "change-detected", json!({"t": t}));
             }
             Report::RecordingOpened(Ok(view)) => {
+                self.history.forget_labels_except(&view.recording);
                 out.push(Effect::LoadFrame { at: view.cursor });
                 self.say(format!("labelling {}", view.recording));
                 self.state.labelling = Some(view);
@@ -208,6 +211,9 @@ impl App {
             .map(|errors| Attempt { errors })
             .collect();
         conversion.warnings = converted.warnings;
+        if !self.state.sequence.is_empty() {
+            self.remember_sequence("conversion");
+        }
         self.state.sequence = converted
             .calls
             .into_iter()
@@ -230,6 +236,7 @@ impl App {
             plan.initial_state = planned.initial_state.clone();
             self.state.world.advance(planned.initial_state);
             self.state.world.before = self.state.world.facts.clone();
+            self.history.forget_world();
         } else {
             plan.steps.truncate(planned.from_step);
             plan.steps.extend(planned.steps);

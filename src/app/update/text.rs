@@ -50,6 +50,7 @@ impl App {
                     let command = match purpose {
                         PromptPurpose::EditStep => Command::EditStep(Some(text)),
                         PromptPurpose::InsertStep => Command::InsertStep(Some(text)),
+                        PromptPurpose::InsertStepBefore => Command::InsertStepBefore(Some(text)),
                         PromptPurpose::ToggleFact => Command::ToggleFact(Some(text)),
                         PromptPurpose::MoveObject => Command::MoveObject(Some(text)),
                         PromptPurpose::Seek => match text.parse::<f64>() {

@@ -52,23 +52,31 @@ impl App {
                 };
                 let cursor = view.cursor;
                 let tolerance = view.frame_step() / 2.0 + 1e-9;
-                let existing = view
-                    .labels
-                    .iter()
-                    .position(|l| l.state == state && (l.at - cursor).abs() <= tolerance);
-                let (at, present) = match existing {
-                    Some(i) => (view.labels.remove(i).at, false),
-                    None => {
-                        // One change per state and recording: a new mark replaces the old.
-                        view.labels.retain(|l| l.state != state);
-                        view.labels.push(TimelineLabel {
-                            state: state.clone(),
-                            at: cursor,
+                let existing = view.labels.iter().find(|l| l.state == state).map(|l| l.at);
+                match existing {
+                    Some(at) if (at - cursor).abs() <= tolerance => {
+                        self.remember_label(&state, format!("removal of the {state} label"));
+                        if let Some(view) = &mut self.state.labelling {
+                            view.labels.retain(|l| l.state != state);
+                        }
+                        out.push(Effect::WriteLabel {
+                            state,
+                            at,
+                            present: false,
                         });
-                        (cursor, true)
                     }
-                };
-                out.push(Effect::WriteLabel { state, at, present });
+                    // One change per state and recording: moving the mark elsewhere
+                    // replaces a label someone made, so it is asked first.
+                    Some(from) => {
+                        self.state.overlay = Overlay::Confirm(Question::MoveLabel {
+                            state,
+                            from,
+                            to: cursor,
+                        });
+                    }
+                    None => self.place_label(&state, cursor, out),
+                }
+                return;
             }
             _ => {}
         }
@@ -76,6 +84,29 @@ impl App {
         if view.cursor != before {
             out.push(Effect::LoadFrame { at: view.cursor });
         }
+    }
+}
+
+impl App {
+    /// Labels the change of `state` at `at` seconds of the open recording, replacing
+    /// the label it had.
+    pub(super) fn place_label(&mut self, state: &str, at: f64, out: &mut Vec<Effect>) {
+        if self.state.labelling.is_none() {
+            return self.warn("no recording is open");
+        }
+        self.remember_label(state, format!("the {state} label at {at:.2} s"));
+        if let Some(view) = &mut self.state.labelling {
+            view.labels.retain(|l| l.state != state);
+            view.labels.push(TimelineLabel {
+                state: state.to_string(),
+                at,
+            });
+        }
+        out.push(Effect::WriteLabel {
+            state: state.to_string(),
+            at,
+            present: true,
+        });
     }
 }
 
