@@ -1,21 +1,8 @@
 //! The scripted headless runner: the same application core as the console, driven by a
 //! script of command names instead of a terminal.
 //!
-//! A script has one instruction per line; `#` starts a comment. An instruction is a
-//! command exactly as the keymap and the palette write it (`approve`, `insert-step
-//! pour(egg, frying-pan)`), or one of:
-//! - `wait CONDITION [30s]`: wait until the condition holds (default timeout 60 s);
-//! - `expect CONDITION`: fail unless the condition holds now;
-//! - `pause 1.5s`: let time pass.
-//!
-//! Conditions: `converted`, `planned`, `idle`, `action-done` (one more action finished
-//! since the previous instruction), `state-change` (one more change detected),
-//! `question` (a question waits for yes/no), `step N done|running|waiting|failed|unplanned`,
-//! `fact (pred args)`, `not fact (pred args)`, `mode manual|step|auto|stopped`,
-//! `screen main|labelling`, `label STATE [SECONDS]`, `frame` (the labelling desk shows
-//! the decoded frame at its cursor), `actions N`, `message TEXT`.
-//! The journal is printed as JSON lines; a failed expectation or a timeout ends the run
-//! with an error.
+//! The script language is described in [`SCRIPT_REFERENCE`], which `souschef run
+//! --help` prints.
 
 use std::fmt;
 use std::io::Write;
@@ -30,6 +17,41 @@ use crate::app::effect::{Effect, Message, Report};
 use crate::app::runtime::{Runtime, Services, channel};
 use crate::app::state::{AppState, ExecMode, Overlay, Screen, StepStatus, WorkStatus};
 use crate::app::update::{App, normalize_fact};
+
+/// The script language as `souschef run --help` prints it. Every indented line that
+/// starts with `wait` or `expect` is an example a test parses, so this list and the
+/// parser cannot drift apart.
+pub const SCRIPT_REFERENCE: &str = "\
+Scripts (--headless --script FILE): one instruction per line, `#` starts a comment.
+An instruction is a console command as the palette writes it (`approve`,
+`insert-step pour(egg, frying-pan)`), or one of:
+  wait CONDITION [TIMEOUT]   wait until it holds (TIMEOUT like 30s or 500ms; 60s if none)
+  expect CONDITION           fail unless it holds now
+  pause DURATION             let time pass (1.5s, 200ms)
+
+Conditions:
+  wait converted             the conversion is done (a failed one ends the wait at once)
+  wait planned               a plan is done and not stale
+  wait idle                  nothing converts, plans or moves
+  wait action-done           one more action finished since the previous instruction
+  wait state-change          one more change of the food detected since then
+  wait question              a question waits for yes or no
+  expect step 2 done         step N is done, running, waiting, failed or unplanned
+  expect fact (in butter frying-pan)
+  expect not fact (stove-on frying-pan)
+  expect mode manual         manual, step, auto, stopping or stopped
+  expect screen labelling    main or labelling
+  expect label melted-butter 7.5
+                             a label for the state (at that time, in seconds)
+  expect frame               the labelling desk shows the frame at its cursor
+  expect actions 18          the plan has that many actions
+  expect message converted   the message line contains the text
+
+The journal is printed on stdout as JSON lines, with one line per wait and expect.
+Exit code 0 when the script ran to its end, 1 when a wait or expect failed, 2 for a
+script that does not parse.
+Example: tests/scripts/cook-butter-sunny-side-up.script cooks the bundled recipe.
+";
 
 /// Why a script could not run to its end.
 #[derive(Debug, thiserror::Error)]
@@ -584,6 +606,57 @@ pub fn run_blocking(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Which condition this is, by a match the compiler keeps complete.
+    fn kind(condition: &Condition) -> usize {
+        match condition {
+            Condition::Converted => 0,
+            Condition::Planned => 1,
+            Condition::Idle => 2,
+            Condition::ActionDone => 3,
+            Condition::StateChange => 4,
+            Condition::Question => 5,
+            Condition::Step(..) => 6,
+            Condition::Fact(_) => 7,
+            Condition::NotFact(_) => 8,
+            Condition::Mode(_) => 9,
+            Condition::Screen(_) => 10,
+            Condition::Label(..) => 11,
+            Condition::Actions(_) => 12,
+            Condition::Message(_) => 13,
+            Condition::Frame => 14,
+        }
+    }
+    const CONDITION_KINDS: usize = 15;
+
+    #[test]
+    fn the_reference_shows_every_condition_and_each_example_parses() {
+        let mut shown = std::collections::BTreeSet::new();
+        for line in SCRIPT_REFERENCE.lines() {
+            let example = line.trim_start();
+            if !line.starts_with("  ")
+                || !(example.starts_with("wait ") || example.starts_with("expect "))
+            {
+                continue;
+            }
+            if example.contains("CONDITION") {
+                continue;
+            }
+            // The example ends where its description starts, after a run of spaces.
+            let example = example.split("  ").next().unwrap_or(example);
+            let script = Script::parse("reference", example)
+                .unwrap_or_else(|e| panic!("`{example}` does not parse: {e}"));
+            let [(_, instruction)] = &script.lines[..] else {
+                panic!("`{example}` is not one instruction");
+            };
+            let condition = match instruction {
+                Instruction::Wait { condition, .. } | Instruction::Expect(condition) => condition,
+                other => panic!("`{example}` parsed as {other:?}"),
+            };
+            shown.insert(kind(condition));
+        }
+        assert_eq!(shown.len(), CONDITION_KINDS, "conditions shown: {shown:?}");
+    }
 
     #[test]
     fn scripts_parse_commands_waits_and_expectations() {

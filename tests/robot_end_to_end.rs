@@ -41,30 +41,8 @@ fn seed() -> u64 {
     }
 }
 
-const SCRIPT: &str = "\
-convert
-wait converted 30s
-plan
-wait planned 60s
-# Auto mode runs the filled-in actions and pauses before each wait on the food.
-auto
-wait idle 120s
-approve
-wait state-change 40s
-wait idle 60s
-auto
-wait idle 120s
-approve
-wait state-change 40s
-wait idle 60s
-auto
-wait idle 120s
-expect step 5 done
-expect not fact (stove-on frying-pan)
-expect fact (arm-free arm1)
-expect fact (arm-free arm2)
-quit
-";
+/// The example script of the documentation, so that what it shows keeps working.
+const SCRIPT: &str = include_str!("scripts/cook-butter-sunny-side-up.script");
 
 #[test]
 fn the_butter_session_cooks_headless_detecting_its_changes_across_a_disconnect() {
@@ -86,7 +64,7 @@ fn the_butter_session_cooks_headless_detecting_its_changes_across_a_disconnect()
     let checker = setup.checker();
     let services = Arc::new(KitchenServices::with_options(setup, options));
     let app = App::new(services.opening_state(), clock, checker);
-    let script = Script::parse("end-to-end.txt", SCRIPT).unwrap();
+    let script = Script::parse("cook-butter-sunny-side-up.script", SCRIPT).unwrap();
 
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)

@@ -63,6 +63,7 @@ enum Command {
     #[command(subcommand)]
     Sim(robot::SimCommand),
     /// Open the console on a session, or run a script headless.
+    #[command(after_long_help = souschef::headless::SCRIPT_REFERENCE)]
     Run(run::RunArgs),
 }
 
