@@ -1,0 +1,119 @@
+#!/usr/bin/env python3
+"""The paper's recognition table on held-out looks: mean |detected - true| change time
+per state, for 1 vs 3 training timelines and the content vs the entire gazing area, for
+each encoder (the builtin one and the plain colour-statistics baseline).
+
+    souschef sim dataset --out DATA --per-state 4 --fps 5 --randomize-looks --held-out-looks 4
+    bench/other_renderer.py --out OTHER --per-state 4 --seed 101     (optional)
+    bench/recognition_table.py --data DATA [--other OTHER] [--souschef target/release/souschef]
+
+Probes train on DATA's timelines 1-3 (each alone for the 1-timeline rows, averaged over
+the three) and are evaluated on DATA/held-out/ (looks no training timeline has) and,
+with --other, on the independent renderer's timelines, which nothing is ever tuned on.
+A change never declared counts as the time from the truth to the timeline's end.
+"""
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+
+STATES = (
+    ("butter", "butter-melting", "melted-butter"),
+    ("water", "water-boiling", "boiled-water"),
+    ("egg", "egg-cooking", "cooked-egg"),
+)
+
+
+def run(cmd):
+    res = subprocess.run(cmd, capture_output=True, text=True)
+    if res.returncode != 0:
+        sys.exit(f"failed: {' '.join(cmd)}\n{res.stderr}")
+    return res.stdout
+
+
+def other_timelines(other):
+    rows = []
+    with open(os.path.join(other, "index.tsv")) as f:
+        next(f)
+        for line in f:
+            state, name, change, content, entire = line.rstrip("\n").split("\t")[:5]
+            d = os.path.join(other, name)
+            end = max(float(n[: -len(".jpg")]) for n in os.listdir(d) if n.endswith(".jpg"))
+            rows.append((state, d, float(change), {"content": content, "entire": entire}, end))
+    return rows
+
+
+def errors(bin_, probe, recordings, gaze=None, ends=None):
+    """|difference| per recording; a miss costs the time to the recording's end."""
+    out = []
+    for i, rec in enumerate(recordings):
+        cmd = [bin_, "eval", "recognize", "--probe", probe, "--json", rec]
+        if gaze:
+            cmd[3:3] = ["--gaze", gaze[i]]
+        for row in json.loads(run(cmd)):
+            if row["difference_s"] is None:
+                end = ends[i] if ends else 2 * row["annotation_s"]
+                out.append(abs(end - row["annotation_s"]))
+            else:
+                out.append(abs(row["difference_s"]))
+    return out
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--data", required=True)
+    ap.add_argument("--other")
+    ap.add_argument("--souschef", default="target/release/souschef")
+    ap.add_argument("--encoders", default="builtin,colour-stats")
+    ap.add_argument("--states", default="butter,water,egg")
+    args = ap.parse_args()
+    bin_ = os.path.abspath(args.souschef)
+    other = other_timelines(args.other) if args.other else []
+    work = tempfile.mkdtemp(prefix="recognition-table-")
+    table = []
+    for short, sim, label in STATES:
+        if short not in args.states.split(","):
+            continue
+        train = [os.path.join(args.data, f"{sim}-{i}.mcap") for i in (1, 2, 3)]
+        held = sorted(
+            os.path.join(args.data, "held-out", n)
+            for n in os.listdir(os.path.join(args.data, "held-out"))
+            if n.startswith(sim) and n.endswith(".mcap")
+        )
+        mine = [o for o in other if o[0] == short]
+        for encoder in args.encoders.split(","):
+            for crop in ("content", "entire"):
+                for n in (1, 3):
+                    sets = [[t] for t in train] if n == 1 else [train]
+                    held_err, other_err, rules = [], [], []
+                    for k, recs in enumerate(sets):
+                        probe = os.path.join(work, f"{short}-{encoder}-{crop}-{n}-{k}.json")
+                        run([bin_, "train", "--state", label, "--encoder", encoder, "--crop", crop,
+                             "--recordings", *recs, "--out", probe])
+                        with open(probe) as f:
+                            rules.append(json.load(f)["detector"])
+                        held_err += errors(bin_, probe, held)
+                        if mine:
+                            other_err += errors(
+                                bin_, probe, [f"{d}@{c}" for _, d, c, _, _ in mine],
+                                gaze=[g[crop] for _, _, _, g, _ in mine],
+                                ends=[e for *_, e in mine],
+                            )
+                    mean = lambda v: sum(v) / len(v) if v else float("nan")
+                    row = (short, encoder, crop, n, mean(held_err), max(held_err), mean(other_err),
+                           max(other_err) if other_err else float("nan"), rules[-1])
+                    table.append(row)
+                    print("%-6s %-12s %-7s %d  held-out looks %6.2f s (max %6.2f)  other renderer %6.2f s (max %6.2f)  rule %s"
+                          % (row[:8] + (json.dumps(row[8]),)), flush=True)
+    print()
+    print("| state | encoder | gazing area | training timelines | held-out looks (s) | other renderer (s) |")
+    print("|---|---|---|---|---|---|")
+    for r in table:
+        print(f"| {r[0]} | {r[1]} | {r[2]} | {r[3]} | {r[4]:.2f} | {r[6]:.2f} |")
+
+
+if __name__ == "__main__":
+    main()
