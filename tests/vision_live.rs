@@ -31,6 +31,7 @@ fn fresh_timeline(change: Change, seed: u64) -> Timeline {
         duration: None,
         width: 320,
         height: 240,
+        look: None,
     })
     .unwrap()
 }

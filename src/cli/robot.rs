@@ -70,6 +70,10 @@ pub struct RecordArgs {
     /// Frame size as WIDTHxHEIGHT.
     #[arg(long, default_value = "320x240")]
     size: String,
+    /// Render in the random look drawn from this seed (its frame size replaces --size;
+    /// see `sim dataset --randomize-looks`).
+    #[arg(long, value_name = "SEED")]
+    look: Option<u64>,
     /// The recording to write (.mcap).
     #[arg(long)]
     out: PathBuf,
@@ -89,6 +93,15 @@ pub struct DatasetArgs {
     /// Burner heat level.
     #[arg(long, value_enum, default_value = "middle")]
     heat: HeatArg,
+    /// Render every timeline in its own random look (worktop and vessel colours, white
+    /// balance, exposure drift, noise, steam, camera shift, frame size 160x120 to
+    /// 640x480, JPEG quality 40 to 95) instead of the simulator's own.
+    #[arg(long)]
+    randomize_looks: bool,
+    /// Also write this many timelines per state, each in a look of its own that no
+    /// training timeline has, into OUT/held-out/ with their own labels.toml.
+    #[arg(long, default_value_t = 0, value_name = "N")]
+    held_out_looks: u32,
 }
 
 #[derive(clap::Subcommand)]
@@ -144,6 +157,7 @@ fn record(args: RecordArgs) -> anyhow::Result<ExitCode> {
         duration: args.duration,
         width,
         height,
+        look: args.look,
     };
     let timeline = match plan_or_report(spec) {
         Ok(timeline) => timeline,
@@ -179,8 +193,48 @@ fn dataset(args: DatasetArgs) -> anyhow::Result<ExitCode> {
             args.per_state
         ));
     }
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("creating {}", args.out.display()))?;
+    if args.held_out_looks > 100 {
+        return bad_input(format!(
+            "--held-out-looks must be between 0 and 100, got {}",
+            args.held_out_looks
+        ));
+    }
+    // Held-out timelines take seeds above any training seed, and so looks that no
+    // training timeline has.
+    let training = DatasetPart {
+        dir: args.out.clone(),
+        first: 1,
+        count: args.per_state,
+        randomize: args.randomize_looks,
+    };
+    if let Some(code) = write_dataset_part(&args, &training)? {
+        return Ok(code);
+    }
+    if args.held_out_looks > 0 {
+        let held_out = DatasetPart {
+            dir: args.out.join("held-out"),
+            first: 501,
+            count: args.held_out_looks,
+            randomize: true,
+        };
+        if let Some(code) = write_dataset_part(&args, &held_out)? {
+            return Ok(code);
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Timelines `first..first + count` of each state, written into `dir`.
+struct DatasetPart {
+    dir: PathBuf,
+    first: u32,
+    count: u32,
+    randomize: bool,
+}
+
+fn write_dataset_part(args: &DatasetArgs, part: &DatasetPart) -> anyhow::Result<Option<ExitCode>> {
+    std::fs::create_dir_all(&part.dir)
+        .with_context(|| format!("creating {}", part.dir.display()))?;
     let mut labels = LabelSet::default();
     let states = [
         StateArg::ButterMelting,
@@ -189,8 +243,8 @@ fn dataset(args: DatasetArgs) -> anyhow::Result<ExitCode> {
     ];
     for (s, state) in states.into_iter().enumerate() {
         let change = state.change();
-        for i in 0..args.per_state {
-            let seed = 1000 * (s as u64 + 1) + u64::from(i) + 1;
+        for i in 0..part.count {
+            let seed = 1000 * (s as u64 + 1) + u64::from(part.first + i);
             let spec = TimelineSpec {
                 change,
                 seed,
@@ -199,26 +253,31 @@ fn dataset(args: DatasetArgs) -> anyhow::Result<ExitCode> {
                 duration: None,
                 width: WIDTH,
                 height: HEIGHT,
+                look: part.randomize.then_some(seed),
             };
             let timeline = match plan_or_report(spec) {
                 Ok(timeline) => timeline,
-                Err(code) => return Ok(code),
+                Err(code) => return Ok(Some(code)),
             };
             let name = format!("{}-{}.mcap", change.name(), i + 1);
-            let label = write(&timeline, &args.out.join(&name))?;
+            let label = write(&timeline, &part.dir.join(&name))?;
             println!(
-                "{name}: seed {seed}, {:.1} s, {} at {:.2} s",
-                timeline.duration, label.state, label.at_s
+                "{name}: seed {seed}, {}x{}, {:.1} s, {} at {:.2} s",
+                timeline.view.width,
+                timeline.view.height,
+                timeline.duration,
+                label.state,
+                label.at_s
             );
             labels
                 .add(label)
                 .map_err(|(field, reason)| anyhow::anyhow!("label of {name}: {field}: {reason}"))?;
         }
     }
-    let labels_path = args.out.join("labels.toml");
+    let labels_path = part.dir.join("labels.toml");
     labels
         .save(&labels_path)
         .with_context(|| format!("writing {}", labels_path.display()))?;
     println!("{}: {} labels", labels_path.display(), labels.len());
-    Ok(ExitCode::SUCCESS)
+    Ok(None)
 }

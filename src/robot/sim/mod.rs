@@ -5,6 +5,7 @@
 //! change so that recognition can be judged. Faults can be injected on demand: an
 //! action fails, the camera drops out, the robot disconnects, an action is very slow.
 
+pub mod look;
 pub mod physics;
 pub mod render;
 pub mod timeline;

@@ -60,6 +60,27 @@ pub struct Renderer {
     steam_noise: Vec<f32>,
     buffer: Vec<Rgb>,
     layout: Layout,
+    surfaces: Surfaces,
+}
+
+/// Colours of the worktop and the vessel relative to the default black glass and
+/// dark pan or steel pot: the worktop's colour times `worktop_tint` plus
+/// `worktop_lift`, the vessel's times `vessel_tint`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Surfaces {
+    pub worktop_tint: Rgb,
+    pub worktop_lift: Rgb,
+    pub vessel_tint: Rgb,
+}
+
+impl Default for Surfaces {
+    fn default() -> Self {
+        Surfaces {
+            worktop_tint: [1.0; 3],
+            worktop_lift: [0.0; 3],
+            vessel_tint: [1.0; 3],
+        }
+    }
 }
 
 /// Longest run for which occlusions are scheduled (s); later frames have none.
@@ -99,9 +120,16 @@ impl Renderer {
             steam_noise,
             buffer: vec![[0.0; 3]; width * height],
             layout,
+            surfaces: Surfaces::default(),
         };
         renderer.paint_background();
         renderer
+    }
+
+    /// Repaints the worktop and the vessel in other colours.
+    pub fn set_surfaces(&mut self, surfaces: Surfaces) {
+        self.surfaces = surfaces;
+        self.paint_background();
     }
 
     /// The food-only gazing area (the paper's better crop).
@@ -202,6 +230,12 @@ impl Renderer {
                             c = mix(c, [0.82, 0.83, 0.85], rim.max(0.0) * 0.85);
                         }
                     }
+                }
+                let s = &self.surfaces;
+                if d < r {
+                    c = [0, 1, 2].map(|k| c[k] * s.vessel_tint[k]);
+                } else {
+                    c = [0, 1, 2].map(|k| c[k] * s.worktop_tint[k] + s.worktop_lift[k]);
                 }
                 let vignette = 1.0
                     - 0.25

@@ -11,8 +11,9 @@ use image::RgbImage;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+use super::look::Look;
 use super::physics::{AMBIENT_C, Change, Level, Physics, VesselKind};
-use super::render::Renderer;
+use super::render::{Renderer, Surfaces};
 use super::{DEFAULT_EPOCH, view_topic};
 use crate::robot::{PixelRect, ViewInfo};
 use crate::session::image::CompressedFormat;
@@ -38,6 +39,9 @@ pub struct TimelineSpec {
     pub duration: Option<f64>,
     pub width: u32,
     pub height: u32,
+    /// A randomised look (its frame size replaces `width` and `height`); `None`
+    /// renders the simulator's own look.
+    pub look: Option<u64>,
 }
 
 /// Why a timeline cannot be made.
@@ -92,6 +96,7 @@ pub struct Timeline {
     pub epoch: Duration,
     vessel: VesselKind,
     initial: Physics,
+    look: Option<Look>,
 }
 
 impl Timeline {
@@ -142,6 +147,11 @@ impl Timeline {
             VesselKind::FryingPan => "pan",
             VesselKind::Pot => "pot",
         };
+        let mut spec = spec;
+        let look = spec.look.map(|seed| Look::random(seed, duration));
+        if let Some(look) = &look {
+            (spec.width, spec.height) = look.size;
+        }
         let renderer = Renderer::new(vessel, spec.width, spec.height, spec.seed);
         let view = ViewInfo {
             name: name.to_string(),
@@ -160,6 +170,7 @@ impl Timeline {
             epoch: DEFAULT_EPOCH,
             vessel,
             initial,
+            look,
         })
     }
 
@@ -198,7 +209,8 @@ impl Timeline {
         let mut jpeg = Vec::new();
         for (index, (t, image)) in self.frames().enumerate() {
             jpeg.clear();
-            image::codecs::jpeg::JpegEncoder::new_with_quality(&mut jpeg, JPEG_QUALITY)
+            let quality = self.look.as_ref().map_or(JPEG_QUALITY, |l| l.jpeg_quality);
+            image::codecs::jpeg::JpegEncoder::new_with_quality(&mut jpeg, quality)
                 .encode_image(&image)
                 .map_err(|err| TimelineError::Encode {
                     index,
@@ -225,7 +237,7 @@ impl Timeline {
                 format!("{},{},{},{}", r.x0, r.y0, r.x1, r.y1)
             })
         };
-        BTreeMap::from([
+        let mut map = BTreeMap::from([
             ("state".to_string(), self.spec.change.name().to_string()),
             ("seed".to_string(), self.spec.seed.to_string()),
             ("heat".to_string(), self.spec.heat.name().to_string()),
@@ -236,7 +248,11 @@ impl Timeline {
             ("vessel".to_string(), self.view.vessel.clone()),
             ("gaze_content".to_string(), rect(self.view.content)),
             ("gaze_entire".to_string(), rect(self.view.entire)),
-        ])
+        ]);
+        if let Some(look) = &self.look {
+            map.insert("look".to_string(), look.describe());
+        }
+        map
     }
 
     /// The frames in order, each with its time from the start.
@@ -248,12 +264,22 @@ impl Timeline {
             self.spec.height,
             self.spec.seed,
         );
+        if let Some(look) = &self.look {
+            renderer.set_surfaces(Surfaces {
+                worktop_tint: look.worktop_tint,
+                worktop_lift: look.worktop_lift,
+                vessel_tint: look.vessel_tint,
+            });
+        }
         (0..self.frame_count()).map(move |i| {
             let t = Duration::from_secs_f64(i as f64 / self.spec.fps);
             physics.advance_to(t);
             let mut image = RgbImage::new(self.spec.width, self.spec.height);
             renderer.render(physics.vessel(self.vessel), t.as_secs_f64(), &mut image);
-            (t, image)
+            match &self.look {
+                Some(look) => (t, look.apply(&image, t.as_secs_f64())),
+                None => (t, image),
+            }
         })
     }
 }
@@ -339,6 +365,7 @@ mod tests {
             duration: None,
             width: 160,
             height: 120,
+            look: None,
         }
     }
 
