@@ -16,7 +16,8 @@ set), so that a probe trained there means the same change here.
 
     bench/other_renderer.py --out DIR [--per-state 4] [--seed 1]
 
-writes DIR/STATE-N/ per timeline and DIR/index.tsv (state, directory, change seconds,
+writes DIR/STATE-N/ per timeline (with --camera SEED, all through one camera, so that
+probes can also be trained on some of them and evaluated on the others) and DIR/index.tsv (state, directory, change seconds,
 content gaze, entire gaze). Never train or tune on these: they measure how a probe
 carries over to a look it has never seen.
 """
@@ -61,37 +62,40 @@ def over(img, colour, alpha):
 
 
 class Timeline:
-    def __init__(self, state, seed, size=None, quality=None):
+    def __init__(self, state, seed, camera=None):
         self.state = state
         rng = np.random.default_rng(seed * 7919 + STATES.index(state))
         self.rng = rng
-        self.w, self.h = size or SIZES[rng.integers(len(SIZES))]
-        self.quality = int(quality or rng.integers(40, 96))
-        self.fps = float(rng.choice([4.0, 5.0]))
+        # With `camera`, the camera, worktop and vessel come from that seed alone, so
+        # that all timelines share one view and one gazing area, as a real kitchen's do.
+        crng = np.random.default_rng(camera) if camera is not None else rng
+        self.w, self.h = SIZES[crng.integers(len(SIZES))]
+        self.quality = int(crng.integers(40, 96))
+        self.fps = float(crng.choice([4.0, 5.0]))
         w, h = self.w, self.h
         yy, xx = np.mgrid[0:h, 0:w].astype(np.float32)
         self.xx, self.yy = xx, yy
         # The camera looks down at an angle: the vessel is an ellipse, off centre.
-        self.squash = rng.uniform(0.68, 0.9)
-        self.cx = w * (0.5 + rng.uniform(-0.07, 0.07))
-        self.cy = h * (0.52 + rng.uniform(-0.06, 0.06))
-        self.rad = min(w, h / self.squash) * rng.uniform(0.36, 0.44)
+        self.squash = crng.uniform(0.68, 0.9)
+        self.cx = w * (0.5 + crng.uniform(-0.07, 0.07))
+        self.cy = h * (0.52 + crng.uniform(-0.06, 0.06))
+        self.rad = min(w, h / self.squash) * crng.uniform(0.36, 0.44)
         self.dist = np.hypot((xx - self.cx) / self.rad, (yy - self.cy) / (self.rad * self.squash))
         # Worktop: stone, wood or slate, with grain.
-        kind = rng.integers(3)
+        kind = crng.integers(3)
         base = [np.array([0.78, 0.76, 0.72]), np.array([0.55, 0.38, 0.22]), np.array([0.2, 0.22, 0.25])][kind]
-        base = base * rng.uniform(0.85, 1.1, 3)
-        grain = value_noise(rng, h, w, 6) * 0.6 + value_noise(rng, h, w, 30) * 0.4
+        base = base * crng.uniform(0.85, 1.1, 3)
+        grain = value_noise(crng, h, w, 6) * 0.6 + value_noise(crng, h, w, 30) * 0.4
         if kind == 1:
-            grain = 0.5 + 0.5 * np.sin(yy / h * rng.uniform(20, 40) + grain * 6)
+            grain = 0.5 + 0.5 * np.sin(yy / h * crng.uniform(20, 40) + grain * 6)
         bg = base[None, None, :] * (0.8 + 0.35 * grain[..., None])
         self.background = bg.astype(np.float32)
         # Vessel: a pan (dark, non-stick) for butter and egg, a steel pot for water.
         if state == "water":
-            self.vessel = np.array([0.55, 0.57, 0.6]) * rng.uniform(0.85, 1.1)
+            self.vessel = np.array([0.55, 0.57, 0.6]) * crng.uniform(0.85, 1.1)
             self.inner = 0.86
         else:
-            self.vessel = np.array([0.12, 0.12, 0.13]) * rng.uniform(0.7, 1.5)
+            self.vessel = np.array([0.12, 0.12, 0.13]) * crng.uniform(0.7, 1.5)
             self.inner = 0.9
         # Light from one side, with a colour temperature.
         ang = rng.uniform(0, 2 * math.pi)
@@ -328,13 +332,14 @@ def main():
     ap.add_argument("--per-state", type=int, default=4)
     ap.add_argument("--seed", type=int, default=1, help="first timeline seed")
     ap.add_argument("--states", default=",".join(STATES))
+    ap.add_argument("--camera", type=int, help="one camera for all timelines, drawn from this seed")
     args = ap.parse_args()
     os.makedirs(args.out, exist_ok=True)
     rows = []
     for state in args.states.split(","):
         for i in range(args.per_state):
             seed = args.seed + i
-            tl = Timeline(state, seed)
+            tl = Timeline(state, seed, args.camera)
             name = f"{state}-{i + 1}"
             tl.write(os.path.join(args.out, name))
             content, entire = tl.gazes()

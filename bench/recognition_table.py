@@ -62,15 +62,47 @@ def errors(bin_, probe, recordings, gaze=None, ends=None):
     return out
 
 
+def within(bin_, args):
+    """The issue's protocol on one foreign camera: train on 1 or 3 of its timelines,
+    evaluate on the others."""
+    rows = other_timelines(args.within)
+    work = tempfile.mkdtemp(prefix="recognition-within-")
+    print("| state | encoder | gazing area | training timelines | mean abs difference (s) | max (s) |")
+    print("|---|---|---|---|---|---|")
+    for short, _, label in STATES:
+        mine = [r for r in rows if r[0] == short]
+        if short not in args.states.split(",") or len(mine) < 2:
+            continue
+        train, test = mine[:3], mine[3:]
+        for encoder in args.encoders.split(","):
+            for crop in ("content", "entire"):
+                gaze = mine[0][3][crop]
+                for n in (1, 3):
+                    sets = [[t] for t in train] if n == 1 else [train]
+                    err = []
+                    for k, recs in enumerate(sets):
+                        probe = os.path.join(work, f"{short}-{encoder}-{crop}-{n}-{k}.json")
+                        run([bin_, "train", "--state", label, "--encoder", encoder, "--crop", crop,
+                             "--gaze", gaze, "--recordings", *[f"{d}@{c}" for _, d, c, _, _ in recs],
+                             "--out", probe])
+                        err += errors(bin_, probe, [f"{d}@{c}" for _, d, c, _, _ in test],
+                                      gaze=[gaze] * len(test), ends=[e for *_, e in test])
+                    print(f"| {short} | {encoder} | {crop} | {n} | {sum(err) / len(err):.2f} | {max(err):.2f} |",
+                          flush=True)
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--data", required=True)
     ap.add_argument("--other")
+    ap.add_argument("--within", help="an other_renderer.py --camera suite: train on its timelines 1-3, evaluate on the rest")
     ap.add_argument("--souschef", default="target/release/souschef")
     ap.add_argument("--encoders", default="builtin,colour-stats")
     ap.add_argument("--states", default="butter,water,egg")
     args = ap.parse_args()
     bin_ = os.path.abspath(args.souschef)
+    if args.within:
+        return within(bin_, args)
     other = other_timelines(args.other) if args.other else []
     work = tempfile.mkdtemp(prefix="recognition-table-")
     table = []
