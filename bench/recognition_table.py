@@ -93,7 +93,7 @@ def within(bin_, args):
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--data", required=True)
+    ap.add_argument("--data", help="a sim dataset with held-out looks")
     ap.add_argument("--other")
     ap.add_argument("--within", help="an other_renderer.py --camera suite: train on its timelines 1-3, evaluate on the rest")
     ap.add_argument("--souschef", default="target/release/souschef")
