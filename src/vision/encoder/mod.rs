@@ -4,6 +4,7 @@
 
 pub mod builtin;
 pub mod clip;
+pub mod colour_stats;
 pub mod preprocess;
 
 use std::fmt;
@@ -14,6 +15,7 @@ use super::{CropView, VisionError};
 
 pub use builtin::BuiltinEncoder;
 pub use clip::{ClipEncoder, ClipOptions};
+pub use colour_stats::ColourStatsEncoder;
 
 /// An image encoder: crops in, one embedding per crop out.
 pub trait Encoder: Send {
@@ -48,6 +50,9 @@ pub fn feature_groups(identity: &str, dim: usize) -> Vec<std::ops::Range<usize>>
 pub enum EncoderSpec {
     /// The built-in colour and texture feature extractor.
     Builtin,
+    /// Ten plain colour and texture statistics, the baseline the others are measured
+    /// against.
+    ColourStats,
     /// A CLIP image tower in ONNX: a file path or the name of a fetched model.
     Clip(String),
 }
@@ -55,15 +60,17 @@ pub enum EncoderSpec {
 impl FromStr for EncoderSpec {
     type Err = VisionError;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        if s == "builtin" {
-            return Ok(EncoderSpec::Builtin);
+        match s {
+            "builtin" => return Ok(EncoderSpec::Builtin),
+            "colour-stats" => return Ok(EncoderSpec::ColourStats),
+            _ => {}
         }
         match s.strip_prefix("clip:") {
             Some(rest) if !rest.is_empty() => Ok(EncoderSpec::Clip(rest.to_string())),
             _ => Err(VisionError::EncoderSpec {
                 spec: s.to_string(),
                 reason:
-                    "expected `builtin` or `clip:PATH` (an ONNX file or a fetched model's name)"
+                    "expected `builtin`, `colour-stats` or `clip:PATH` (an ONNX file or a fetched model's name)"
                         .into(),
             }),
         }
@@ -74,6 +81,7 @@ impl fmt::Display for EncoderSpec {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             EncoderSpec::Builtin => f.write_str("builtin"),
+            EncoderSpec::ColourStats => f.write_str("colour-stats"),
             EncoderSpec::Clip(p) => write!(f, "clip:{p}"),
         }
     }
@@ -85,6 +93,7 @@ impl EncoderSpec {
     pub fn open(&self, options: &ClipOptions) -> Result<Box<dyn Encoder>, VisionError> {
         match self {
             EncoderSpec::Builtin => Ok(Box::new(BuiltinEncoder::new())),
+            EncoderSpec::ColourStats => Ok(Box::new(ColourStatsEncoder)),
             EncoderSpec::Clip(name) => {
                 let path = resolve_model(name)?;
                 Ok(Box::new(ClipEncoder::open(&path, options)?))
@@ -123,6 +132,8 @@ mod tests {
         let clip: EncoderSpec = "clip:models/vit.onnx".parse().unwrap();
         assert_eq!(clip, EncoderSpec::Clip("models/vit.onnx".into()));
         assert_eq!(clip.to_string(), "clip:models/vit.onnx");
+        let stats: EncoderSpec = "colour-stats".parse().unwrap();
+        assert_eq!(stats.to_string(), "colour-stats");
         assert!("clip:".parse::<EncoderSpec>().is_err());
         assert!("resnet".parse::<EncoderSpec>().is_err());
     }
