@@ -9,6 +9,7 @@ use ratatui::style::Color;
 use souschef::app::command::Pane;
 use souschef::app::state::{
     AppState, ExecMode, LabellingView, LineInput, Overlay, Question, Screen, TimelineLabel,
+    TimerView,
 };
 use souschef::tui::sample::{gradient, sample_state};
 use souschef::tui::{Keymap, Theme, Ui, draw};
@@ -146,6 +147,52 @@ fn question_dialog() {
     state.overlay = Overlay::Confirm(Question::SafeShutdown);
     state.exec = ExecMode::Stopped;
     insta::assert_snapshot!(render(&state, 80, 24, Theme::color()).backend());
+}
+
+#[test]
+fn a_timed_step_counts_down() {
+    let mut state = sample_state();
+    state.focus = Pane::Recognition;
+    state.zoomed = true;
+    let r = &mut state.recognition;
+    r.target = None;
+    r.samples.clear();
+    r.timer = Some(TimerView {
+        target: "(boil broccoli pot three-minutes)".into(),
+        seconds: 180.0,
+        until: 200.0,
+    });
+    state.now = 75.0;
+    let screen = render(&state, 80, 24, Theme::color()).backend().to_string();
+    assert!(screen.contains("2:05 left of 3:00"), "{screen}");
+    insta::assert_snapshot!(screen);
+}
+
+#[test]
+fn a_question_by_eye_shows_the_vessel() {
+    let mut state = sample_state();
+    state.recognition.target = None;
+    state.recognition.crop = Some(Arc::new(gradient(48, 36, 3)));
+    state.overlay = Overlay::Confirm(Question::ConfirmState {
+        target: "cooked-egg".into(),
+        reason: "Is cooked-egg reached? no probe recognises it".into(),
+    });
+    let terminal = render(&state, 80, 24, Theme::color());
+    let (_, row) = row_of(&terminal, "Question");
+    let (_, text_row) = row_of(&terminal, "Is cooked-egg reached?");
+    // The picture is inside the dialog, between its title and its question.
+    let pictured = terminal
+        .backend()
+        .buffer()
+        .content()
+        .chunks(80)
+        .enumerate()
+        .filter(|(y, _)| (row + 1..text_row).contains(&(*y as u16)))
+        .flat_map(|(_, cells)| cells.iter())
+        .filter(|c| matches!(c.fg, Color::Rgb(..)) || matches!(c.bg, Color::Rgb(..)))
+        .count();
+    assert!(pictured > 30, "only {pictured} picture cells in the dialog");
+    insta::assert_snapshot!(terminal.backend());
 }
 
 #[test]

@@ -176,15 +176,24 @@ pub enum Report {
         probe: Option<String>,
         threshold: f64,
     },
-    /// One recognition result.
+    /// One recognition result: `t` is its frame's time on the kitchen clock, `fps` the
+    /// frames recognised per second, `camera_fps` the camera's own rate.
     Confidence {
         t: f64,
         p: f64,
         fps: f64,
+        camera_fps: f64,
+    },
+    /// The running action waits `seconds`, until `until` on the kitchen clock.
+    Timing {
+        target: String,
+        seconds: f64,
+        until: f64,
     },
     /// The newest gazing-area crop.
     Crop(Picture),
-    /// The detector decided the change happened at `t`.
+    /// The detector decided the change happened at `t`, the time of the frame that
+    /// declared it.
     ChangeDetected {
         t: f64,
     },

@@ -17,7 +17,6 @@ use std::time::{Duration, Instant};
 
 use chrono::Utc;
 use image::RgbImage;
-use image::imageops::FilterType;
 
 use super::clock::Clock;
 use super::effect::Report;
@@ -26,7 +25,8 @@ use super::executor::{
     Step, StopGate, detection_vessel,
 };
 use super::runtime::Reporter;
-use super::state::{Connection, Picture, next_picture_generation};
+use super::screen_feed::ScreenFeed;
+use super::state::Connection;
 use crate::pddl::task::Task;
 use crate::pddl::{ground::ground, parse_domain, parse_problem};
 use crate::recipe::compile::problem_text;
@@ -46,10 +46,6 @@ use crate::session::recording::{RecordingOptions, RecordingWriter};
 /// How often the driver polls the robot when nothing else wakes it: often enough that
 /// a kitchen run ten times faster than real time still renders 10 frames a second.
 const POLL: Duration = Duration::from_millis(10);
-/// The longest side of a crop sent to the screen.
-const CROP_SIZE: u32 = 96;
-/// Crops shown per second of clock time at most (the eye needs no more).
-const CROPS_PER_SECOND: f64 = 5.0;
 /// Seconds of clock time a watched view is still recorded after its watch ends, so
 /// that the recording holds frames after the change to retrain from.
 const RECORDING_TAIL_S: f64 = 3.0;
@@ -465,7 +461,8 @@ struct Watching {
     /// The operator was told that recognition fell behind and skips frames.
     told_skipping: bool,
     started: Instant,
-    last_crop: f64,
+    /// The watched view's pictures for the screen, and its camera's rate.
+    feed: ScreenFeed,
 }
 
 /// A recording that goes on after its watch ended, until `until` (clock seconds).
@@ -493,6 +490,8 @@ struct Driver {
     reported_running: Option<(usize, ActionId)>,
     next_index: u64,
     watching: Option<Watching>,
+    /// The view of the vessel the operator is asked to judge by eye, while asked.
+    eye: Option<ScreenFeed>,
     /// The recording of a watch that ended, still filming its view for a moment.
     tail: Option<Tail>,
     /// The last recording made while watching, which marks still label.
@@ -519,6 +518,7 @@ impl Driver {
             reported_running: None,
             next_index,
             watching: None,
+            eye: None,
             tail: None,
             last_recording: None,
             awaiting_truth: Vec::new(),
@@ -822,6 +822,11 @@ impl Driver {
         for output in step.outputs {
             self.output(output);
         }
+        if let Some(eye) = self.eye.as_mut()
+            && let Some(picture) = eye.offer_frames(&step.frames)
+        {
+            self.reports.report(Report::Crop(picture));
+        }
         let mut watched = Vec::new();
         for frame in &step.frames {
             if self.record_frame(frame) {
@@ -853,11 +858,28 @@ impl Driver {
             }
             self.reported_done += 1;
         }
-        if running != self.reported_running
-            && let Some((index, _)) = running
-            && let Some(&(step, action)) = self.positions.get(index)
-        {
-            reports.push(Report::ActionStarted { step, action });
+        if running != self.reported_running {
+            // The question by eye was about the action that ran before.
+            self.eye = None;
+            if let Some((index, _)) = running
+                && let Some(&(step, action)) = self.positions.get(index)
+            {
+                reports.push(Report::ActionStarted { step, action });
+            }
+            if let Phase::Running {
+                index,
+                since,
+                wait: super::executor::Wait::Timer { until },
+                ..
+            } = runner.executor.phase()
+                && let Some(planned) = runner.executor.plan().get(*index)
+            {
+                reports.push(Report::Timing {
+                    target: planned.action.to_string(),
+                    seconds: until.saturating_sub(*since).as_secs_f64(),
+                    until: until.as_secs_f64(),
+                });
+            }
         }
         self.reported_running = running;
         for report in reports {
@@ -874,6 +896,7 @@ impl Driver {
                 }
             }
             Output::Ask { question, .. } => {
+                self.show_by_eye();
                 let target = self
                     .running_action()
                     .and_then(|a| a.target_state().map(str::to_string))
@@ -951,16 +974,31 @@ impl Driver {
             frames: 0,
             told_skipping: false,
             started: Instant::now(),
-            last_crop: f64::NEG_INFINITY,
+            feed: ScreenFeed::new(&view.name, view.content.or(view.entire)),
         });
     }
 
     /// The probe cannot run: the operator decides, told plainly why.
-    fn cannot_watch(&self, state: &str, reason: String) {
+    fn cannot_watch(&mut self, state: &str, reason: String) {
+        self.show_by_eye();
         self.report(Report::NeedsConfirmation {
             target: state.to_string(),
             reason: format!("the recogniser cannot watch: {reason}"),
         });
+    }
+
+    /// Sends the running action's vessel view to the screen, for the operator who is
+    /// asked whether the food is ready: a question by eye needs the picture.
+    fn show_by_eye(&mut self) {
+        let Some(action) = self.running_action() else {
+            return;
+        };
+        let vessel = detection_vessel(&action);
+        let view = self
+            .runner
+            .as_ref()
+            .and_then(|r| r.robot.views().into_iter().find(|v| v.vessel == vessel));
+        self.eye = view.map(|v| ScreenFeed::new(&v.name, v.entire.or(v.content)));
     }
 
     fn open_recording(
@@ -1253,6 +1291,7 @@ impl Driver {
         if frame.view != watching.view {
             return false;
         }
+        watching.feed.saw(frame);
         let stamp_ns = frame.stamp.as_nanos() as u64;
         if let Some((writer, open)) = watching.recording.as_mut() {
             if open.start.is_none() {
@@ -1325,22 +1364,35 @@ impl Driver {
                 return;
             }
         };
-        for (frame, reading) in read {
+        // Each reading is placed at its own frame's time, counted back from the newest
+        // frame that arrived, which is now: a batch read together is still a curve,
+        // and the change is declared at the frame that showed it.
+        let newest = frames.last().map_or(Duration::ZERO, |f| f.stamp);
+        let frame_time =
+            |frame: &CameraFrame| now - newest.saturating_sub(frame.stamp).as_secs_f64();
+        let shown = read
+            .iter()
+            .position(|(_, reading)| reading.changed)
+            .unwrap_or(read.len().saturating_sub(1));
+        for (position, (frame, reading)) in read.into_iter().enumerate() {
             let Some(watching) = self.watching.as_mut() else {
                 return;
             };
             watching.frames += 1;
             let fps = watching.frames as f64 / watching.started.elapsed().as_secs_f64().max(1e-3);
+            let t = frame_time(frame);
             self.reports.report(Report::Confidence {
-                t: now,
+                t,
                 p: reading.probability,
                 fps,
+                camera_fps: watching.feed.camera_fps(),
             });
-            if now - watching.last_crop >= 1.0 / CROPS_PER_SECOND
+            // The newest reading's crop (or the declaring one's) is what the eye needs.
+            if position == shown
                 && let Some(crop) = &reading.crop
+                && let Some(picture) = watching.feed.offer_crop(crop)
             {
-                watching.last_crop = now;
-                self.reports.report(Report::Crop(screen_picture(crop)));
+                self.reports.report(Report::Crop(picture));
             }
             if reading.changed {
                 let Some(runner) = self.runner.as_ref() else {
@@ -1353,7 +1405,7 @@ impl Driver {
                     } => probe.clone(),
                     _ => return,
                 };
-                self.report(Report::ChangeDetected { t: now });
+                self.report(Report::ChangeDetected { t });
                 self.input(Input::ChangeDetected {
                     probe,
                     probability: reading.probability,
@@ -1441,28 +1493,6 @@ fn compressed(image: &FrameImage) -> Option<(CompressedFormat, Vec<u8>)> {
             encoder.encode_image(rgb.as_ref()).ok()?;
             Some((CompressedFormat::Jpeg, out))
         }
-    }
-}
-
-/// A crop scaled down for the screen.
-fn screen_picture(crop: &RgbImage) -> Picture {
-    let (width, height) = crop.dimensions();
-    let scale = f64::from(CROP_SIZE) / f64::from(width.max(height).max(1));
-    let small = if scale < 1.0 {
-        image::imageops::resize(
-            crop,
-            ((f64::from(width) * scale) as u32).max(1),
-            ((f64::from(height) * scale) as u32).max(1),
-            FilterType::Triangle,
-        )
-    } else {
-        crop.clone()
-    };
-    Picture {
-        width: small.width(),
-        height: small.height(),
-        rgb: small.into_raw(),
-        generation: next_picture_generation(),
     }
 }
 
@@ -1716,19 +1746,29 @@ mod tests {
         );
         let mut told = false;
         let mut confidences = 0;
+        let mut times = Vec::new();
+        let mut declared_at = None;
         loop {
             match next_report(&mut inbox) {
                 Report::Log { error: false, text } if text.contains("slower than the camera") => {
                     told = true;
                 }
                 Report::Log { error: true, text } => panic!("{text}"),
-                Report::Confidence { .. } => confidences += 1,
+                Report::Confidence { t, .. } => {
+                    confidences += 1;
+                    times.push(t);
+                }
+                Report::ChangeDetected { t } => declared_at = Some(t),
                 Report::ActionDone { .. } => break,
                 _ => {}
             }
         }
         let batches = batches.lock().unwrap().clone();
         assert!(told, "the operator is told that frames are skipped");
+        // Frames read together are still placed at their own times, so the curve
+        // rises frame by frame, and the change is at the frame that declared it.
+        assert!(times.windows(2).all(|w| w[0] < w[1]), "{times:?}");
+        assert_eq!(declared_at, times.last().copied());
         // Half a second of work at 4 frames a second: never more than 2 frames a call,
         // however many arrived while the previous call ran.
         assert!(batches.iter().all(|&n| (1..=2).contains(&n)), "{batches:?}");

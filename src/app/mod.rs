@@ -17,6 +17,7 @@ pub mod resume;
 pub mod retrain;
 pub mod runtime;
 pub mod saved;
+pub mod screen_feed;
 pub mod services;
 pub mod state;
 pub mod update;

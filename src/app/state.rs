@@ -465,8 +465,17 @@ pub struct RecognitionView {
     pub samples: VecDeque<(f64, f64)>,
     /// When the detector decided the change happened.
     pub change_at: Option<f64>,
+    /// Frames recognised per second of wall time.
     pub fps: f64,
+    /// Frames per second of the watched camera's own time.
+    pub camera_fps: f64,
+    /// The newest picture of the watched view (or of the view the operator is asked
+    /// to judge by eye).
     pub crop: Option<Arc<Picture>>,
+    /// The (seconds, p) sample whose frame declared the change.
+    pub trigger: Option<(f64, f64)>,
+    /// The timed wait of the running step, while it runs.
+    pub timer: Option<TimerView>,
     /// The state whose probe is being retrained, while it is.
     pub retraining: Option<String>,
     /// The target watched before, once its step is done.
@@ -483,6 +492,36 @@ impl RecognitionView {
             self.samples.pop_front();
         }
         self.samples.push_back((t, p.clamp(0.0, 1.0)));
+    }
+}
+
+/// Seconds as a countdown reads them: `2:05`, `0:09`, `1:02:05`.
+pub fn clock_text(seconds: f64) -> String {
+    let total = seconds.max(0.0).ceil() as u64;
+    let (h, m, s) = (total / 3600, total / 60 % 60, total % 60);
+    if h > 0 {
+        format!("{h}:{m:02}:{s:02}")
+    } else {
+        format!("{m}:{s:02}")
+    }
+}
+
+/// A step that ends after a set time (`boil(broccoli, three-minutes)`), as the
+/// countdown shows it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TimerView {
+    /// The action that waits, e.g. `(boil broccoli pot three-minutes)`.
+    pub target: String,
+    /// The wait's length in seconds.
+    pub seconds: f64,
+    /// When it ends, in seconds of the kitchen's clock.
+    pub until: f64,
+}
+
+impl TimerView {
+    /// Seconds left at `now` (never below zero).
+    pub fn left(&self, now: f64) -> f64 {
+        (self.until - now).max(0.0)
     }
 }
 
@@ -656,6 +695,8 @@ pub struct AppState {
     pub exec: ExecMode,
     pub log: Vec<LogEntry>,
     pub labelling: Option<LabellingView>,
+    /// The kitchen clock's seconds at the last update, for countdowns.
+    pub now: f64,
     /// A one-line message for the status bar (the last error or confirmation).
     pub message: Option<(Level, String)>,
     /// True once the application should end.

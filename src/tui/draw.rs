@@ -18,7 +18,8 @@ use super::theme::Theme;
 use super::wrap::{truncate, wrap, wrapped_row};
 use crate::app::command::{Command, Pane, complete};
 use crate::app::state::{
-    ActionStatus, AppState, ExecMode, LabellingView, Level, Overlay, Screen, StepStatus, WorkStatus,
+    ActionStatus, AppState, ExecMode, LabellingView, Level, Overlay, Question, Screen, StepStatus,
+    WorkStatus,
 };
 use crate::app::world::group_facts;
 
@@ -56,7 +57,14 @@ pub fn draw(frame: &mut Frame, state: &AppState, ui: &mut Ui) {
     match &state.overlay {
         Overlay::Help => draw_help(frame, state, ui, area),
         Overlay::Palette(_) => draw_completions(frame, state, ui, area),
-        Overlay::Confirm(question) => draw_question(frame, ui, &question.text(), area),
+        Overlay::Confirm(question) => {
+            // A question by eye shows the vessel it asks about.
+            let picture = match question {
+                Question::ConfirmState { .. } => state.recognition.crop.as_deref(),
+                _ => None,
+            };
+            draw_question(frame, ui, &question.text(), picture, area)
+        }
         Overlay::Detail(detail) => draw_detail(frame, ui, detail, area),
         Overlay::None | Overlay::Prompt { .. } => {}
     }
@@ -472,8 +480,14 @@ fn draw_recognition(frame: &mut Frame, state: &AppState, ui: &mut Ui, area: Rect
     let r = &state.recognition;
     let t = ui.theme.clone();
     let mut extra = Vec::new();
-    if r.fps > 0.0 {
-        extra.push(Span::styled(format!("{:.1} fps", r.fps), t.dim));
+    if r.target.is_some() && r.camera_fps > 0.0 {
+        extra.push(Span::styled(
+            format!("camera {:.1} fps", r.camera_fps),
+            t.dim,
+        ));
+    }
+    if r.target.is_some() && r.fps > 0.0 {
+        extra.push(Span::styled(format!("recognised {:.1}/s", r.fps), t.dim));
     }
     if let Some(state) = &r.retraining {
         extra.push(Span::styled(format!("retraining {state}"), t.warn));
@@ -484,10 +498,24 @@ fn draw_recognition(frame: &mut Frame, state: &AppState, ui: &mut Ui, area: Rect
         Pane::Recognition,
         title(ui, Pane::Recognition.title(), extra),
     );
-    let inner = block.inner(area);
+    let mut inner = block.inner(area);
     frame.render_widget(block, area);
+    if let Some(timer) = &r.timer {
+        let [countdown, rest] =
+            Layout::vertical([Constraint::Length(3), Constraint::Fill(1)]).areas(inner);
+        draw_countdown(frame, &t, timer, state.now, countdown);
+        inner = rest;
+    }
     let Some(target) = &r.target else {
-        let text = if r.samples.is_empty() {
+        let asked_by_eye = matches!(
+            state.overlay,
+            Overlay::Confirm(Question::ConfirmState { .. })
+        );
+        let text = if asked_by_eye {
+            "no probe watches this step: judge it by eye".to_string()
+        } else if r.timer.is_some() {
+            "a timed step: it ends when the time is up".to_string()
+        } else if r.samples.is_empty() {
             "not watching: recognition runs during heat, boil, cook and stir steps".to_string()
         } else {
             "not watching now (last curve below)".to_string()
@@ -525,8 +553,14 @@ fn draw_recognition(frame: &mut Frame, state: &AppState, ui: &mut Ui, area: Rect
     } else {
         0
     };
-    let [chart, picture] =
-        Layout::horizontal([Constraint::Fill(1), Constraint::Length(picture_width)]).areas(body);
+    // A column between them keeps the chart's last points clear of the picture.
+    let gap = u16::from(picture_width > 0);
+    let [chart, _, picture] = Layout::horizontal([
+        Constraint::Fill(1),
+        Constraint::Length(gap),
+        Constraint::Length(picture_width),
+    ])
+    .areas(body);
     draw_confidence_chart(frame, &t, r, chart);
     if picture_width > 0 {
         match &r.crop {
@@ -541,6 +575,47 @@ fn draw_recognition(frame: &mut Frame, state: &AppState, ui: &mut Ui, area: Rect
             ),
         }
     }
+}
+
+/// How long a timed step still waits, in words and as a bar.
+fn draw_countdown(
+    frame: &mut Frame,
+    t: &Theme,
+    timer: &crate::app::state::TimerView,
+    now: f64,
+    area: Rect,
+) {
+    use crate::app::state::clock_text;
+    let left = timer.left(now);
+    let done = if timer.seconds > 0.0 {
+        (1.0 - left / timer.seconds).clamp(0.0, 1.0)
+    } else {
+        1.0
+    };
+    let [head, bar] = Layout::vertical([Constraint::Length(1), Constraint::Length(1)]).areas(area);
+    frame.render_widget(
+        Paragraph::new(Line::from(vec![
+            Span::styled(timer.target.clone(), t.title),
+            Span::styled(
+                format!(
+                    "  {} left of {}",
+                    clock_text(left),
+                    clock_text(timer.seconds)
+                ),
+                t.confidence,
+            ),
+        ])),
+        head,
+    );
+    let filled = (f64::from(bar.width) * done).round() as usize;
+    let empty = usize::from(bar.width).saturating_sub(filled);
+    frame.render_widget(
+        Paragraph::new(Line::from(vec![
+            Span::styled("█".repeat(filled), t.confidence),
+            Span::styled("░".repeat(empty), t.dim),
+        ])),
+        bar,
+    );
 }
 
 fn draw_confidence_chart(
@@ -561,6 +636,7 @@ fn draw_confidence_chart(
         .map(|c| vec![(c, 0.0), (c, 1.0)])
         .unwrap_or_default();
     let visible: Vec<(f64, f64)> = points.into_iter().filter(|&(x, _)| x >= t0).collect();
+    let trigger: Vec<(f64, f64)> = r.trigger.into_iter().collect();
     let datasets = vec![
         Dataset::default()
             .name("p")
@@ -580,6 +656,13 @@ fn draw_confidence_chart(
             .graph_type(GraphType::Line)
             .style(t.change)
             .data(&change),
+        // The sample whose frame declared the change, drawn over the curve's end.
+        Dataset::default()
+            .name("trigger")
+            .marker(Marker::Block)
+            .graph_type(GraphType::Scatter)
+            .style(t.change)
+            .data(&trigger),
     ];
     let chart = Chart::new(datasets)
         .x_axis(
@@ -890,8 +973,14 @@ fn draw_completions(frame: &mut Frame, state: &AppState, ui: &Ui, area: Rect) {
     frame.render_widget(Paragraph::new(lines).block(block), rect);
 }
 
-fn draw_question(frame: &mut Frame, ui: &Ui, text: &str, area: Rect) {
-    let t = &ui.theme;
+fn draw_question(
+    frame: &mut Frame,
+    ui: &mut Ui,
+    text: &str,
+    picture: Option<&crate::app::state::Picture>,
+    area: Rect,
+) {
+    let t = ui.theme.clone();
     let width = 60.min(area.width.saturating_sub(4)).max(20);
     let body = Paragraph::new(vec![
         Line::styled(text.to_string(), t.title),
@@ -906,14 +995,46 @@ fn draw_question(frame: &mut Frame, ui: &Ui, text: &str, area: Rect) {
     .wrap(Wrap { trim: true });
     let inner_width = usize::from(width.saturating_sub(2)).max(1);
     let lines = (wrap(text, inner_width).len() + 2) as u16;
-    let rect = popup(area, width, lines + 2);
+    // The picture takes what the screen has left above the text, up to 12 rows.
+    let picture_rows = match picture {
+        Some(_) => area.height.saturating_sub(lines + 4).min(12),
+        None => 0,
+    };
+    let picture_rows = if picture_rows >= 4 {
+        picture_rows + 1
+    } else {
+        0
+    };
+    let rect = popup(area, width, lines + 2 + picture_rows);
     frame.render_widget(Clear, rect);
     let block = Block::default()
         .borders(Borders::ALL)
         .border_type(BorderType::Double)
         .border_style(t.warn)
         .title(Line::styled(" Question ", t.title));
-    frame.render_widget(body.block(block), rect);
+    let inner = block.inner(rect);
+    frame.render_widget(block, rect);
+    let [picture_area, text_area] =
+        Layout::vertical([Constraint::Length(picture_rows), Constraint::Fill(1)]).areas(inner);
+    if let Some(picture) = picture.filter(|_| picture_rows > 0) {
+        let rows = picture_area.height.saturating_sub(1);
+        // Half blocks: a cell is two pixels tall, so a square picture is twice as wide.
+        let cols = (rows * 2 * picture.width.max(1) as u16 / picture.height.max(1) as u16)
+            .clamp(1, picture_area.width);
+        let [_, centre, _] = Layout::horizontal([
+            Constraint::Fill(1),
+            Constraint::Length(cols),
+            Constraint::Fill(1),
+        ])
+        .areas(Rect {
+            height: rows,
+            ..picture_area
+        });
+        if !ui.pictures.draw(frame, picture, centre) {
+            frame.render_widget(Paragraph::new("(picture unreadable)"), centre);
+        }
+    }
+    frame.render_widget(body, text_area);
 }
 
 fn draw_detail(frame: &mut Frame, ui: &Ui, detail: &crate::app::state::Detail, area: Rect) {

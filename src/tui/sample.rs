@@ -136,12 +136,15 @@ pub fn sample_state() -> AppState {
     r.probe = Some("melt".into());
     r.threshold = 0.5;
     r.fps = 10.0;
-    for i in 0..200 {
+    r.camera_fps = 10.0;
+    // The detection ends the watch: the curve stops at the frame that declared it.
+    for i in 0..=123 {
         let t = f64::from(i) * 0.1;
         let p = 1.0 / (1.0 + (-(t - 12.0)).exp());
         r.push(t, p);
     }
     r.change_at = Some(12.3);
+    r.trigger = r.samples.back().copied();
     r.crop = Some(Arc::new(gradient(32, 24, 1)));
     state.robot.backend = "sim".into();
     state.robot.connection = Connection::Connected;

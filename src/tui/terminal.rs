@@ -122,6 +122,8 @@ async fn event_loop(
     let effects = Runtime::new(services, reporter);
     let mut events = EventStream::new();
     let mut stats = LatencyStats::default();
+    // Seconds of wall time between redraws of a running countdown.
+    const COUNTDOWN_TICK: f64 = 0.1;
     let mut dirty = true;
     let mut last_draw = Instant::now() - FRAME;
     let mut pending_key: Option<Instant> = None;
@@ -154,7 +156,9 @@ async fn event_loop(
         } else {
             now + Duration::from_secs(3600)
         };
-        let tick_deadline = if playing {
+        // A countdown on screen moves with the clock, not with reports.
+        let counting = app.state().recognition.timer.is_some();
+        let tick_deadline = if playing || counting {
             next_tick
         } else {
             now + Duration::from_secs(3600)
@@ -187,8 +191,11 @@ async fn event_loop(
                 }
             },
             _ = tokio::time::sleep_until(deadline.into()) => {
-                if playing && Instant::now() >= next_tick {
-                    let step = app.state().labelling.as_ref().map_or(0.1, |l| l.frame_step());
+                if (playing || counting) && Instant::now() >= next_tick {
+                    let step = match app.state().labelling.as_ref() {
+                        Some(view) if playing => view.frame_step(),
+                        _ => COUNTDOWN_TICK,
+                    };
                     next_tick = Instant::now() + Duration::from_secs_f64(step);
                     apply(&mut app, Message::Tick, &mut quit);
                     dirty = true;

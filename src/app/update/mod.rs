@@ -121,6 +121,7 @@ impl App {
     /// Applies one message; returns the effects for the runtime to carry out.
     pub fn update(&mut self, message: Message) -> Vec<Effect> {
         let mut out = Vec::new();
+        self.state.now = self.clock.now();
         match message {
             Message::Command(command) => {
                 if !matches!(command, Command::NoOp) {

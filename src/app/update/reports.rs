@@ -64,6 +64,15 @@ impl App {
                 if self.state.recognition.target.is_some() && waits_on_food(&text) {
                     self.state.recognition.last_target = self.state.recognition.target.take();
                 }
+                if self
+                    .state
+                    .recognition
+                    .timer
+                    .as_ref()
+                    .is_some_and(|timer| timer.target == text)
+                {
+                    self.state.recognition.timer = None;
+                }
                 self.report_progress(format!("done: {text}"));
                 if !matches!(self.state.exec, ExecMode::Stopped | ExecMode::Stopping) {
                     self.continue_execution(step, out);
@@ -90,6 +99,8 @@ impl App {
                 }
             }
             Report::Stopped { facts } => {
+                // A stopped robot waits for nothing: no countdown runs on.
+                self.state.recognition.timer = None;
                 self.state.exec = ExecMode::Stopped;
                 self.state.robot.moving = false;
                 if let Some(facts) = facts {
@@ -137,14 +148,40 @@ impl App {
                 r.threshold = threshold;
                 r.samples.clear();
                 r.change_at = None;
+                r.trigger = None;
             }
-            Report::Confidence { t, p, fps } => {
-                self.state.recognition.push(t, p);
-                self.state.recognition.fps = fps;
+            Report::Confidence {
+                t,
+                p,
+                fps,
+                camera_fps,
+            } => {
+                let r = &mut self.state.recognition;
+                r.push(t, p);
+                r.fps = fps;
+                r.camera_fps = camera_fps;
+            }
+            Report::Timing {
+                target,
+                seconds,
+                until,
+            } => {
+                self.log(
+                    Level::Info,
+                    format!("{target} waits {}", crate::app::state::clock_text(seconds)),
+                );
+                self.state.recognition.timer = Some(crate::app::state::TimerView {
+                    target,
+                    seconds,
+                    until,
+                });
             }
             Report::Crop(picture) => self.state.recognition.crop = Some(Arc::new(picture)),
             Report::ChangeDetected { t } => {
-                self.state.recognition.change_at = Some(t);
+                let r = &mut self.state.recognition;
+                r.change_at = Some(t);
+                // The declaring frame's reading came just before; the chart marks it.
+                r.trigger = r.samples.iter().rev().find(|&&(at, _)| at <= t).copied();
                 self.say(format!("state change detected at {t:.1} s"));
                 self.record(out, "change-detected", json!({"t": t}));
             }

@@ -496,3 +496,63 @@ fn world_edits_the_kitchen_cannot_have_are_refused_where_they_are_typed() {
         message(&app)
     );
 }
+
+#[test]
+fn the_chart_marks_the_reading_that_declared_the_change() {
+    let mut app = converted_app();
+    app.update(Message::Report(Report::Watching {
+        target: "(heat butter frying-pan melt)".into(),
+        encoder: "builtin".into(),
+        probe: Some("melt".into()),
+        threshold: 0.5,
+    }));
+    for (t, p) in [(1.0, 0.1), (1.1, 0.7), (1.2, 0.9)] {
+        app.update(Message::Report(Report::Confidence {
+            t,
+            p,
+            fps: 10.0,
+            camera_fps: 10.0,
+        }));
+    }
+    app.update(Message::Report(Report::ChangeDetected { t: 1.2 }));
+    let r = &app.state().recognition;
+    assert_eq!(r.trigger, Some((1.2, 0.9)));
+    assert_eq!(r.camera_fps, 10.0);
+    // A new watch starts a new curve with no mark.
+    app.update(Message::Report(Report::Watching {
+        target: "(cook egg frying-pan cooked-egg)".into(),
+        encoder: "builtin".into(),
+        probe: Some("cooked-egg".into()),
+        threshold: 0.5,
+    }));
+    assert_eq!(app.state().recognition.trigger, None);
+}
+
+#[test]
+fn a_timed_step_counts_down_until_its_action_is_done() {
+    let mut app = converted_app();
+    plan(&mut app, &["(arm-free arm1)"]);
+    app.update(Message::Report(Report::Timing {
+        target: "(pour egg)".into(),
+        seconds: 180.0,
+        until: 190.0,
+    }));
+    let timer = app.state().recognition.timer.clone().expect("a countdown");
+    assert_eq!(timer.left(70.0), 120.0);
+    assert_eq!(timer.left(300.0), 0.0);
+    assert_eq!(crate::app::state::clock_text(timer.left(70.0)), "2:00");
+    assert_eq!(crate::app::state::clock_text(3725.2), "1:02:06");
+    // Another action finishing leaves the countdown; its own ends it.
+    app.update(Message::Report(Report::ActionDone {
+        step: 0,
+        action: 0,
+        facts: vec![],
+    }));
+    assert!(app.state().recognition.timer.is_some());
+    app.update(Message::Report(Report::ActionDone {
+        step: 2,
+        action: 0,
+        facts: vec![],
+    }));
+    assert!(app.state().recognition.timer.is_none());
+}
