@@ -122,26 +122,34 @@ def main():
     parser.add_argument("--domains", default="")
     parser.add_argument("--out", type=Path)
     args = parser.parse_args()
-    wanted = [p for p in args.planners.split(",") if p]
+    # NAME@S runs planner NAME with a time limit of its own, S seconds.
+    limits = {}
+    for entry in (p for p in args.planners.split(",") if p):
+        name, _, seconds = entry.partition("@")
+        limits[name] = float(seconds) if seconds else args.time_limit
     domains = {d for d in args.domains.split(",") if d}
-    table = planners(args.souschef, wanted)
+    table = planners(args.souschef, list(limits))
+    labels = {name: name + (f"@{limits[name]:g}" if limits.get(name, args.time_limit) != args.time_limit
+                            else "") for name in table}
     results = {}
     out = open(args.out, "a") if args.out else None
     for domain_name, domain, problem in pairs(args.dir, domains):
         for name, planner in table.items():
-            r = run_one(args.souschef, planner, domain, problem, args.time_limit)
-            r.update(planner=name, domain=domain_name, problem=problem.name)
-            results.setdefault(domain_name, {}).setdefault(name, []).append(r)
-            print(f"{domain_name}/{problem.name} {name}: {r['status']} {r['wall']:.2f}s"
+            limit = limits.get(name, args.time_limit)
+            r = run_one(args.souschef, planner, domain, problem, limit)
+            label = labels[name]
+            r.update(planner=label, domain=domain_name, problem=problem.name, time_limit=limit)
+            results.setdefault(domain_name, {}).setdefault(label, []).append(r)
+            print(f"{domain_name}/{problem.name} {label}: {r['status']} {r['wall']:.2f}s"
                   + (f" cost {r['cost']}" if "cost" in r else ""), file=sys.stderr, flush=True)
             if out:
                 out.write(json.dumps(r) + "\n")
                 out.flush()
-    report(results, list(table), args.time_limit)
+    report(results, list(labels.values()), args.time_limit)
 
 
 def report(results, names, limit):
-    print(f"\nTime limit {limit:g} s per problem, one problem at a time; cell = valid plans / problems "
+    print(f"\nTime limit {limit:g} s per problem unless a planner's name says @S, one problem at a time; cell = valid plans / problems "
           "(median wall s over them) [sum of plan costs].\n")
     print("| domain | n | " + " | ".join(names) + " |")
     print("|---|---|" + "---|" * len(names))

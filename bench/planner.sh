@@ -4,7 +4,10 @@
 # every plan with `souschef pddl validate` and prints per-domain coverage, median wall
 # time and plan-cost sums side by side. One problem at a time.
 #
-#   bench/planner.sh DIR [--time-limit S] [--planners a,b,...] [--domains a,b,...] [--out FILE]
+#   bench/planner.sh DIR [--time-limit S] [--planners a,b@S,...] [--domains a,b,...] [--out FILE]
+#
+# A planner listed as NAME@S runs with a time limit of S seconds instead of --time-limit,
+# e.g. an anytime search at a shorter limit than the planner it is compared with.
 set -euo pipefail
 if [[ $# -lt 1 ]]; then
     echo "usage: bench/planner.sh DIR [--time-limit S] [--planners LIST] [--domains LIST] [--out FILE]" >&2
