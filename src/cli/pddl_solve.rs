@@ -20,7 +20,8 @@ pub struct SolveArgs {
     problem: PathBuf,
     /// Search and heuristic: astar-lmcut and astar-hmax are optimal, gbfs-ff and
     /// lazy-ff are greedy and much faster on large tasks, anytime-ff finds a greedy
-    /// plan and then cheaper ones until the time limit (give one with --time-limit).
+    /// plan and then cheaper ones until the time limit (give one with --time-limit),
+    /// anytime-lama does the same guided by landmarks as well as h_FF (as LAMA does).
     #[arg(long, default_value = "astar-lmcut", value_parser = parse_algorithm)]
     search: Algorithm,
     /// Also write the plan (same text as printed) to this file.

@@ -6,13 +6,18 @@
 //! `h_max` and `h_add` are Dijkstra-style explorations with per-operator counters,
 //! `h_FF` extracts a relaxed plan from the `h_add` supporters and names preferred
 //! operators, and LM-cut finds disjunctive action landmarks by repeated `h_max` cuts.
+//! The landmark-count heuristic is the one that depends on the path as well as the
+//! state: it counts the fact landmarks that a path has not reached yet or must reach
+//! again, so searches tell it every transition they make.
 //! Evaluations reuse their buffers, so a call allocates nothing after the first one.
 
 mod exploration;
+mod landmarks;
 mod lmcut;
 mod relaxed;
 
 pub use exploration::{AdditiveHeuristic, FfHeuristic, MaxHeuristic};
+pub use landmarks::{LandmarkCount, LandmarkGraph};
 pub use lmcut::LmCutHeuristic;
 pub use relaxed::{CostModel, RelaxedTask};
 
@@ -50,5 +55,29 @@ pub trait Heuristic {
     /// there); empty for heuristics that name none.
     fn preferred_operators(&self) -> &[OpId] {
         &[]
+    }
+
+    /// Says that the search registered its initial state, as state `id`. A heuristic
+    /// whose estimate depends on the path (the landmark count) evaluates, on the next
+    /// call of [`Heuristic::evaluate`], the state last announced here or by
+    /// [`Heuristic::notify_transition`]; others ignore both calls.
+    fn notify_initial_state(&mut self, _id: u32, _state: &[u64]) {}
+
+    /// Says that the search reached state `child` from state `parent` by `op`, the
+    /// first time or again on another path.
+    fn notify_transition(
+        &mut self,
+        _parent: u32,
+        _parent_state: &[u64],
+        _op: OpId,
+        _child: u32,
+        _child_state: &[u64],
+    ) {
+    }
+
+    /// Bytes the heuristic holds per state of the search (path information), to count
+    /// against the search's memory limit.
+    fn memory_bytes(&self) -> usize {
+        0
     }
 }

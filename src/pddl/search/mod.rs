@@ -43,16 +43,20 @@ pub enum Algorithm {
     /// Lazy greedy search for a first plan, then weighted A* with `h_FF` restarted
     /// with falling weights under the best cost so far, until the time limit.
     AnytimeFf,
+    /// As [`Algorithm::AnytimeFf`], guided by `h_FF` and the landmark count together,
+    /// with preferred operators from both and lazy weighted A* restarts, as in LAMA.
+    AnytimeLama,
 }
 
 impl Algorithm {
     /// Every algorithm, in the order the command line lists them.
-    pub const ALL: [Algorithm; 5] = [
+    pub const ALL: [Algorithm; 6] = [
         Algorithm::AstarLmcut,
         Algorithm::AstarHmax,
         Algorithm::GbfsFf,
         Algorithm::LazyFf,
         Algorithm::AnytimeFf,
+        Algorithm::AnytimeLama,
     ];
 
     /// The name used on the command line, e.g. `astar-lmcut`.
@@ -63,6 +67,7 @@ impl Algorithm {
             Algorithm::GbfsFf => "gbfs-ff",
             Algorithm::LazyFf => "lazy-ff",
             Algorithm::AnytimeFf => "anytime-ff",
+            Algorithm::AnytimeLama => "anytime-lama",
         }
     }
 
@@ -82,7 +87,9 @@ impl fmt::Display for Algorithm {
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum SearchError {
     /// A search name that is not in [`Algorithm::ALL`].
-    #[error("unknown search `{0}` (known: astar-lmcut, astar-hmax, gbfs-ff, lazy-ff, anytime-ff)")]
+    #[error(
+        "unknown search `{0}` (known: astar-lmcut, astar-hmax, gbfs-ff, lazy-ff, anytime-ff, anytime-lama)"
+    )]
     UnknownAlgorithm(String),
 }
 
@@ -244,6 +251,10 @@ pub fn solve_with_axioms(task: &Task, axioms: &Axioms, config: &SearchConfig) ->
         }
         Algorithm::AnytimeFf => {
             let (outcome, stats) = anytime::anytime(task, axioms, config);
+            return SearchResult { outcome, stats };
+        }
+        Algorithm::AnytimeLama => {
+            let (outcome, stats) = anytime::anytime_landmarks(task, axioms, config, &mut |_, _| {});
             return SearchResult { outcome, stats };
         }
     };

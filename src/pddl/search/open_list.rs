@@ -61,57 +61,72 @@ impl<T> BucketQueue<T> {
 /// Downward's alternation open list.
 const BOOST: i64 = 1000;
 
-/// Two bucket queues, one with every successor and one with only the successors
-/// reached by preferred operators, taking turns; the preferred queue gets
-/// [`BOOST`] extra turns whenever the search makes progress.
+/// Bucket queues taking turns: for each of one or more keys (one per heuristic), one
+/// queue with every successor and one with only the successors reached by preferred
+/// operators. The preferred queues get [`BOOST`] extra turns whenever the search
+/// makes progress.
 #[derive(Debug)]
 pub struct Alternation<T> {
-    all: BucketQueue<T>,
-    preferred: BucketQueue<T>,
-    /// Turns taken, minus boosts; the queue with fewer goes next.
-    turns: [i64; 2],
+    /// Queue `2k` holds every entry by key `k`, queue `2k + 1` the preferred ones.
+    queues: Vec<BucketQueue<T>>,
+    /// Turns taken by each queue, minus boosts; the queue with fewest goes next.
+    turns: Vec<i64>,
 }
 
 impl<T: Copy> Alternation<T> {
-    /// Two empty queues that break ties as `ties` says.
+    /// Two empty queues (all, preferred) for one key that break ties as `ties` says.
     pub fn new(ties: Ties) -> Self {
+        Self::with_keys(ties, 1)
+    }
+
+    /// Two empty queues for each of `keys` keys (at least one).
+    pub fn with_keys(ties: Ties, keys: usize) -> Self {
+        let queues = (0..2 * keys.max(1))
+            .map(|_| BucketQueue::new(ties))
+            .collect();
         Alternation {
-            all: BucketQueue::new(ties),
-            preferred: BucketQueue::new(ties),
-            turns: [0, 0],
+            queues,
+            turns: vec![0; 2 * keys.max(1)],
         }
     }
 
-    /// Adds an entry to the all-successors queue, and to the preferred one too when
-    /// `preferred`.
+    /// Adds an entry by its one key to the all-successors queue, and to the preferred
+    /// one too when `preferred`.
     pub fn push(&mut self, key: u32, item: T, preferred: bool) {
-        self.all.push(key, item);
-        if preferred {
-            self.preferred.push(key, item);
+        self.push_keys(&[key], item, preferred);
+    }
+
+    /// Adds an entry to every key's all-successors queue, and to the preferred ones
+    /// too when `preferred`; `keys[k]` is its key in the queues of key `k`.
+    pub fn push_keys(&mut self, keys: &[u32], item: T, preferred: bool) {
+        for (k, &key) in keys.iter().enumerate().take(self.queues.len() / 2) {
+            self.queues[2 * k].push(key, item);
+            if preferred {
+                self.queues[2 * k + 1].push(key, item);
+            }
         }
     }
 
-    /// Takes the next entry from the queue whose turn it is.
+    /// Takes the next entry from the non-empty queue with the fewest turns (the
+    /// first such on a tie, so all-successors before preferred).
     pub fn pop(&mut self) -> Option<T> {
-        let use_preferred =
-            !self.preferred.is_empty() && (self.all.is_empty() || self.turns[1] < self.turns[0]);
-        if use_preferred {
-            self.turns[1] += 1;
-            self.preferred.pop()
-        } else {
-            self.turns[0] += 1;
-            self.all.pop()
+        let next = (0..self.queues.len())
+            .filter(|&q| !self.queues[q].is_empty())
+            .min_by_key(|&q| self.turns[q])?;
+        self.turns[next] += 1;
+        self.queues[next].pop()
+    }
+
+    /// Rewards progress by favouring the preferred queues.
+    pub fn boost_preferred(&mut self) {
+        for turns in self.turns.iter_mut().skip(1).step_by(2) {
+            *turns -= BOOST;
         }
     }
 
-    /// Rewards progress by favouring the preferred queue.
-    pub fn boost_preferred(&mut self) {
-        self.turns[1] -= BOOST;
-    }
-
-    /// Number of entries in both queues.
+    /// Number of entries in all queues.
     pub fn len(&self) -> usize {
-        self.all.len() + self.preferred.len()
+        self.queues.iter().map(BucketQueue::len).sum()
     }
 }
 
@@ -149,5 +164,28 @@ mod tests {
         assert_eq!(q.pop(), Some(3), "boosted preferred queue goes next");
         assert_eq!(q.pop(), Some(2), "preferred empty: all");
         assert_eq!(q.len(), 1);
+    }
+
+    #[test]
+    fn alternation_over_two_keys_orders_each_queue_by_its_own_key() {
+        let mut q = Alternation::with_keys(Ties::Fifo, 2);
+        // 'a' is best by the first key, 'b' by the second; only 'b' is preferred.
+        q.push_keys(&[1, 9], 'a', false);
+        q.push_keys(&[5, 2], 'b', true);
+        assert_eq!(q.len(), 6);
+        // Turns go to the queues in order: first key all, its preferred, second key
+        // all, its preferred.
+        assert_eq!(q.pop(), Some('a'));
+        assert_eq!(q.pop(), Some('b'));
+        assert_eq!(q.pop(), Some('b'));
+        q.boost_preferred();
+        assert_eq!(
+            q.pop(),
+            Some('b'),
+            "the boosted preferred queue of the second key"
+        );
+        assert_eq!(q.pop(), Some('b'), "first key's all queue");
+        assert_eq!(q.pop(), Some('a'), "second key's all queue");
+        assert_eq!(q.pop(), None);
     }
 }

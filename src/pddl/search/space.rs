@@ -147,6 +147,54 @@ impl<'t> Space<'t> {
         self.record(id, estimate)
     }
 
+    /// Evaluates state `id` (in `self.child` when `child`, else in `self.parent`) with
+    /// every heuristic, writing their values into `values`; `false` as soon as one
+    /// proves a dead end. The node keeps the first heuristic's value.
+    pub fn evaluate_all(
+        &mut self,
+        heuristics: &mut [&mut dyn Heuristic],
+        id: StateId,
+        child: bool,
+        values: &mut [u32],
+    ) -> bool {
+        self.count_evaluation();
+        let words = if child { &self.child } else { &self.parent };
+        for (heuristic, value) in heuristics.iter_mut().zip(values.iter_mut()) {
+            match heuristic.evaluate(words) {
+                Estimate::Value(v) => *value = v.min(H_LARGEST) as u32,
+                Estimate::DeadEnd => {
+                    self.stats.dead_ends += 1;
+                    self.nodes[id as usize].h = H_DEAD;
+                    return false;
+                }
+            }
+        }
+        self.nodes[id as usize].h = values.first().copied().unwrap_or(0);
+        true
+    }
+
+    /// Tells every heuristic that the search registered its initial state `id`, loaded
+    /// in `self.parent`.
+    pub fn notify_initial(&self, heuristics: &mut [&mut dyn Heuristic], id: StateId) {
+        for heuristic in heuristics.iter_mut() {
+            heuristic.notify_initial_state(id, &self.parent);
+        }
+    }
+
+    /// Tells every heuristic that `child`, built in `self.child`, was reached from
+    /// `parent`, loaded in `self.parent`, by `op`.
+    pub fn notify_transition(
+        &self,
+        heuristics: &mut [&mut dyn Heuristic],
+        parent: StateId,
+        op: OpId,
+        child: StateId,
+    ) {
+        for heuristic in heuristics.iter_mut() {
+            heuristic.notify_transition(parent, &self.parent, op, child, &self.child);
+        }
+    }
+
     fn count_evaluation(&mut self) {
         self.stats.evaluated += 1;
         // Evaluations count towards the next limit check too: one expansion can

@@ -621,3 +621,102 @@ fn ff_prefers_every_applicable_achiever_of_a_first_step_fact() {
     assert_eq!(hff.evaluate(loaded.words()), Estimate::Value(1));
     assert_eq!(hff.preferred_operators(), &[2]);
 }
+
+/// The plans the landmark anytime search reports, in order, and its outcome.
+fn anytime_plans(t: &Task, axioms: &Axioms) -> (Vec<(Vec<OpId>, u64)>, Outcome) {
+    let mut plans = Vec::new();
+    let config = SearchConfig::new(Algorithm::AnytimeLama);
+    let (outcome, _) = anytime::anytime_landmarks(t, axioms, &config, &mut |ops, cost| {
+        plans.push((ops.to_vec(), cost))
+    });
+    (plans, outcome)
+}
+
+#[test]
+fn anytime_lama_finds_cheaper_plans_until_the_cheapest() {
+    // Going direct costs 10; the detour through 1 and 2 costs 3 but is longer, so
+    // greedy search with unit costs takes the direct way first.
+    let t = task(
+        4,
+        vec![
+            op("direct", &[0], &[3], &[0], 10),
+            op("a", &[0], &[1], &[0], 1),
+            op("b", &[1], &[2], &[1], 1),
+            op("c", &[2], &[3], &[2], 1),
+        ],
+        &[0],
+        &[3],
+    );
+    let (plans, outcome) = anytime_plans(&t, &Axioms::default());
+    let costs: Vec<u64> = plans.iter().map(|(_, c)| *c).collect();
+    assert_eq!(costs, vec![10, 3]);
+    for (ops, cost) in &plans {
+        assert_eq!(replay(&t, ops), *cost);
+    }
+    assert_eq!(
+        outcome,
+        Outcome::Plan {
+            ops: vec![1, 2, 3],
+            cost: 3
+        }
+    );
+}
+
+#[test]
+fn anytime_lama_follows_derived_facts() {
+    // Facts: 0 plugged, 1 on, 2 lit (derived: lit <- on), 3 broken. The goal is lit;
+    // `kick` turns the lamp on at once (and breaks it), plugging in and switching on
+    // take two steps.
+    let t = task(
+        4,
+        vec![
+            op("plug", &[], &[0], &[], 1),
+            op("switch-on", &[0], &[1], &[], 1),
+            op("kick", &[], &[1, 3], &[], 1),
+            op("repair", &[3], &[], &[3, 1], 5),
+        ],
+        &[],
+        &[2],
+    );
+    let axioms = Axioms::new(
+        4,
+        &[(2, 0, None)],
+        vec![crate::pddl::task::Axiom {
+            body: vec![1],
+            head: 2,
+        }],
+    );
+    let (plans, outcome) = anytime_plans(&t, &axioms);
+    let Outcome::Plan { ops, cost } = outcome else {
+        panic!("solvable: {outcome:?}");
+    };
+    assert_eq!(cost, 1, "kicking is the cheapest way to light it");
+    let mut state = t.initial.clone();
+    for &o in &ops {
+        assert!(t.operators[o as usize].is_applicable(&state));
+        state = t.operators[o as usize].apply(&state);
+        axioms.evaluate(&mut state);
+    }
+    assert!(t.is_goal(&state));
+    assert!(plans.windows(2).all(|w| w[1].1 < w[0].1));
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
+
+    #[test]
+    fn anytime_lama_plans_replay_get_cheaper_and_end_optimal(t in random_task()) {
+        let exact = optimal_cost(&t, &t.initial);
+        let (plans, outcome) = anytime_plans(&t, &Axioms::default());
+        for (ops, cost) in &plans {
+            prop_assert_eq!(replay(&t, ops), *cost);
+        }
+        prop_assert!(plans.windows(2).all(|w| w[1].1 < w[0].1), "costs {:?}", plans.iter().map(|p| p.1).collect::<Vec<_>>());
+        match outcome {
+            // Without a time limit the restarts run until one proves the last plan optimal.
+            Outcome::Plan { cost, .. } => prop_assert_eq!(Some(cost), exact),
+            Outcome::Unsolvable => prop_assert!(exact.is_none(), "missed a plan"),
+            Outcome::LimitReached(limit) => prop_assert!(false, "{}", limit),
+        }
+    }
+}
