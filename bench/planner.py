@@ -13,7 +13,7 @@ import tempfile
 import time
 from pathlib import Path
 
-SOUSCHEF_SEARCHES = ["astar-lmcut", "astar-hmax", "gbfs-ff", "lazy-ff", "anytime-ff"]
+SOUSCHEF_SEARCHES = ["astar-lmcut", "astar-hmax", "gbfs-ff", "lazy-ff", "anytime-ff", "anytime-lama"]
 
 
 def fast_downward_driver():
