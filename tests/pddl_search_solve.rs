@@ -171,6 +171,60 @@ fn the_plan_file_holds_the_printed_plan() {
 }
 
 #[test]
+fn anytime_searches_announce_cheaper_and_cheaper_plans_and_keep_the_best_on_file() {
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let plan_file = tmp.path().join("plan.txt");
+    for search in ["anytime-ff", "anytime-lama"] {
+        for &(domain_dir, problem) in SOLVABLE {
+            let domain = dir().join(domain_dir).join("domain.pddl");
+            let problem = dir().join(domain_dir).join(problem);
+            let optimal = solve(&domain, &problem, &["--search", "astar-lmcut"]);
+            let optimum = validated_cost(&domain, &problem, &optimal.stdout);
+            let run = solve(
+                &domain,
+                &problem,
+                &[
+                    "--search",
+                    search,
+                    "--time-limit",
+                    "2",
+                    "--plan-file",
+                    plan_file.to_str().unwrap(),
+                ],
+            );
+            assert_eq!(
+                run.code,
+                0,
+                "{search} on {}: {}",
+                problem.display(),
+                run.stderr
+            );
+            let cost = validated_cost(&domain, &problem, &run.stdout);
+            assert!(
+                cost >= optimum,
+                "{search} beat the optimum on {}",
+                problem.display()
+            );
+            let announced: Vec<u64> = run
+                .stderr
+                .lines()
+                .filter_map(|l| l.strip_prefix(&format!("{search}: plan of cost ")))
+                .map(|rest| rest.split(' ').next().unwrap().parse().unwrap())
+                .collect();
+            assert!(
+                announced.windows(2).all(|w| w[1] < w[0]),
+                "each announced plan is cheaper: {announced:?}"
+            );
+            assert_eq!(announced.last(), Some(&cost), "{}", run.stderr);
+            assert_eq!(
+                std::fs::read_to_string(&plan_file).expect("plan written"),
+                run.stdout
+            );
+        }
+    }
+}
+
+#[test]
 fn limits_and_bad_input_give_the_documented_exit_codes() {
     let domain = dir().join("ipc/blocks/domain.pddl");
     let problem = dir().join("ipc/blocks/probBLOCKS-4-0.pddl");

@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 use anyhow::Context;
 
 use souschef::pddl;
-use souschef::pddl::search::{Algorithm, Outcome, Pruning, SearchConfig, solve_with_axioms};
+use souschef::pddl::search::{Algorithm, Outcome, Pruning, SearchConfig, solve_reporting_plans};
 
 use super::EXIT_BAD_INPUT;
 
@@ -18,10 +18,13 @@ pub struct SolveArgs {
     domain: PathBuf,
     /// The problem file.
     problem: PathBuf,
-    /// Search and heuristic: astar-lmcut and astar-hmax are optimal, gbfs-ff and
-    /// lazy-ff are greedy and much faster on large tasks, anytime-ff finds a greedy
-    /// plan and then cheaper ones until the time limit (give one with --time-limit),
-    /// anytime-lama does the same guided by landmarks as well as h_FF (as LAMA does).
+    /// Search and heuristic: astar-lmcut and astar-hmax are optimal; gbfs-ff and
+    /// lazy-ff are greedy and much faster on large tasks; anytime-lama (the one to
+    /// pick when a good plan matters more than an optimal one) finds a greedy plan
+    /// fast, guided by landmarks and h_FF as LAMA is, then cheaper ones until the time
+    /// limit, writing each to --plan-file as it is found; anytime-ff does the same
+    /// with h_FF alone. Without --time-limit an anytime search goes on until it proves
+    /// its plan optimal.
     #[arg(long, default_value = "astar-lmcut", value_parser = parse_algorithm)]
     search: Algorithm,
     /// Also write the plan (same text as printed) to this file.
@@ -129,7 +132,33 @@ pub fn run(args: SolveArgs) -> anyhow::Result<ExitCode> {
             PruningArg::StubbornSets => Pruning::StubbornSets,
         },
     };
-    let result = solve_with_axioms(task, axioms, &config);
+    // An anytime search may run for long (without a time limit, until it proves its
+    // plan optimal): each better plan is announced and written to the plan file as
+    // soon as it is found, so that stopping the run early keeps the best one.
+    let mut early_write: Option<anyhow::Error> = None;
+    let mut on_plan = |ops: &[souschef::pddl::task::OpId], cost: u64| {
+        eprintln!(
+            "{}: plan of cost {cost} found after {:.3} s",
+            args.search,
+            start.elapsed().as_secs_f64()
+        );
+        if let Some(path) = &args.plan_file
+            && early_write.is_none()
+        {
+            let text =
+                pddl::format_plan(&pddl::plan::steps_of(task, ops), cost, task.has_cost_metric);
+            if let Err(e) = write_atomically(path, text.as_bytes()) {
+                early_write = Some(
+                    anyhow::Error::new(e)
+                        .context(format!("cannot write the plan to {}", path.display())),
+                );
+            }
+        }
+    };
+    let result = solve_reporting_plans(task, axioms, &config, &mut on_plan);
+    if let Some(e) = early_write {
+        return Err(e);
+    }
     let peak = peak_rss_bytes().unwrap_or(result.stats.peak_memory_bytes);
     eprintln!(
         "{}: {}, peak memory {:.1} MB, total time {:.3} s",

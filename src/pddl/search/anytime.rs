@@ -30,8 +30,14 @@ use crate::pddl::task::{Axioms, OpId, Task};
 const WEIGHTS: [u64; 4] = [5, 3, 2, 1];
 
 /// Runs the anytime search with `h_FF`; returns the best plan found within the limits
-/// (or why there is none) and the statistics summed over all runs.
-pub fn anytime(task: &Task, axioms: &Axioms, config: &SearchConfig) -> (Outcome, SearchStats) {
+/// (or why there is none) and the statistics summed over all runs. `on_plan` sees
+/// every plan that is cheaper than the ones before.
+pub fn anytime(
+    task: &Task,
+    axioms: &Axioms,
+    config: &SearchConfig,
+    on_plan: &mut dyn FnMut(&[OpId], u64),
+) -> (Outcome, SearchStats) {
     let mut unit = FfHeuristic::with_axioms(task, axioms, CostModel::Unit);
     let mut actual = FfHeuristic::with_axioms(task, axioms, CostModel::Actual);
     run_anytime(
@@ -41,7 +47,7 @@ pub fn anytime(task: &Task, axioms: &Axioms, config: &SearchConfig) -> (Outcome,
         Instant::now(),
         &mut |space| lazy::lazy_greedy(space, &mut unit),
         &mut |space, weight| weighted_astar(space, &mut actual, weight),
-        &mut |_, _| {},
+        on_plan,
     )
 }
 

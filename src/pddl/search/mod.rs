@@ -228,6 +228,19 @@ pub fn solve(task: &Task, config: &SearchConfig) -> SearchResult {
 /// [`solve`] for a task with derived facts: every state search builds gets its derived
 /// facts from `axioms`, and the heuristics relax the axioms as zero-cost operators.
 pub fn solve_with_axioms(task: &Task, axioms: &Axioms, config: &SearchConfig) -> SearchResult {
+    solve_reporting_plans(task, axioms, config, &mut |_, _| {})
+}
+
+/// [`solve_with_axioms`] that also hands `on_plan` every plan an anytime search finds
+/// that is cheaper than the ones before, with its cost, as soon as it is found; the
+/// other searches find one plan and hand over none. A caller can thus keep the best
+/// plan so far while the search goes on, e.g. when no time limit ends it early.
+pub fn solve_reporting_plans(
+    task: &Task,
+    axioms: &Axioms,
+    config: &SearchConfig,
+    on_plan: &mut dyn FnMut(&[OpId], u64),
+) -> SearchResult {
     let started = Instant::now();
     let mut space = Space::new(task, axioms, config);
     let mut outcome = match config.algorithm {
@@ -250,11 +263,11 @@ pub fn solve_with_axioms(task: &Task, axioms: &Axioms, config: &SearchConfig) ->
             lazy::lazy_greedy(&mut space, &mut h)
         }
         Algorithm::AnytimeFf => {
-            let (outcome, stats) = anytime::anytime(task, axioms, config);
+            let (outcome, stats) = anytime::anytime(task, axioms, config, on_plan);
             return SearchResult { outcome, stats };
         }
         Algorithm::AnytimeLama => {
-            let (outcome, stats) = anytime::anytime_landmarks(task, axioms, config, &mut |_, _| {});
+            let (outcome, stats) = anytime::anytime_landmarks(task, axioms, config, on_plan);
             return SearchResult { outcome, stats };
         }
     };
