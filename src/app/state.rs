@@ -108,6 +108,7 @@ pub enum TextEdit {
 pub enum PromptPurpose {
     EditStep,
     InsertStep,
+    InsertStepBefore,
     ToggleFact,
     MoveObject,
     Seek,
@@ -118,7 +119,8 @@ impl PromptPurpose {
     pub fn label(self) -> &'static str {
         match self {
             PromptPurpose::EditStep => "edit step",
-            PromptPurpose::InsertStep => "insert step",
+            PromptPurpose::InsertStep => "insert step after",
+            PromptPurpose::InsertStepBefore => "insert step before",
             PromptPurpose::ToggleFact => "toggle fact",
             PromptPurpose::MoveObject => "move object (object spot)",
             PromptPurpose::Seek => "seek to (seconds)",
@@ -140,6 +142,14 @@ pub enum Question {
     /// The world shown may not be the kitchen's (the journal lost events, an action's
     /// outcome is unknown): plan the safe shutdown from it?
     Doubt { why: String },
+    /// Convert again, replacing a sequence that has edits or a plan that has run.
+    Reconvert { why: String },
+    /// Plan from step 1, which starts the kitchen again from the scene, although
+    /// actions of the plan have run.
+    PlanFromStart { done: usize },
+    /// Move the label of `state` from `from` to `to` seconds (one change per state and
+    /// recording).
+    MoveLabel { state: String, from: f64, to: f64 },
 }
 
 impl Question {
@@ -161,6 +171,19 @@ impl Question {
                 "{why}. Plan the safe shutdown from the world shown? Otherwise check the kitchen, \
                  correct the world and accept-world"
             ),
+            Question::Reconvert { why } => {
+                format!("{why}. Convert again and replace the sequence (undo brings it back)?")
+            }
+            Question::PlanFromStart { done } => format!(
+                "{done} action{} of this plan ran. Planning from step 1 starts the kitchen \
+                 again from the scene; replan-from-state goes on from where it is. Plan from \
+                 step 1 anyway?",
+                if *done == 1 { "" } else { "s" }
+            ),
+            Question::MoveLabel { state, from, to } => format!(
+                "`{state}` is labelled at {from:.2} s (one change per state and recording). \
+                 Move the label to {to:.2} s?"
+            ),
         }
     }
 }
@@ -177,6 +200,17 @@ pub enum Overlay {
         input: LineInput,
     },
     Confirm(Question),
+    /// A text shown in full, wrapped and scrolled: a step, a log entry, a message.
+    Detail(Detail),
+}
+
+/// What the detail view shows.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Detail {
+    pub title: String,
+    pub text: String,
+    /// The first line shown (of the wrapped text).
+    pub scroll: usize,
 }
 
 /// The progress of a piece of slow work.
@@ -431,8 +465,17 @@ pub struct RecognitionView {
     pub samples: VecDeque<(f64, f64)>,
     /// When the detector decided the change happened.
     pub change_at: Option<f64>,
+    /// Frames recognised per second of wall time.
     pub fps: f64,
+    /// Frames per second of the watched camera's own time.
+    pub camera_fps: f64,
+    /// The newest picture of the watched view (or of the view the operator is asked
+    /// to judge by eye).
     pub crop: Option<Arc<Picture>>,
+    /// The (seconds, p) sample whose frame declared the change.
+    pub trigger: Option<(f64, f64)>,
+    /// The timed wait of the running step, while it runs.
+    pub timer: Option<TimerView>,
     /// The state whose probe is being retrained, while it is.
     pub retraining: Option<String>,
     /// The target watched before, once its step is done.
@@ -449,6 +492,36 @@ impl RecognitionView {
             self.samples.pop_front();
         }
         self.samples.push_back((t, p.clamp(0.0, 1.0)));
+    }
+}
+
+/// Seconds as a countdown reads them: `2:05`, `0:09`, `1:02:05`.
+pub fn clock_text(seconds: f64) -> String {
+    let total = seconds.max(0.0).ceil() as u64;
+    let (h, m, s) = (total / 3600, total / 60 % 60, total % 60);
+    if h > 0 {
+        format!("{h}:{m:02}:{s:02}")
+    } else {
+        format!("{m}:{s:02}")
+    }
+}
+
+/// A step that ends after a set time (`boil(broccoli, three-minutes)`), as the
+/// countdown shows it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TimerView {
+    /// The action that waits, e.g. `(boil broccoli pot three-minutes)`.
+    pub target: String,
+    /// The wait's length in seconds.
+    pub seconds: f64,
+    /// When it ends, in seconds of the kitchen's clock.
+    pub until: f64,
+}
+
+impl TimerView {
+    /// Seconds left at `now` (never below zero).
+    pub fn left(&self, now: f64) -> f64 {
+        (self.until - now).max(0.0)
     }
 }
 
@@ -622,6 +695,8 @@ pub struct AppState {
     pub exec: ExecMode,
     pub log: Vec<LogEntry>,
     pub labelling: Option<LabellingView>,
+    /// The kitchen clock's seconds at the last update, for countdowns.
+    pub now: f64,
     /// A one-line message for the status bar (the last error or confirmation).
     pub message: Option<(Level, String)>,
     /// True once the application should end.
