@@ -300,25 +300,15 @@ fn suggestion(name: &str) -> String {
 pub fn closest_command(name: &str) -> Option<&'static str> {
     COMMANDS
         .iter()
-        .map(|spec| (edit_distance(name, spec.name), spec.name))
+        .map(|spec| {
+            (
+                crate::recipe::function::edit_distance(name, spec.name),
+                spec.name,
+            )
+        })
         .filter(|&(distance, candidate)| distance <= 2.max(candidate.len() / 4))
         .min_by_key(|&(distance, _)| distance)
         .map(|(_, candidate)| candidate)
-}
-
-fn edit_distance(a: &str, b: &str) -> usize {
-    let b: Vec<char> = b.chars().collect();
-    let mut row: Vec<usize> = (0..=b.len()).collect();
-    for (i, ca) in a.chars().enumerate() {
-        let mut previous = row[0];
-        row[0] = i + 1;
-        for (j, &cb) in b.iter().enumerate() {
-            let substitute = previous + usize::from(ca != cb);
-            previous = row[j + 1];
-            row[j + 1] = substitute.min(row[j] + 1).min(previous + 1);
-        }
-    }
-    row[b.len()]
 }
 
 /// The spec of the command with this name.

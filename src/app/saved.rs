@@ -101,7 +101,7 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> SavedError + '_ {
 pub fn save(dir: &Path, functions: &Path, saved: &SavedSession) -> Result<String, SavedError> {
     let sequence_path = dir.join(functions);
     let text: String = saved.calls.iter().map(|c| format!("{c}\n")).collect();
-    super::services::write_atomically(&sequence_path, text.as_bytes())
+    crate::session::fs::write_atomic(&sequence_path, text.as_bytes())
         .map_err(io(&sequence_path))?;
     let console = ConsoleFile {
         mode: saved.mode,
@@ -125,7 +125,7 @@ pub fn save(dir: &Path, functions: &Path, saved: &SavedSession) -> Result<String
         "# The console's saved settings; the sequence is in {}.\n{toml}",
         functions.display()
     );
-    super::services::write_atomically(&console_path, toml.as_bytes()).map_err(io(&console_path))?;
+    crate::session::fs::write_atomic(&console_path, toml.as_bytes()).map_err(io(&console_path))?;
     // The legacy file was read at open, so its steps are the ones just written; left
     // behind, it would win over them at the next open.
     let legacy = dir.join(LEGACY_SEQUENCE_FILE);

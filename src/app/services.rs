@@ -687,26 +687,6 @@ impl Services for KitchenServices {
     }
 }
 
-/// Writes a file through a temporary file and a rename, fsyncing the data first.
-pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    use std::io::Write;
-    let dir = path.parent().unwrap_or_else(|| Path::new("."));
-    let name = path
-        .file_name()
-        .map_or_else(|| "file".into(), |n| n.to_string_lossy().into_owned());
-    let temp = dir.join(format!(".{name}.tmp"));
-    {
-        let mut file = std::fs::File::create(&temp)?;
-        file.write_all(bytes)?;
-        file.sync_all()?;
-    }
-    std::fs::rename(&temp, path)?;
-    if let Ok(dir) = std::fs::File::open(dir) {
-        let _ = dir.sync_all();
-    }
-    Ok(())
-}
-
 /// The bundled example session, embedded so the main job works from any directory.
 pub const BUNDLED_SESSION_NAME: &str = "butter-sunny-side-up";
 const BUNDLED_SESSION_FILES: &[(&str, &str)] = &[
@@ -747,7 +727,7 @@ pub fn bundled_session_dir(data_root: &Path) -> std::io::Result<PathBuf> {
             std::fs::create_dir_all(parent)?;
         }
         if !path.exists() {
-            write_atomically(&path, text.as_bytes())?;
+            crate::session::fs::write_atomic(&path, text.as_bytes())?;
         }
     }
     Ok(dir)

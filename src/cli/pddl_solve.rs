@@ -1,7 +1,7 @@
 //! `souschef pddl solve`: parse, ground and search, print the plan in IPC format.
 
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
@@ -147,7 +147,7 @@ pub fn run(args: SolveArgs) -> anyhow::Result<ExitCode> {
         {
             let text =
                 pddl::format_plan(&pddl::plan::steps_of(task, ops), cost, task.has_cost_metric);
-            if let Err(e) = write_atomically(path, text.as_bytes()) {
+            if let Err(e) = souschef::session::fs::write_atomic(path, text.as_bytes()) {
                 early_write = Some(
                     anyhow::Error::new(e)
                         .context(format!("cannot write the plan to {}", path.display())),
@@ -177,7 +177,7 @@ pub fn run(args: SolveArgs) -> anyhow::Result<ExitCode> {
             print!("{text}");
             std::io::stdout().flush()?;
             if let Some(path) = &args.plan_file {
-                write_atomically(path, text.as_bytes())
+                souschef::session::fs::write_atomic(path, text.as_bytes())
                     .with_context(|| format!("cannot write the plan to {}", path.display()))?;
             }
             Ok(ExitCode::SUCCESS)
@@ -191,28 +191,6 @@ pub fn run(args: SolveArgs) -> anyhow::Result<ExitCode> {
             Ok(ExitCode::from(1))
         }
     }
-}
-
-/// Writes `bytes` to a temporary file next to `path`, syncs it, and renames it over.
-fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let dir = match path.parent() {
-        Some(dir) if !dir.as_os_str().is_empty() => dir.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
-    let mut file = std::fs::File::create(&tmp)?;
-    file.write_all(bytes)?;
-    file.sync_all()?;
-    drop(file);
-    std::fs::rename(&tmp, path)?;
-    if let Ok(dir) = std::fs::File::open(&dir) {
-        let _ = dir.sync_all();
-    }
-    Ok(())
 }
 
 /// The process's peak resident memory, where the system reports it.

@@ -115,12 +115,10 @@ fn scene_for(arg: Option<&str>, functions: &Path) -> anyhow::Result<(Scene, Stri
     }
 }
 
-/// Writes a file atomically: a temporary file beside it, then a rename.
-fn write_atomically(path: &Path, text: &str) -> anyhow::Result<()> {
-    let tmp = path.with_extension("pddl.tmp");
-    std::fs::write(&tmp, text).with_context(|| format!("cannot write {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))?;
-    Ok(())
+/// Writes one PDDL file atomically, naming it in the error.
+fn write_pddl(path: &Path, text: &str) -> anyhow::Result<()> {
+    souschef::session::fs::write_atomic(path, text.as_bytes())
+        .with_context(|| format!("cannot write {}", path.display()))
 }
 
 /// Writes the domain and each step's problem, from the state each step starts in.
@@ -133,12 +131,12 @@ fn write_problems(
     initial: &BTreeSet<Atom>,
 ) -> anyhow::Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    write_atomically(&dir.join("domain.pddl"), kitchen.text())?;
+    write_pddl(&dir.join("domain.pddl"), kitchen.text())?;
     let mut state = initial.clone();
     for (index, step) in steps.iter().enumerate() {
         let problem = kitchen.step_problem(scene, index, step, &state);
         let name = format!("step-{:02}.pddl", index + 1);
-        write_atomically(&dir.join(name), &problem)?;
+        write_pddl(&dir.join(name), &problem)?;
         match plan.and_then(|p| p.steps.get(index)) {
             Some(planned) => state = planned.state_after.clone(),
             None => break,
@@ -287,8 +285,8 @@ pub fn run(args: PlanArgs) -> anyhow::Result<ExitCode> {
                 &initial,
                 &steps,
             )?;
-            write_atomically(&dir.join("whole-recipe.domain.pddl"), &whole.domain)?;
-            write_atomically(&dir.join("whole-recipe.problem.pddl"), &whole.problem)?;
+            write_pddl(&dir.join("whole-recipe.domain.pddl"), &whole.domain)?;
+            write_pddl(&dir.join("whole-recipe.problem.pddl"), &whole.problem)?;
         }
     }
     match result {

@@ -9,7 +9,7 @@
 //! ended invalid are marked rejected in their entries and never served again: the next
 //! conversion asks anew instead of repeating the same failure.
 
-use std::fs::{self, File};
+use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -160,33 +160,11 @@ impl Cache {
             path: path.clone(),
             message: format!("cannot encode: {err}"),
         })?;
-        write_atomically(&path, text.as_bytes()).map_err(|err| LlmError::Cache {
+        crate::session::fs::write_atomic(&path, text.as_bytes()).map_err(|err| LlmError::Cache {
             path,
             message: format!("cannot write: {err}"),
         })
     }
-}
-
-/// Writes `bytes` to `path` through a temporary file in the same directory, fsyncing the
-/// file and the directory, so readers see either the old file or the whole new one.
-pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let dir = path.parent().unwrap_or(Path::new("."));
-    fs::create_dir_all(dir)?;
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let temp = dir.join(format!(".{name}.tmp{}", std::process::id()));
-    {
-        let mut file = File::create(&temp)?;
-        file.write_all(bytes)?;
-        file.sync_all()?;
-    }
-    fs::rename(&temp, path)?;
-    if let Ok(handle) = File::open(dir) {
-        let _ = handle.sync_all();
-    }
-    Ok(())
 }
 
 /// Appends one line to `path` and fsyncs it (for run logs).

@@ -1,13 +1,15 @@
-//! Durable file writes: every file souschef rewrites goes through a synced temporary file
-//! and a rename, so a crash leaves either the old content or the new one.
+//! Durable file writes: a file souschef replaces whole goes through a synced temporary
+//! file and a rename, so a crash leaves either the old content or the new one.
 
 use std::fs::File;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-/// Replaces `path` with `bytes` atomically: writes `<path>.tmp`, syncs it, renames it over
-/// `path` and syncs the directory.
+/// Replaces `path` with `bytes` atomically, creating its directory when missing: writes a
+/// hidden temporary file beside it, syncs it, renames it over `path` and syncs the
+/// directory. The temporary file is removed when any step fails.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    std::fs::create_dir_all(dir_of(path))?;
     let temp = temp_path(path);
     let result = (|| {
         let mut file = File::create(&temp)?;
@@ -24,20 +26,25 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     Ok(())
 }
 
+/// `.<name>.<pid>.tmp` beside `path`: hidden from directory listings, and named by the
+/// process so that two processes writing the same file never share a temporary file.
 fn temp_path(path: &Path) -> PathBuf {
-    let mut name = path.file_name().unwrap_or_default().to_os_string();
-    name.push(".tmp");
-    path.with_file_name(name)
+    let name = path.file_name().unwrap_or_default().to_string_lossy();
+    path.with_file_name(format!(".{name}.{}.tmp", std::process::id()))
+}
+
+/// The directory that holds `path` (`.` for a bare file name).
+fn dir_of(path: &Path) -> &Path {
+    match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    }
 }
 
 /// Syncs the directory that holds `path`, so a rename or a new file survives a power cut
 /// (best effort: some file systems refuse to sync directories).
 pub fn sync_dir_of(path: &Path) {
-    let parent = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    if let Ok(dir) = File::open(parent) {
+    if let Ok(dir) = File::open(dir_of(path)) {
         let _ = dir.sync_all();
     }
 }
@@ -54,5 +61,17 @@ mod tests {
         write_atomic(&path, b"two").unwrap();
         assert_eq!(std::fs::read(&path).unwrap(), b"two");
         assert!(!temp_path(&path).exists());
+    }
+
+    #[test]
+    fn atomic_write_creates_the_missing_directory() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("cache").join("a.json");
+        write_atomic(&path, b"{}").unwrap();
+        assert_eq!(std::fs::read(&path).unwrap(), b"{}");
+        assert_eq!(
+            std::fs::read_dir(path.parent().unwrap()).unwrap().count(),
+            1
+        );
     }
 }

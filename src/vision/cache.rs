@@ -168,7 +168,8 @@ impl EmbeddingCache {
                 bytes.extend(v.to_le_bytes());
             }
         }
-        super::write_atomically(&self.dir.join(key.file_name()), &bytes)
+        let path = self.dir.join(key.file_name());
+        crate::session::fs::write_atomic(&path, &bytes).map_err(|e| VisionError::io(&path, e))
     }
 }
 

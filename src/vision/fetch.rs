@@ -75,7 +75,8 @@ impl Registry {
             path: path.clone(),
             reason: e.to_string(),
         })?;
-        super::write_atomically(&path, text.as_bytes())
+        crate::session::fs::write_atomic(&path, text.as_bytes())
+            .map_err(|e| VisionError::io(&path, e))
     }
 }
 

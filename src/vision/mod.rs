@@ -152,29 +152,3 @@ impl VisionError {
         }
     }
 }
-
-/// Writes `bytes` to `path` atomically: a temporary file in the same directory, fsynced,
-/// then renamed over the target.
-pub fn write_atomically(path: &std::path::Path, bytes: &[u8]) -> Result<(), VisionError> {
-    use std::io::Write;
-    let dir = match path.parent() {
-        Some(dir) if !dir.as_os_str().is_empty() => dir.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    std::fs::create_dir_all(&dir).map_err(|e| VisionError::io(&dir, e))?;
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "file".into());
-    let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
-    let mut file = std::fs::File::create(&tmp).map_err(|e| VisionError::io(&tmp, e))?;
-    file.write_all(bytes)
-        .map_err(|e| VisionError::io(&tmp, e))?;
-    file.sync_all().map_err(|e| VisionError::io(&tmp, e))?;
-    drop(file);
-    std::fs::rename(&tmp, path).map_err(|e| VisionError::io(path, e))?;
-    if let Ok(d) = std::fs::File::open(&dir) {
-        let _ = d.sync_all();
-    }
-    Ok(())
-}

@@ -630,7 +630,8 @@ impl Probe {
             path: path.to_path_buf(),
             reason: e.to_string(),
         })?;
-        super::write_atomically(path, text.as_bytes())
+        crate::session::fs::write_atomic(path, text.as_bytes())
+            .map_err(|e| VisionError::io(path, e))
     }
 
     /// Reads a probe file, checking that its parts agree in length.
