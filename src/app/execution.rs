@@ -822,7 +822,10 @@ impl Driver {
         for output in step.outputs {
             self.output(output);
         }
+        // While a probe watches the same view, its crops already reach the screen.
+        let watched_view = self.watching.as_ref().map(|w| w.feed.view().to_string());
         if let Some(eye) = self.eye.as_mut()
+            && watched_view.as_deref() != Some(eye.view())
             && let Some(picture) = eye.offer_frames(&step.frames)
         {
             self.reports.report(Report::Crop(picture));

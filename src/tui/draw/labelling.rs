@@ -107,20 +107,7 @@ pub(super) fn draw_timeline_screen(
                 .data(mark),
         );
     }
-    let chart = Chart::new(datasets)
-        .x_axis(
-            Axis::default()
-                .bounds([0.0, duration])
-                .labels(["0s".to_string(), format!("{duration:.0}s")])
-                .style(t.dim),
-        )
-        .y_axis(
-            Axis::default()
-                .bounds([0.0, 1.0])
-                .labels(["0", "1"])
-                .style(t.dim),
-        )
-        .legend_position(None);
+    let chart = probability_chart(datasets, t, 0.0, duration);
     frame.render_widget(chart, timeline);
     let mut spans = vec![Span::styled("labels: ", t.dim)];
     if view.labels.is_empty() {

@@ -152,3 +152,22 @@ fn popup(area: Rect, width: u16, height: u16) -> Rect {
         height,
     )
 }
+
+/// A chart of probabilities over seconds from `t0` to `t1`: the recognition pane's
+/// curve and the labelling timeline share its axes.
+fn probability_chart<'a>(datasets: Vec<Dataset<'a>>, t: &Theme, t0: f64, t1: f64) -> Chart<'a> {
+    Chart::new(datasets)
+        .x_axis(
+            Axis::default()
+                .bounds([t0, t1])
+                .labels([format!("{t0:.0}s"), format!("{t1:.0}s")])
+                .style(t.dim),
+        )
+        .y_axis(
+            Axis::default()
+                .bounds([0.0, 1.0])
+                .labels(["0", "1"])
+                .style(t.dim),
+        )
+        .legend_position(None)
+}

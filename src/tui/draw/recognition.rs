@@ -190,19 +190,6 @@ pub(super) fn draw_confidence_chart(
             .style(t.change)
             .data(&trigger),
     ];
-    let chart = Chart::new(datasets)
-        .x_axis(
-            Axis::default()
-                .bounds([t0, t1])
-                .labels([format!("{t0:.0}s"), format!("{t1:.0}s")])
-                .style(t.dim),
-        )
-        .y_axis(
-            Axis::default()
-                .bounds([0.0, 1.0])
-                .labels(["0", "1"])
-                .style(t.dim),
-        )
-        .legend_position(None);
+    let chart = probability_chart(datasets, t, t0, t1);
     frame.render_widget(chart, area);
 }
