@@ -622,6 +622,20 @@ pub struct LabellingView {
 }
 
 impl LabellingView {
+    /// Puts the label of `state` at `at`, or removes it when `at` is none; a state has
+    /// one label at most. Returns where its label was before.
+    pub fn set_label(&mut self, state: &str, at: Option<f64>) -> Option<f64> {
+        let before = self.labels.iter().find(|l| l.state == state).map(|l| l.at);
+        self.labels.retain(|l| l.state != state);
+        if let Some(at) = at {
+            self.labels.push(TimelineLabel {
+                state: state.to_string(),
+                at,
+            });
+        }
+        before
+    }
+
     /// The state being labelled.
     pub fn state(&self) -> Option<&str> {
         self.states.get(self.current_state).map(String::as_str)

@@ -13,7 +13,7 @@ use super::effect::{
 use super::state::{
     ActionStatus, AppState, Attempt, ExecMode, LabellingView, Level, LineInput, LogEntry, Overlay,
     PlanStep, ProbeEntry, PromptPurpose, Question, SavedBaseline, Screen, SequenceStep, TextEdit,
-    TimelineLabel, WorkStatus,
+    WorkStatus,
 };
 use crate::recipe::Kind;
 

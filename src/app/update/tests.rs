@@ -6,7 +6,7 @@ use std::sync::Arc;
 use super::*;
 use crate::app::ManualClock;
 use crate::app::command::PlanMode;
-use crate::app::state::{Detail, LogEntry, RecipeView};
+use crate::app::state::{Detail, LogEntry, RecipeView, TimelineLabel};
 
 fn run(app: &mut App, command: &str) -> Vec<Effect> {
     app.update(Message::Command(command.parse().unwrap()))

@@ -96,11 +96,7 @@ impl App {
         }
         self.remember_label(state, format!("the {state} label at {at:.2} s"));
         if let Some(view) = &mut self.state.labelling {
-            view.labels.retain(|l| l.state != state);
-            view.labels.push(TimelineLabel {
-                state: state.to_string(),
-                at,
-            });
+            view.set_label(state, Some(at));
         }
         out.push(Effect::WriteLabel {
             state: state.to_string(),

@@ -207,26 +207,12 @@ impl App {
                     };
                     return Err((edit, why));
                 };
-                let current = view.labels.iter().find(|l| l.state == state).map(|l| l.at);
-                view.labels.retain(|l| l.state != state);
-                match at {
-                    Some(at) => {
-                        view.labels.push(TimelineLabel {
-                            state: state.clone(),
-                            at,
-                        });
-                        out.push(Effect::WriteLabel {
-                            state: state.clone(),
-                            at,
-                            present: true,
-                        });
-                    }
-                    None => out.push(Effect::WriteLabel {
-                        state: state.clone(),
-                        at: current.unwrap_or_default(),
-                        present: false,
-                    }),
-                }
+                let current = view.set_label(&state, at);
+                out.push(Effect::WriteLabel {
+                    state: state.clone(),
+                    at: at.or(current).unwrap_or_default(),
+                    present: at.is_some(),
+                });
                 Ok(Edit::Label {
                     what,
                     recording,
