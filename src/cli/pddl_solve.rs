@@ -1,14 +1,14 @@
 //! `souschef pddl solve`: parse, ground and search, print the plan in IPC format.
 
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use anyhow::Context;
 
 use souschef::pddl;
-use souschef::pddl::search::{Algorithm, Outcome, Pruning, SearchConfig, solve_with_axioms};
+use souschef::pddl::search::{Algorithm, Outcome, Pruning, SearchConfig, solve_reporting_plans};
 
 use super::EXIT_BAD_INPUT;
 
@@ -18,9 +18,13 @@ pub struct SolveArgs {
     domain: PathBuf,
     /// The problem file.
     problem: PathBuf,
-    /// Search and heuristic: astar-lmcut and astar-hmax are optimal, gbfs-ff and
-    /// lazy-ff are greedy and much faster on large tasks, anytime-ff finds a greedy
-    /// plan and then cheaper ones until the time limit (give one with --time-limit).
+    /// Search and heuristic: astar-lmcut and astar-hmax are optimal; gbfs-ff and
+    /// lazy-ff are greedy and much faster on large tasks; anytime-lama (the one to
+    /// pick when a good plan matters more than an optimal one) finds a greedy plan
+    /// fast, guided by landmarks and h_FF as LAMA is, then cheaper ones until the time
+    /// limit, writing each to --plan-file as it is found; anytime-ff does the same
+    /// with h_FF alone. Without --time-limit an anytime search goes on until it proves
+    /// its plan optimal.
     #[arg(long, default_value = "astar-lmcut", value_parser = parse_algorithm)]
     search: Algorithm,
     /// Also write the plan (same text as printed) to this file.
@@ -128,7 +132,33 @@ pub fn run(args: SolveArgs) -> anyhow::Result<ExitCode> {
             PruningArg::StubbornSets => Pruning::StubbornSets,
         },
     };
-    let result = solve_with_axioms(task, axioms, &config);
+    // An anytime search may run for long (without a time limit, until it proves its
+    // plan optimal): each better plan is announced and written to the plan file as
+    // soon as it is found, so that stopping the run early keeps the best one.
+    let mut early_write: Option<anyhow::Error> = None;
+    let mut on_plan = |ops: &[souschef::pddl::task::OpId], cost: u64| {
+        eprintln!(
+            "{}: plan of cost {cost} found after {:.3} s",
+            args.search,
+            start.elapsed().as_secs_f64()
+        );
+        if let Some(path) = &args.plan_file
+            && early_write.is_none()
+        {
+            let text =
+                pddl::format_plan(&pddl::plan::steps_of(task, ops), cost, task.has_cost_metric);
+            if let Err(e) = souschef::session::fs::write_atomic(path, text.as_bytes()) {
+                early_write = Some(
+                    anyhow::Error::new(e)
+                        .context(format!("cannot write the plan to {}", path.display())),
+                );
+            }
+        }
+    };
+    let result = solve_reporting_plans(task, axioms, &config, &mut on_plan);
+    if let Some(e) = early_write {
+        return Err(e);
+    }
     let peak = peak_rss_bytes().unwrap_or(result.stats.peak_memory_bytes);
     eprintln!(
         "{}: {}, peak memory {:.1} MB, total time {:.3} s",
@@ -147,7 +177,7 @@ pub fn run(args: SolveArgs) -> anyhow::Result<ExitCode> {
             print!("{text}");
             std::io::stdout().flush()?;
             if let Some(path) = &args.plan_file {
-                write_atomically(path, text.as_bytes())
+                souschef::session::fs::write_atomic(path, text.as_bytes())
                     .with_context(|| format!("cannot write the plan to {}", path.display()))?;
             }
             Ok(ExitCode::SUCCESS)
@@ -161,28 +191,6 @@ pub fn run(args: SolveArgs) -> anyhow::Result<ExitCode> {
             Ok(ExitCode::from(1))
         }
     }
-}
-
-/// Writes `bytes` to a temporary file next to `path`, syncs it, and renames it over.
-fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let dir = match path.parent() {
-        Some(dir) if !dir.as_os_str().is_empty() => dir.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
-    let mut file = std::fs::File::create(&tmp)?;
-    file.write_all(bytes)?;
-    file.sync_all()?;
-    drop(file);
-    std::fs::rename(&tmp, path)?;
-    if let Ok(dir) = std::fs::File::open(&dir) {
-        let _ = dir.sync_all();
-    }
-    Ok(())
 }
 
 /// The process's peak resident memory, where the system reports it.

@@ -13,7 +13,7 @@ use super::effect::{
 use super::state::{
     ActionStatus, AppState, Attempt, ExecMode, LabellingView, Level, LineInput, LogEntry, Overlay,
     PlanStep, ProbeEntry, PromptPurpose, Question, SavedBaseline, Screen, SequenceStep, TextEdit,
-    TimelineLabel, WorkStatus,
+    WorkStatus,
 };
 use crate::recipe::Kind;
 
@@ -121,6 +121,7 @@ impl App {
     /// Applies one message; returns the effects for the runtime to carry out.
     pub fn update(&mut self, message: Message) -> Vec<Effect> {
         let mut out = Vec::new();
+        self.state.now = self.clock.now();
         match message {
             Message::Command(command) => {
                 if !matches!(command, Command::NoOp) {
