@@ -190,6 +190,11 @@ impl<'a> CropView<'a> {
         self.height
     }
 
+    /// The whole frame the window lies in.
+    pub fn frame(&self) -> &'a RgbImage {
+        self.image
+    }
+
     /// Whether a polygon mask applies.
     pub fn is_masked(&self) -> bool {
         self.mask.is_some()

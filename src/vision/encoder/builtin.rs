@@ -12,7 +12,14 @@
 //! crop's lightness (a setting egg white), how spread its colours are and whether the
 //! light parts are the yellow ones (a butter block against its pool), and gradient
 //! energy at three scales (bubbles, a churning surface, a smooth melted pool). The
-//! statistics are pooled over the whole crop and over a coarse 3x3 grid.
+//! statistics are pooled over the whole crop, and over a coarse 3x3 grid of which only
+//! the smallest, largest and spread of each cell statistic are kept: which cell holds
+//! the yolk or the slab depends on where the food was put, and a probe that learns
+//! that from three timelines is lost on a fourth. Last, the crop's mean log intensity
+//! and chromaticity relative to the whole frame's: a camera's gain and white balance
+//! apply to the whole frame, so these keep what the crop-relative statistics cannot,
+//! whether the food as a whole became lighter (an egg white turning opaque) while its
+//! texture went from even to patchy and back to even.
 //!
 //! Resolution and JPEG quality matter little because the working grid is coarse (a
 //! 160x120 frame's gazing area still fills it) and the finest gradient is taken after
@@ -52,10 +59,14 @@ const CHROMA_LEVELS: [f32; 2] = [0.15, 0.4];
 const LIGHTNESS_DIM: usize = 1 + LIGHT_QUANTILES.len() + LIGHT_BINS;
 const TEXTURE_DIM: usize = SCALES.len() * (3 + EDGE_LEVELS.len());
 const COLOUR_DIM: usize = 2 + 2 * CHROMA_QUANTILES.len() + 2 + CHROMA_LEVELS.len() + 4;
-const GRID_DIM: usize = GRID * GRID * 4;
+/// Statistics per grid cell, and the summaries kept of each across the cells.
+const CELL_STATS: usize = 4;
+const CELL_SUMMARIES: usize = 3;
+const GRID_DIM: usize = CELL_STATS * CELL_SUMMARIES;
+const FRAME_DIM: usize = 3;
 
 /// Number of values in a builtin embedding.
-pub const BUILTIN_DIM: usize = LIGHTNESS_DIM + TEXTURE_DIM + COLOUR_DIM + GRID_DIM;
+pub const BUILTIN_DIM: usize = LIGHTNESS_DIM + TEXTURE_DIM + COLOUR_DIM + GRID_DIM + FRAME_DIM;
 
 /// The feature groups a probe may read instead of the whole embedding (see
 /// [`super::feature_groups`]): the global lightness and texture statistics, which
@@ -75,7 +86,7 @@ pub struct BuiltinEncoder;
 
 impl BuiltinEncoder {
     /// The identity stored with its probes and cached embeddings.
-    pub const IDENTITY: &'static str = "builtin-v5";
+    pub const IDENTITY: &'static str = "builtin-v6";
 
     /// The encoder (it has no parameters).
     pub fn new() -> Self {
@@ -90,6 +101,7 @@ impl BuiltinEncoder {
         texture(&work, &mut out);
         colour(&work, &mut out);
         grid(&work, &mut out);
+        relative_to_frame(&work, crop, &mut out);
         debug_assert_eq!(out.len(), BUILTIN_DIM);
         out
     }
@@ -158,6 +170,8 @@ impl Pixel {
 /// lit pixels. Pixels with no unmasked source pixel are invalid.
 struct WorkImage {
     px: Vec<Pixel>,
+    /// What was subtracted: the crop's mean log intensity and mean chromaticities.
+    offset: [f32; 3],
     valid: Vec<bool>,
     /// Whether a pixel is lit enough for its chromaticity to mean something.
     lit: Vec<bool>,
@@ -223,6 +237,7 @@ impl WorkImage {
         }
         WorkImage {
             px,
+            offset: [mean_light, rg, by],
             valid,
             lit,
             w,
@@ -443,10 +458,11 @@ fn colour(work: &WorkImage, out: &mut Vec<f32>) {
     out.extend([light.0, light.1, dark.0, dark.1]);
 }
 
-/// Per cell of a 3x3 grid: mean relative log intensity, mean relative chromaticity
-/// (lit pixels) and mean gradient magnitude.
+/// Per cell of a 3x3 grid, mean relative log intensity, mean relative chromaticity (lit
+/// pixels) and mean gradient magnitude; of each, its smallest and largest value over
+/// the cells and its spread, which say how uneven the food is but not where.
 fn grid(work: &WorkImage, out: &mut Vec<f32>) {
-    let mut cells = [[Moments::default(); 4]; GRID * GRID];
+    let mut cells = [[Moments::default(); CELL_STATS]; GRID * GRID];
     let (w, h) = (work.w, work.h);
     for y in 0..h {
         let gy = y * GRID / h;
@@ -469,9 +485,28 @@ fn grid(work: &WorkImage, out: &mut Vec<f32>) {
             }
         }
     }
-    for cell in &cells {
-        out.extend(cell.iter().map(Moments::mean));
+    let occupied: Vec<&[Moments; CELL_STATS]> = cells.iter().filter(|c| c[0].n > 0.0).collect();
+    for k in 0..CELL_STATS {
+        let mut across = Moments::default();
+        let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+        for cell in &occupied {
+            let v = cell[k].mean();
+            across.add(v);
+            lo = lo.min(v);
+            hi = hi.max(v);
+        }
+        if occupied.is_empty() {
+            (lo, hi) = (0.0, 0.0);
+        }
+        out.extend([lo, hi, across.std()]);
     }
+}
+
+/// The crop's mean log intensity and chromaticities minus the whole frame's, which a
+/// camera's gain and white balance leave alone (both scale the whole frame).
+fn relative_to_frame(work: &WorkImage, crop: &CropView<'_>, out: &mut Vec<f32>) {
+    let frame = WorkImage::from_crop(&CropView::whole(crop.frame()));
+    out.extend(work.offset.iter().zip(frame.offset).map(|(c, f)| c - f));
 }
 
 #[cfg(test)]
@@ -646,6 +681,52 @@ mod tests {
             let yellow = enc.embed(&CropView::whole(&through_camera(&half(true), gains, 95)));
             assert!(grey[spread] < 0.02, "{gains:?}: {}", grey[spread]);
             assert!(yellow[spread] > 0.3, "{gains:?}: {}", yellow[spread]);
+        }
+    }
+
+    #[test]
+    fn where_the_food_lies_in_the_crop_does_not_move_the_grid_summaries() {
+        let enc = BuiltinEncoder::new();
+        let grid = LIGHTNESS_DIM + TEXTURE_DIM + COLOUR_DIM;
+        let left = enc.embed(&CropView::whole(&scene((150, 150), 15.0, (-30.0, -30.0))));
+        let right = enc.embed(&CropView::whole(&scene((150, 150), 15.0, (30.0, 30.0))));
+        for k in grid..grid + GRID_DIM {
+            assert!(
+                (left[k] - right[k]).abs() < 0.1,
+                "{k}: {} {}",
+                left[k],
+                right[k]
+            );
+        }
+    }
+
+    #[test]
+    fn a_crop_lighter_than_its_frame_says_so_whatever_the_exposure() {
+        let enc = BuiltinEncoder::new();
+        let frame_rel = LIGHTNESS_DIM + TEXTURE_DIM + COLOUR_DIM + GRID_DIM;
+        let area = GazingArea {
+            kind: CropKind::Content,
+            rect: [40, 40, 80, 80],
+            mask: None,
+        };
+        let frame = |food: u8| {
+            RgbImage::from_fn(120, 120, |x, y| {
+                if (40..80).contains(&x) && (40..80).contains(&y) {
+                    image::Rgb([food, food, food])
+                } else {
+                    image::Rgb([60, 60, 60])
+                }
+            })
+        };
+        for gains in [[1.0, 1.0, 1.0], [0.5, 0.6, 0.7]] {
+            let raw = enc.embed(&area.view(&through_camera(&frame(40), gains, 95)).unwrap());
+            let set = enc.embed(&area.view(&through_camera(&frame(220), gains, 95)).unwrap());
+            assert!(
+                raw[frame_rel] < 0.0 && set[frame_rel] > 0.5,
+                "{gains:?}: {} {}",
+                raw[frame_rel],
+                set[frame_rel]
+            );
         }
     }
 
