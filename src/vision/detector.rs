@@ -213,8 +213,17 @@ pub struct RuleChoice {
 
 /// Thresholds the choice tries.
 const CANDIDATE_THRESHOLDS: [f64; 7] = [0.5, 0.4, 0.6, 0.3, 0.7, 0.8, 0.9];
-/// k-of-n windows the choice tries, in frames (at 10 frames/s: 0.3 s to 1.5 s).
-const CANDIDATE_WINDOWS: [(usize, usize); 5] = [(2, 3), (3, 5), (5, 8), (8, 10), (12, 15)];
+/// k-of-n windows the choice tries, as seconds of frames. A food's change persists
+/// while an arm passing or a burst of steam lifts p(post-change) for a moment, at any
+/// time; a few held-out timelines rarely show such a moment before their change, so
+/// validation alone would keep a rule that one frame fires. Every candidate therefore
+/// asks for the change to last: on the independent renderer, the edges of a passing
+/// arm lifted p for 0.2 s to 0.5 s and a steam burst for about 1 s.
+const CANDIDATE_SPANS_S: [f64; 5] = [0.6, 1.0, 1.5, 2.0, 3.0];
+/// Share of a window's frames that must reach the threshold.
+const WINDOW_HIT_SHARE: f64 = 0.75;
+/// Frame interval assumed when the traces have too few frames to tell theirs.
+const DEFAULT_FRAME_INTERVAL_S: f64 = 0.1;
 /// A rule replaces a simpler one only when it is better by more than this (seconds)
 /// and by more than [`RULE_GAIN_SHARE`] of the simpler one's error: held-out traces
 /// are few, and a small gain is noise. Measured: a 0.08 s gain on six butter traces
@@ -223,10 +232,30 @@ const RULE_GAIN_S: f64 = 0.25;
 /// See [`RULE_GAIN_S`].
 const RULE_GAIN_SHARE: f64 = 0.2;
 
-/// Chooses the threshold and decision rule that land closest to the annotations of
-/// held-out traces (mean absolute error), trying the paper's rule first and simpler
-/// rules before longer windows, so that a longer rule must earn its latency. `None`
-/// without traces.
+/// The median time between consecutive frames over all traces.
+fn frame_interval(traces: &[HeldOutTrace]) -> f64 {
+    let mut gaps: Vec<f64> = traces
+        .iter()
+        .flat_map(|t| t.trace.windows(2).map(|w| w[1].0 - w[0].0))
+        .filter(|g| g.is_finite() && *g > 0.0)
+        .collect();
+    if gaps.is_empty() {
+        return DEFAULT_FRAME_INTERVAL_S;
+    }
+    gaps.sort_unstable_by(f64::total_cmp);
+    gaps[gaps.len() / 2]
+}
+
+/// The k-of-n window lasting about `span` seconds at `interval` seconds a frame.
+fn window_for(span: f64, interval: f64) -> DecisionRule {
+    let n = ((span / interval).round() as usize).max(2);
+    let k = ((WINDOW_HIT_SHARE * n as f64).ceil() as usize).clamp(1, n);
+    DecisionRule::KOfN { k, n }
+}
+
+/// Chooses the threshold and k-of-n window that land closest to the annotations of
+/// held-out traces (mean absolute error), trying shorter windows first, so that a
+/// longer one must earn its latency. `None` without traces.
 pub fn choose_rule(traces: &[HeldOutTrace]) -> Option<RuleChoice> {
     if traces.is_empty() {
         return None;
@@ -234,15 +263,11 @@ pub fn choose_rule(traces: &[HeldOutTrace]) -> Option<RuleChoice> {
     let score = |config: DetectorConfig| {
         traces.iter().map(|t| t.error(config)).sum::<f64>() / traces.len() as f64
     };
-    let paper = DetectorConfig::default();
-    let paper_error = score(paper);
-    let mut best = (paper, paper_error);
-    let rules = std::iter::once(DecisionRule::FirstAbove).chain(
-        CANDIDATE_WINDOWS
-            .iter()
-            .map(|&(k, n)| DecisionRule::KOfN { k, n }),
-    );
-    for rule in rules {
+    let paper_error = score(DetectorConfig::default());
+    let interval = frame_interval(traces);
+    let mut best: Option<(DetectorConfig, f64)> = None;
+    for span in CANDIDATE_SPANS_S {
+        let rule = window_for(span, interval);
         for threshold in CANDIDATE_THRESHOLDS {
             let config = DetectorConfig {
                 threshold,
@@ -250,14 +275,19 @@ pub fn choose_rule(traces: &[HeldOutTrace]) -> Option<RuleChoice> {
                 min_elapsed: 0.0,
             };
             let error = score(config);
-            if error < best.1 - RULE_GAIN_S.max(RULE_GAIN_SHARE * best.1) {
-                best = (config, error);
+            let better = match best {
+                None => true,
+                Some((_, b)) => error < b - RULE_GAIN_S.max(RULE_GAIN_SHARE * b),
+            };
+            if better {
+                best = Some((config, error));
             }
         }
     }
+    let (config, mean_error_s) = best?;
     Some(RuleChoice {
-        config: best.0,
-        mean_error_s: best.1,
+        config,
+        mean_error_s,
         paper_rule_error_s: paper_error,
         traces: traces.len(),
     })
@@ -341,15 +371,37 @@ mod tests {
     }
 
     #[test]
-    fn the_paper_rule_is_kept_when_nothing_beats_it_clearly() {
-        let traces = [
-            held_out(&[0.1, 0.2, 0.1, 0.9, 0.9, 0.95], 0.3),
-            held_out(&[0.1, 0.1, 0.8, 0.9, 0.9, 0.95], 0.2),
-        ];
+    fn the_shortest_window_is_kept_when_nothing_beats_it_clearly() {
+        let rise = |at: usize| {
+            (0..20)
+                .map(|i| if i < at { 0.1 } else { 0.9 })
+                .collect::<Vec<_>>()
+        };
+        let traces = [held_out(&rise(3), 0.3), held_out(&rise(2), 0.2)];
         let choice = choose_rule(&traces).unwrap();
-        assert_eq!(choice.config, DetectorConfig::default());
-        assert!(choice.mean_error_s < 1e-9);
+        // 0.6 s at 10 frames/s: 5 of 6 frames, so the change is declared 0.4 s late.
+        assert_eq!(choice.config.rule, DecisionRule::KOfN { k: 5, n: 6 });
+        assert_eq!(choice.config.threshold, 0.5);
+        assert!((choice.mean_error_s - 0.4).abs() < 1e-9, "{choice:?}");
+        assert!(choice.paper_rule_error_s < 1e-9);
         assert_eq!(choice.traces, 2);
+    }
+
+    #[test]
+    fn a_passing_occlusion_never_declares_the_change() {
+        // p lifted for 0.4 s at 2.0 s, as the edges of a passing arm do, the change at 4 s.
+        let mut ps = vec![0.05; 60];
+        for p in &mut ps[20..24] {
+            *p = 0.95;
+        }
+        for p in ps.iter_mut().skip(40) {
+            *p = 0.9;
+        }
+        let traces = [held_out(&ps, 4.0), held_out(&ps, 4.0)];
+        let choice = choose_rule(&traces).unwrap();
+        assert!((choice.paper_rule_error_s - 2.0).abs() < 1e-9);
+        let (d, _) = Detector::run(choice.config, trace(&ps)).unwrap();
+        assert!(d.unwrap().time >= 4.0, "{choice:?}");
     }
 
     #[test]
@@ -364,7 +416,8 @@ mod tests {
         let choice = choose_rule(&traces).unwrap();
         assert!((choice.paper_rule_error_s - 0.8).abs() < 1e-9);
         assert!(matches!(choice.config.rule, DecisionRule::KOfN { .. }));
-        assert!(choice.mean_error_s < 0.25, "{choice:?}");
+        // The shortest window asks for 5 frames of 6 at 10 frames/s: 0.4 s of latency.
+        assert!(choice.mean_error_s < 0.45, "{choice:?}");
     }
 
     #[test]
