@@ -207,7 +207,10 @@ fn train_and_eval_recognize_on_the_command_line() {
         String::from_utf8_lossy(&out.stderr)
     );
     let saved: serde_json::Value = serde_json::from_slice(&std::fs::read(&probe).unwrap()).unwrap();
-    assert_eq!(saved["encoder"], "builtin-v4");
+    assert_eq!(
+        saved["encoder"],
+        souschef::vision::encoder::BuiltinEncoder::IDENTITY
+    );
     assert_eq!(saved["crop"], "content");
     assert_eq!(saved["state"], "melted-butter");
     assert_eq!(saved["training"].as_array().unwrap().len(), 3);
