@@ -3,11 +3,9 @@
 //! change in the watched recording, and retrains the butter's probe from it. The probe
 //! file is replaced (the old one kept aside) and names the new recording.
 
-mod bundled_session;
-
 use std::process::Command;
 
-use bundled_session::{bundled_session, session_copy};
+use crate::bundled_session::{bundled_session, session_copy};
 use souschef::session::labels::{LabelSet, LabelSource};
 use souschef::vision::probe::Probe;
 

@@ -1,7 +1,7 @@
 //! Recordings: writing, reading, seeking, damaged files, labels metadata, and conformance
 //! with the Python MCAP packages in both directions.
 
-mod session_common;
+use crate::session_common;
 
 use std::collections::BTreeMap;
 use std::path::Path;

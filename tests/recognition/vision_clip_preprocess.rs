@@ -2,7 +2,7 @@
 //! bicubic resize, torchvision's centre crop and CLIP's normalisation, computed in
 //! Python with numpy. Hand-computed cases live next to the code.
 
-mod vision_peers;
+use crate::vision_peers;
 
 use image::RgbImage;
 use rand::{Rng, SeedableRng};

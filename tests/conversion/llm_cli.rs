@@ -3,12 +3,10 @@
 //! exit codes (0 the sequence validates, 1 it still fails or the backend failed, 2 bad
 //! input or configuration).
 
-mod llm_common;
-
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-use llm_common::{
+use crate::llm_common::{
     BROCCOLI, BROCCOLI_FUNCTIONS, Scripted, Server, anthropic_reply, broccoli_calls, openai_reply,
 };
 use serde_json::{Value, json};

@@ -3,10 +3,8 @@
 //! printed as done is confirmed in the journal and in the world it reopens with), and
 //! nothing is repeated (after the crash, no action is sent before the operator approves
 //! it in the new run). The default run tries a few kill points; set
-//! `SOUSCHEF_CRASH_TRIALS` for a soak (`cargo test --release --test session_crash --
-//! --ignored` runs 50).
-
-mod bundled_session;
+//! `SOUSCHEF_CRASH_TRIALS` for a soak (`cargo test --release --test sessions --
+//! --ignored session_crash` runs 50).
 
 use std::collections::BTreeSet;
 use std::io::{BufRead, BufReader};
@@ -14,7 +12,7 @@ use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use bundled_session::session_copy;
+use crate::bundled_session::session_copy;
 use rand::{Rng, SeedableRng};
 use serde_json::Value;
 use souschef::app::resume::resume_from_journal;

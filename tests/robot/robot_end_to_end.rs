@@ -7,12 +7,10 @@
 //! action was sent and confirmed exactly once, in order, across the disconnect.
 //! `SOUSCHEF_E2E_SEED=N` runs the kitchen with another seed.
 
-mod bundled_session;
-
 use std::sync::Arc;
 use std::time::Duration;
 
-use bundled_session::session_copy;
+use crate::bundled_session::session_copy;
 use souschef::app::App;
 use souschef::app::clock::{Clock, ScaledClock};
 use souschef::app::execution::TRUE_CHANGE_EVENT;
@@ -42,7 +40,7 @@ fn seed() -> u64 {
 }
 
 /// The example script of the documentation, so that what it shows keeps working.
-const SCRIPT: &str = include_str!("scripts/cook-butter-sunny-side-up.script");
+const SCRIPT: &str = include_str!("../scripts/cook-butter-sunny-side-up.script");
 
 #[test]
 fn the_butter_session_cooks_headless_detecting_its_changes_across_a_disconnect() {
@@ -200,7 +198,7 @@ fn the_butter_session_cooks_headless_detecting_its_changes_across_a_disconnect()
         text.join(", ")
     );
     // The butter is held to the 2 s the executor aims at. The egg's white sets slowly
-    // near its labelled fraction, so its probe, like in tests/vision_live.rs, is held
+    // near its labelled fraction, so its probe, like in tests/recognition/vision_live.rs, is held
     // to what it measures on unseen seeds: up to 4.2 s off on seeds 1-10. A change
     // that had not happened when the run ended has its truth journalled as when the
     // kitchen, left as it is, makes it happen (the egg sets on in the cooling pan), so

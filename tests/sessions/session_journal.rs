@@ -56,7 +56,7 @@ fn sigkill_mid_execution_loses_nothing_acknowledged() {
         let mut child = Command::new(std::env::current_exe().unwrap())
             .args([
                 "--exact",
-                "journal_writer_child",
+                &child_test_name(),
                 "--ignored",
                 "--nocapture",
                 "--test-threads=1",
@@ -103,5 +103,16 @@ fn sigkill_mid_execution_loses_nothing_acknowledged() {
         let (journal, reopened) = Journal::open(&path).unwrap();
         assert_eq!(journal.next_seq(), reopened.entries.len() as u64);
         assert!(journal::replay(&path).unwrap().torn_tail.is_none());
+    }
+}
+
+/// The child's name as the test harness knows it: its module path inside this test
+/// binary, which changes when the file moves.
+fn child_test_name() -> String {
+    let module = module_path!().split_once("::").map_or("", |(_, m)| m);
+    if module.is_empty() {
+        "journal_writer_child".to_string()
+    } else {
+        format!("{module}::journal_writer_child")
     }
 }

@@ -5,11 +5,9 @@
 //! the same time); the key variable they name is `CARGO_PKG_NAME`, which cargo sets for
 //! every test process, so the key the servers must see is `souschef`.
 
-mod llm_common;
-
 use std::time::{Duration, Instant};
 
-use llm_common::{
+use crate::llm_common::{
     BROCCOLI, BROCCOLI_FUNCTIONS, Scripted, Server, anthropic_reply, broccoli_calls, gemini_reply,
     openai_reply,
 };

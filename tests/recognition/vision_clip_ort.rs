@@ -2,7 +2,7 @@
 //! and sizes come from the model, batches equal single runs, and the embeddings equal
 //! those of the Python onnxruntime on the same input.
 
-mod vision_peers;
+use crate::vision_peers;
 
 use image::RgbImage;
 use souschef::vision::encoder::{ClipEncoder, ClipOptions, Encoder};

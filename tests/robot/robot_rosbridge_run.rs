@@ -7,15 +7,13 @@
 //! what the robot confirmed is journalled as done, and that the run reaches the end
 //! condition.
 
-mod bundled_session;
-
 use std::io::Cursor;
 use std::process::Command;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
+use crate::bundled_session::session_copy;
 use base64::Engine;
-use bundled_session::session_copy;
 use futures::{SinkExt, StreamExt};
 use serde_json::{Value, json};
 use souschef::session::journal::{Event, replay};

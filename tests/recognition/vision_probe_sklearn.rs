@@ -1,7 +1,7 @@
 //! The probe's logistic regression agrees with scikit-learn's `LogisticRegression`
 //! (lbfgs, same C, same class weighting) on the same features.
 
-mod vision_peers;
+use crate::vision_peers;
 
 use nalgebra::DMatrix;
 use rand::{Rng, SeedableRng};

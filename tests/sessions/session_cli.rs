@@ -1,6 +1,6 @@
 //! The session, recording and label subcommands, run as the operator would.
 
-mod session_common;
+use crate::session_common;
 
 use std::path::Path;
 use std::process::{Command, Output};

@@ -1,11 +1,9 @@
 //! The conversion API the console and `souschef convert` share: a converter built from a
 //! session directory, and the recipe line and section of every call it returns.
 
-mod llm_common;
-
 use std::path::Path;
 
-use llm_common::{Scripted, Server, openai_reply};
+use crate::llm_common::{Scripted, Server, openai_reply};
 use souschef::llm::config::{BackendConfig, BackendKind, BackendSection, LlmSection};
 use souschef::llm::conversion::{BackendChoice, Converter, OFFLINE, line_sections, prompts_for};
 use souschef::session::Session;
