@@ -8,6 +8,7 @@ use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
 use crate::session::Session;
+use crate::session::directory::EncoderSpecError;
 use crate::session::labels::LabelSet;
 use crate::vision::EncoderSpec;
 use crate::vision::probe::{Probe, ProbeOptions};
@@ -197,7 +198,9 @@ pub fn retrain_probe(
         || session.config.encoder.clone(),
         |p| p.encoder_spec.clone(),
     );
-    let spec: EncoderSpec = spec_text.parse().map_err(training::TrainingError::Input)?;
+    let spec: EncoderSpec = spec_text
+        .parse()
+        .map_err(|e: EncoderSpecError| training::TrainingError::Input(e.into()))?;
     let options = EmbedOptions {
         session: Some(session.dir().to_path_buf()),
         no_cache: !use_cache,

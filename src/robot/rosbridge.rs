@@ -23,39 +23,12 @@ use serde_json::{Value, json};
 use tokio::sync::mpsc;
 use tokio_tungstenite::tungstenite::Message;
 
+pub use crate::session::directory::{CommandChannel, is_websocket_url};
+
 use super::{
     ActionId, CameraFrame, Completion, ConnectionState, FrameImage, GroundAction, Robot,
     RobotError, RobotEvent, ViewInfo,
 };
-
-/// How actions reach the robot.
-#[derive(Debug, Clone, PartialEq, serde::Deserialize, serde::Serialize)]
-#[serde(tag = "kind", rename_all = "kebab-case")]
-pub enum CommandChannel {
-    /// A ROS action server (`send_action_goal`); the goal is
-    /// `{action, arguments, open_ended}`.
-    Action { name: String, action_type: String },
-    /// A ROS service (`call_service`) with the same request fields; open-ended actions
-    /// are confirmed started, then ended by a second call whose `action` is `finish`.
-    Service { name: String },
-    /// `std_msgs/String` JSON commands on `command_topic`; the robot answers on
-    /// `status_topic` with `{id, status: progress|done|failed|stopped, progress, message}`.
-    Topic {
-        command_topic: String,
-        status_topic: String,
-    },
-}
-
-impl Default for CommandChannel {
-    /// The `/souschef/execute` action server, the channel a robot integration is
-    /// expected to offer unless its configuration names another.
-    fn default() -> Self {
-        CommandChannel::Action {
-            name: "/souschef/execute".into(),
-            action_type: "souschef_msgs/action/Execute".into(),
-        }
-    }
-}
 
 /// A camera view served on a `sensor_msgs/CompressedImage` topic.
 #[derive(Debug, Clone, PartialEq, serde::Deserialize, serde::Serialize)]
@@ -94,11 +67,6 @@ impl RosbridgeConfig {
             throttle: Duration::from_millis(100),
         }
     }
-}
-
-/// True for an address the client can connect to (`ws://` or `wss://`).
-pub fn is_websocket_url(url: &str) -> bool {
-    url.starts_with("ws://") || url.starts_with("wss://")
 }
 
 /// A request from the handle to the network task.

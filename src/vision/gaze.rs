@@ -9,6 +9,7 @@ use image::RgbImage;
 use serde::{Deserialize, Serialize};
 
 use super::VisionError;
+use crate::session::directory::ViewConfig;
 
 /// Which part of the vessel a gazing area covers.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -65,6 +66,19 @@ pub struct GazingArea {
 }
 
 impl GazingArea {
+    /// The gazing area a session's view gives for a crop kind, if it gives one.
+    pub fn of_view(view: &ViewConfig, kind: CropKind) -> Option<Self> {
+        let region = match kind {
+            CropKind::Content => view.content.as_ref(),
+            CropKind::Entire => view.entire.as_ref(),
+        }?;
+        Some(GazingArea {
+            kind,
+            rect: region.rect,
+            mask: region.mask.clone(),
+        })
+    }
+
     /// A rectangle without mask.
     pub fn rect(kind: CropKind, rect: [u32; 4]) -> Result<Self, VisionError> {
         let area = GazingArea {
@@ -256,6 +270,44 @@ impl<'a> CropView<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_views_regions_become_its_gazing_areas() {
+        use crate::session::directory::GazeRegion;
+        let view = ViewConfig {
+            name: "pan".into(),
+            vessel: "frying-pan".into(),
+            topic: "/kitchen/pan/image/compressed".into(),
+            width: 320,
+            height: 240,
+            content: Some(GazeRegion {
+                rect: [98, 58, 222, 182],
+                mask: None,
+            }),
+            entire: Some(GazeRegion {
+                rect: [60, 20, 260, 220],
+                mask: Some(vec![
+                    [60.0, 120.0],
+                    [160.0, 20.0],
+                    [260.0, 120.0],
+                    [160.0, 220.0],
+                ]),
+            }),
+        };
+        let content = GazingArea::of_view(&view, CropKind::Content).unwrap();
+        assert_eq!(
+            (content.kind, content.rect),
+            (CropKind::Content, [98, 58, 222, 182])
+        );
+        content.validate().unwrap();
+        let entire = GazingArea::of_view(&view, CropKind::Entire).unwrap();
+        assert_eq!(entire.mask.map(|m| m.len()), Some(4));
+        let bare = ViewConfig {
+            entire: None,
+            ..view
+        };
+        assert!(GazingArea::of_view(&bare, CropKind::Entire).is_none());
+    }
 
     #[test]
     fn view_borrows_the_right_pixels_and_clips() {

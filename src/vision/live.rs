@@ -244,8 +244,7 @@ impl LiveRecogniser {
         }
         let probe = Probe::load(&path)?;
         let view = choose_view(session, state, &probe, vessel)?;
-        let area = view
-            .gazing_area(probe.crop)
+        let area = GazingArea::of_view(view, probe.crop)
             .or_else(|| probe.gaze.clone().filter(|g| g.kind == probe.crop))
             .ok_or_else(|| {
                 no_recogniser(

@@ -136,6 +136,15 @@ pub enum VisionError {
     Input(String),
 }
 
+impl From<crate::session::directory::EncoderSpecError> for VisionError {
+    fn from(err: crate::session::directory::EncoderSpecError) -> Self {
+        VisionError::EncoderSpec {
+            spec: err.spec,
+            reason: err.reason,
+        }
+    }
+}
+
 /// Where to name ONNX Runtime's library, for the errors that lack one.
 fn runtime_advice(min_minor: u32) -> String {
     format!(

@@ -192,7 +192,7 @@ impl Embedder {
                 ))
             })?,
         };
-        let area = match (gaze, view.and_then(|v| v.gazing_area(kind))) {
+        let area = match (gaze, view.and_then(|v| GazingArea::of_view(v, kind))) {
             (Some(g), _) => g.clone(),
             (None, Some(from_session)) => from_session,
             (None, None) => source.declared_gaze(kind).ok_or_else(|| {

@@ -15,16 +15,15 @@
 //! ```
 
 use std::collections::{BTreeMap, BTreeSet};
+use std::fmt;
 use std::path::{Path, PathBuf};
+use std::str::FromStr;
 
 use serde::{Deserialize, Serialize};
 
 use super::journal::{self, Journal, JournalError, Replay};
 use super::labels::{LabelError, LabelSet};
 use super::recording::RecordingReader;
-use crate::robot::rosbridge::{CommandChannel, is_websocket_url};
-use crate::vision::encoder::EncoderSpec;
-use crate::vision::gaze::{CropKind, GazingArea};
 
 /// File name of a session's configuration.
 pub const SESSION_FILE: &str = "session.toml";
@@ -88,6 +87,40 @@ pub struct RobotConfig {
     pub command: Option<CommandChannel>,
 }
 
+/// How actions reach the robot.
+#[derive(Debug, Clone, PartialEq, serde::Deserialize, serde::Serialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
+pub enum CommandChannel {
+    /// A ROS action server (`send_action_goal`); the goal is
+    /// `{action, arguments, open_ended}`.
+    Action { name: String, action_type: String },
+    /// A ROS service (`call_service`) with the same request fields; open-ended actions
+    /// are confirmed started, then ended by a second call whose `action` is `finish`.
+    Service { name: String },
+    /// `std_msgs/String` JSON commands on `command_topic`; the robot answers on
+    /// `status_topic` with `{id, status: progress|done|failed|stopped, progress, message}`.
+    Topic {
+        command_topic: String,
+        status_topic: String,
+    },
+}
+
+impl Default for CommandChannel {
+    /// The `/souschef/execute` action server, the channel a robot integration is
+    /// expected to offer unless its configuration names another.
+    fn default() -> Self {
+        CommandChannel::Action {
+            name: "/souschef/execute".into(),
+            action_type: "souschef_msgs/action/Execute".into(),
+        }
+    }
+}
+
+/// True for an address the client can connect to (`ws://` or `wss://`).
+pub fn is_websocket_url(url: &str) -> bool {
+    url.starts_with("ws://") || url.starts_with("wss://")
+}
+
 impl Default for RobotConfig {
     fn default() -> Self {
         Self {
@@ -100,6 +133,52 @@ impl Default for RobotConfig {
 
 fn default_robot_backend() -> String {
     "sim".into()
+}
+
+/// Which encoder to use, as written on the command line and in `session.toml`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum EncoderSpec {
+    /// The built-in colour and texture feature extractor.
+    Builtin,
+    /// A CLIP image tower in ONNX: a file path or the name of a fetched model.
+    Clip(String),
+}
+
+impl FromStr for EncoderSpec {
+    type Err = EncoderSpecError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        if s == "builtin" {
+            return Ok(EncoderSpec::Builtin);
+        }
+        match s.strip_prefix("clip:") {
+            Some(rest) if !rest.is_empty() => Ok(EncoderSpec::Clip(rest.to_string())),
+            _ => Err(EncoderSpecError {
+                spec: s.to_string(),
+                reason:
+                    "expected `builtin` or `clip:PATH` (an ONNX file or a fetched model's name)"
+                        .into(),
+            }),
+        }
+    }
+}
+
+impl fmt::Display for EncoderSpec {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            EncoderSpec::Builtin => f.write_str("builtin"),
+            EncoderSpec::Clip(p) => write!(f, "clip:{p}"),
+        }
+    }
+}
+
+/// An encoder specification that is neither `builtin` nor `clip:PATH`.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("encoder `{spec}`: {reason}")]
+pub struct EncoderSpecError {
+    /// The specification as given.
+    pub spec: String,
+    /// What is wrong with it.
+    pub reason: String,
 }
 
 /// A rectangle in image pixels (`[x0, y0, x1, y1]`, end exclusive) with an optional
@@ -134,21 +213,6 @@ pub struct ViewConfig {
     /// The whole vessel.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub entire: Option<GazeRegion>,
-}
-
-impl ViewConfig {
-    /// The gazing area of this view for a crop kind, as recognition uses it.
-    pub fn gazing_area(&self, kind: CropKind) -> Option<GazingArea> {
-        let region = match kind {
-            CropKind::Content => self.content.as_ref(),
-            CropKind::Entire => self.entire.as_ref(),
-        }?;
-        Some(GazingArea {
-            kind,
-            rect: region.rect,
-            mask: region.mask.clone(),
-        })
-    }
 }
 
 /// The contents of `session.toml`.

@@ -21,19 +21,13 @@ melt = "probes/melt.json"
 "#;
 
 #[test]
-fn a_full_config_parses_and_gives_gazing_areas() {
+fn a_full_config_parses_with_its_gazing_areas() {
     let config = SessionConfig::parse(GOOD, Path::new("session.toml")).unwrap();
     assert_eq!(config.recipe, PathBuf::from("recipe.md"));
     let view = &config.views[0];
-    let content = view.gazing_area(CropKind::Content).unwrap();
-    assert_eq!(content.rect, [98, 58, 222, 182]);
-    content.validate().unwrap();
+    assert_eq!(view.content.as_ref().unwrap().rect, [98, 58, 222, 182]);
     assert_eq!(
-        view.gazing_area(CropKind::Entire)
-            .unwrap()
-            .mask
-            .unwrap()
-            .len(),
+        view.entire.as_ref().unwrap().mask.as_ref().unwrap().len(),
         4
     );
     let back = SessionConfig::parse(&config.to_toml(), Path::new("session.toml")).unwrap();

@@ -6,12 +6,11 @@ pub mod builtin;
 pub mod clip;
 pub mod preprocess;
 
-use std::fmt;
 use std::path::PathBuf;
-use std::str::FromStr;
 
 use super::{CropView, VisionError};
 
+pub use crate::session::directory::EncoderSpec;
 pub use builtin::BuiltinEncoder;
 pub use clip::{ClipEncoder, ClipOptions};
 
@@ -40,42 +39,6 @@ pub fn feature_groups(identity: &str, dim: usize) -> Vec<std::ops::Range<usize>>
         builtin::feature_groups()
     } else {
         Vec::new()
-    }
-}
-
-/// Which encoder to use, as written on the command line and in `session.toml`.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub enum EncoderSpec {
-    /// The built-in colour and texture feature extractor.
-    Builtin,
-    /// A CLIP image tower in ONNX: a file path or the name of a fetched model.
-    Clip(String),
-}
-
-impl FromStr for EncoderSpec {
-    type Err = VisionError;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        if s == "builtin" {
-            return Ok(EncoderSpec::Builtin);
-        }
-        match s.strip_prefix("clip:") {
-            Some(rest) if !rest.is_empty() => Ok(EncoderSpec::Clip(rest.to_string())),
-            _ => Err(VisionError::EncoderSpec {
-                spec: s.to_string(),
-                reason:
-                    "expected `builtin` or `clip:PATH` (an ONNX file or a fetched model's name)"
-                        .into(),
-            }),
-        }
-    }
-}
-
-impl fmt::Display for EncoderSpec {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            EncoderSpec::Builtin => f.write_str("builtin"),
-            EncoderSpec::Clip(p) => write!(f, "clip:{p}"),
-        }
     }
 }
 
