@@ -62,7 +62,9 @@ impl SessionSetup {
     /// scene); `scene`, when given (the command line's `--scene`), replaces its scene.
     pub fn load(dir: &Path, scene: Option<&str>) -> Result<SessionSetup, ServiceError> {
         Ok(Self::from_loaded(&LoadedSession::load_with_scene(
-            dir, scene,
+            dir,
+            scene,
+            crate::vision::probe_check::probe_status,
         )?))
     }
 
@@ -70,13 +72,18 @@ impl SessionSetup {
     /// `session.toml` names. A directory without `session.toml` (a scratch directory
     /// holding a recipe) opens with the defaults of a new session.
     pub fn open(dir: &Path, scene_name: &str) -> Result<SessionSetup, ServiceError> {
-        match LoadedSession::load_with_scene(dir, Some(scene_name)) {
+        match LoadedSession::load_with_scene(
+            dir,
+            Some(scene_name),
+            crate::vision::probe_check::probe_status,
+        ) {
             Ok(loaded) => Ok(Self::from_loaded(&loaded)),
             Err(LoadError::Session(SessionError::NotASession { .. })) => {
                 let session = Session::unconfigured(dir, SessionConfig::new(scene_name));
                 Ok(Self::from_loaded(&LoadedSession::resolve(
                     session,
                     Some(scene_name),
+                    crate::vision::probe_check::probe_status,
                 )?))
             }
             Err(err) => Err(err.into()),

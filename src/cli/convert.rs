@@ -151,7 +151,11 @@ pub fn run(args: ConvertArgs) -> anyhow::Result<ExitCode> {
         // A session converts with what its session.toml names: its recipe, its scene
         // (unless --scene says otherwise), its backend (unless --backend does), its cache.
         Some(dir) => {
-            let loaded = match LoadedSession::load_with_scene(&dir, args.scene.as_deref()) {
+            let loaded = match LoadedSession::load_with_scene(
+                &dir,
+                args.scene.as_deref(),
+                souschef::vision::probe_check::probe_status,
+            ) {
                 Ok(loaded) => loaded,
                 Err(err) => {
                     eprintln!("error: {err}");

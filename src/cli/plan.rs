@@ -107,7 +107,11 @@ fn scene_for(arg: Option<&str>, functions: &Path) -> anyhow::Result<(Scene, Stri
         .filter(|dir| dir.join(SESSION_FILE).is_file());
     match session_dir {
         Some(dir) => {
-            let loaded = LoadedSession::load_with_scene(dir, arg)?;
+            let loaded = LoadedSession::load_with_scene(
+                dir,
+                arg,
+                souschef::vision::probe_check::probe_status,
+            )?;
             let name = loaded.scene.scene.name.clone();
             Ok((loaded.scene.scene, name))
         }

@@ -74,7 +74,11 @@ pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
     };
     // One reading of the session for everything below: name, recipe, scene (`--scene`
     // replaces session.toml's), views, robot and probes.
-    let loaded = match LoadedSession::load_with_scene(&dir, args.scene.as_deref()) {
+    let loaded = match LoadedSession::load_with_scene(
+        &dir,
+        args.scene.as_deref(),
+        souschef::vision::probe_check::probe_status,
+    ) {
         Ok(loaded) => loaded,
         Err(err) => {
             eprintln!("error: {err}");

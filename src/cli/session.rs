@@ -339,7 +339,7 @@ fn session_check(args: CheckArgs) -> anyhow::Result<ExitCode> {
         Ok(session) => session,
         Err(err) => return bad_input(err),
     };
-    let findings = session.check();
+    let findings = session.check(souschef::vision::probe_check::probe_status);
     let errors = findings
         .iter()
         .filter(|f| f.severity == Severity::Error)

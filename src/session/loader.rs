@@ -14,7 +14,6 @@ use super::directory::{
     RECORDINGS_DIR, SESSION_FILE, SceneRef, Session, SessionConfig, SessionError,
 };
 use crate::recipe::{Scene, bundled};
-use crate::vision::probe::Probe;
 
 /// A scene as a session uses it, with where it came from.
 #[derive(Debug, Clone, PartialEq)]
@@ -163,26 +162,34 @@ pub enum LoadError {
 
 impl LoadedSession {
     /// Opens the session in `dir` with the scene of its `session.toml`.
-    pub fn load(dir: &Path) -> Result<LoadedSession, LoadError> {
-        Self::load_with_scene(dir, None)
+    pub fn load(dir: &Path, read: ProbeReader) -> Result<LoadedSession, LoadError> {
+        Self::load_with_scene(dir, None, read)
     }
 
     /// Opens the session in `dir`; `scene`, when given (the command line's `--scene`),
     /// replaces the scene of `session.toml`: a bundled scene name (`person-set`, or
     /// `RECIPE.SCENE`) or a `.pddl` file, relative to the working directory.
-    pub fn load_with_scene(dir: &Path, scene: Option<&str>) -> Result<LoadedSession, LoadError> {
+    pub fn load_with_scene(
+        dir: &Path,
+        scene: Option<&str>,
+        read: ProbeReader,
+    ) -> Result<LoadedSession, LoadError> {
         let session = Session::open(dir)?;
-        Self::resolve(session, scene)
+        Self::resolve(session, scene, read)
     }
 
     /// Resolves what an open session names.
-    pub fn resolve(session: Session, scene: Option<&str>) -> Result<LoadedSession, LoadError> {
+    pub fn resolve(
+        session: Session,
+        scene: Option<&str>,
+        read: ProbeReader,
+    ) -> Result<LoadedSession, LoadError> {
         let recipe = read_recipe(&session)?;
         let scene = match scene {
             Some(value) => override_scene(&session, value)?,
             None => configured_scene(&session)?,
         };
-        let probes = probe_entries(&session);
+        let probes = probe_entries(&session, read);
         Ok(LoadedSession {
             name: session.name(),
             session,
@@ -326,8 +333,13 @@ fn read_scene_file(path: &Path) -> Result<Scene, LoadError> {
     })
 }
 
-/// Reads each `[probes]` entry's file far enough to know that the console can use it.
-pub fn probe_entries(session: &Session) -> Vec<ProbeEntry> {
+/// Reads a probe file far enough to say whether the console can use it. The file's
+/// format is the recogniser's, so the layer that has it gives the reader
+/// (`vision::probe_check::probe_status`); this layer only lists the entries.
+pub type ProbeReader = fn(&Path) -> ProbeStatus;
+
+/// Each `[probes]` entry, its file read by `read`.
+pub fn probe_entries(session: &Session, read: ProbeReader) -> Vec<ProbeEntry> {
     session
         .config
         .probes
@@ -335,37 +347,9 @@ pub fn probe_entries(session: &Session) -> Vec<ProbeEntry> {
         .map(|(state, file)| ProbeEntry {
             state: state.clone(),
             file: file.clone(),
-            status: probe_status(&session.dir().join(file)),
+            status: read(&session.dir().join(file)),
         })
         .collect()
-}
-
-fn probe_status(path: &Path) -> ProbeStatus {
-    match std::fs::metadata(path) {
-        Err(err) if err.kind() == std::io::ErrorKind::NotFound => return ProbeStatus::NotTrained,
-        Err(err) => return ProbeStatus::Unreadable(format!("cannot read: {err}")),
-        Ok(meta) if !meta.is_file() => {
-            return ProbeStatus::Unreadable("not a file".into());
-        }
-        Ok(_) => {}
-    }
-    let probe = match Probe::load(path) {
-        Ok(probe) => probe,
-        // The error names the path; the entry names it again, relative, so keep the reason.
-        Err(crate::vision::VisionError::Format { reason, .. }) => {
-            return ProbeStatus::Unreadable(reason);
-        }
-        Err(err) => return ProbeStatus::Unreadable(err.to_string()),
-    };
-    if probe.longest_training_timeline().is_none() {
-        return ProbeStatus::Unreadable(
-            "the probe lists no training timelines, so there is no time to wait for".into(),
-        );
-    }
-    ProbeStatus::Ready {
-        ingredient: probe.ingredient.clone(),
-        trained_state: probe.state.clone(),
-    }
 }
 
 /// `recordings/*.mcap.partial` of a session, each described with what to do.
@@ -414,6 +398,7 @@ pub fn unfinished_recordings(session: &Session) -> Vec<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::vision::probe_check::probe_status;
 
     fn bundled_session() -> PathBuf {
         Path::new(env!("CARGO_MANIFEST_DIR")).join("sessions/butter-sunny-side-up")
@@ -439,7 +424,7 @@ mod tests {
     fn a_copy_under_another_name_reads_the_name_and_scene_of_its_session_toml() {
         let root = tempfile::tempdir().unwrap();
         let dir = copy_as(root.path(), "s1");
-        let loaded = LoadedSession::load(&dir).unwrap();
+        let loaded = LoadedSession::load(&dir, probe_status).unwrap();
         assert_eq!(loaded.name, "butter-sunny-side-up");
         assert_eq!(
             loaded.scene.scene.name,
@@ -460,11 +445,13 @@ mod tests {
         );
         assert!(loaded.unreadable_probes().is_empty());
 
-        let chosen = LoadedSession::load_with_scene(&dir, Some("person-set")).unwrap();
+        let chosen =
+            LoadedSession::load_with_scene(&dir, Some("person-set"), probe_status).unwrap();
         assert_eq!(chosen.scene.scene.name, "butter-sunny-side-up-person-set");
         assert!(chosen.scene.overridden);
         let other =
-            LoadedSession::load_with_scene(&dir, Some("poached-egg.all-in-kitchen")).unwrap();
+            LoadedSession::load_with_scene(&dir, Some("poached-egg.all-in-kitchen"), probe_status)
+                .unwrap();
         assert_eq!(other.scene.scene.name, "poached-egg-all-in-kitchen");
     }
 
@@ -472,7 +459,7 @@ mod tests {
     fn what_cannot_be_opened_names_the_file_and_the_field() {
         let root = tempfile::tempdir().unwrap();
         let dir = copy_as(root.path(), "s1");
-        let err = LoadedSession::load_with_scene(&dir, Some("garden")).unwrap_err();
+        let err = LoadedSession::load_with_scene(&dir, Some("garden"), probe_status).unwrap_err();
         assert!(
             err.to_string()
                 .starts_with("--scene garden: `garden` is not a bundled scene"),
@@ -484,7 +471,9 @@ mod tests {
             "name = \"butter-sunny-side-up\"",
             "name = \"omelette\"",
         );
-        let err = LoadedSession::load(&dir).unwrap_err().to_string();
+        let err = LoadedSession::load(&dir, probe_status)
+            .unwrap_err()
+            .to_string();
         let toml = dir.join(SESSION_FILE).display().to_string();
         assert!(
             err.starts_with(&format!(
@@ -499,21 +488,27 @@ mod tests {
             "scene = \"all-in-kitchen\"",
             "scene = \"kitchen.pddl\"",
         );
-        let err = LoadedSession::load(&dir).unwrap_err().to_string();
+        let err = LoadedSession::load(&dir, probe_status)
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("kitchen.pddl: cannot read the scene"), "{err}");
         std::fs::write(
             dir.join("kitchen.pddl"),
             "(define (problem k) (:domain bakery))",
         )
         .unwrap();
-        let err = LoadedSession::load(&dir).unwrap_err().to_string();
+        let err = LoadedSession::load(&dir, probe_status)
+            .unwrap_err()
+            .to_string();
         assert!(
             err.contains("kitchen.pddl:1:21: scene is for domain `bakery`"),
             "{err}"
         );
 
         std::fs::write(dir.join("recipe.md"), " \n").unwrap();
-        let err = LoadedSession::load(&dir).unwrap_err().to_string();
+        let err = LoadedSession::load(&dir, probe_status)
+            .unwrap_err()
+            .to_string();
         assert!(err.ends_with("recipe.md: the recipe is empty"), "{err}");
     }
 
@@ -532,7 +527,7 @@ mod tests {
             dir.join("probes/cooked-egg.json"),
         )
         .unwrap();
-        let loaded = LoadedSession::load(&dir).unwrap();
+        let loaded = LoadedSession::load(&dir, probe_status).unwrap();
         let status: Vec<(&str, &ProbeStatus)> = loaded
             .probes
             .iter()
@@ -563,7 +558,9 @@ mod tests {
             "{\"not\": \"a probe\"}",
         )
         .unwrap();
-        let problems = LoadedSession::load(&dir).unwrap().unreadable_probes();
+        let problems = LoadedSession::load(&dir, probe_status)
+            .unwrap()
+            .unreadable_probes();
         assert!(
             problems[0].contains("not a probe file: missing field"),
             "{problems:?}"

@@ -23,4 +23,4 @@ pub mod scaffold;
 pub use directory::{
     Finding, SceneRef, Session, SessionConfig, SessionError, Severity, ViewConfig,
 };
-pub use loader::{LoadError, LoadedSession, ProbeStatus, SessionScene};
+pub use loader::{LoadError, LoadedSession, ProbeReader, ProbeStatus, SessionScene};

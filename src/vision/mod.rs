@@ -20,6 +20,7 @@ pub mod frame;
 pub mod gaze;
 pub mod live;
 pub mod probe;
+pub mod probe_check;
 pub mod source;
 pub mod training;
 

@@ -181,7 +181,9 @@ fn the_butter_session_cooks_headless_detecting_its_changes_across_a_disconnect()
         errors.push((state, (detected as f64 - *truth as f64) / 1e9));
     }
     // Every label lies within the frames of its recording.
-    let findings = Session::open(&dir).unwrap().check();
+    let findings = Session::open(&dir)
+        .unwrap()
+        .check(souschef::vision::probe_check::probe_status);
     let label_errors: Vec<String> = findings
         .iter()
         .filter(|f| f.file == "labels.toml")

@@ -530,14 +530,14 @@ impl Session {
     /// Reports what is missing or inconsistent in the directory: everything that would
     /// stop `souschef run` from opening it or make a run go wrong is an error. Reads
     /// everything, changes nothing.
-    pub fn check(&self) -> Vec<Finding> {
+    pub fn check(&self, read: super::loader::ProbeReader) -> Vec<Finding> {
         let mut findings = Findings::default();
         self.check_texts(&mut findings);
         self.check_scene(&mut findings);
         self.check_plan_and_journal(&mut findings);
         let spans = self.check_recordings(&mut findings);
         self.check_labels(&mut findings, &spans);
-        self.check_probes(&mut findings);
+        self.check_probes(&mut findings, read);
         for dir in [RECORDINGS_DIR, PROBES_DIR, LLM_DIR] {
             if !self.dir.join(dir).is_dir() {
                 findings.warning(dir, "missing directory (created when first needed)");
@@ -726,9 +726,9 @@ impl Session {
         }
     }
 
-    fn check_probes(&self, findings: &mut Findings) {
+    fn check_probes(&self, findings: &mut Findings, read: super::loader::ProbeReader) {
         let mut referenced = BTreeSet::new();
-        for entry in super::loader::probe_entries(self) {
+        for entry in super::loader::probe_entries(self, read) {
             let file = entry.file.display().to_string();
             match &entry.status {
                 super::loader::ProbeStatus::NotTrained => findings.warning(
