@@ -59,11 +59,14 @@ impl LabellingDesk {
     }
 
     fn labels_path(&self) -> PathBuf {
-        self.session_dir.join("labels.toml")
+        self.session_dir
+            .join(crate::session::directory::LABELS_FILE)
     }
 
     fn resolve(&self, name: Option<&str>) -> Result<PathBuf, String> {
-        let recordings = self.session_dir.join("recordings");
+        let recordings = self
+            .session_dir
+            .join(crate::session::directory::RECORDINGS_DIR);
         match name {
             Some(name) => {
                 let candidates = [

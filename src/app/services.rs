@@ -296,7 +296,9 @@ impl KitchenServices {
     /// Services for an opened session with the given clock, recognisers and kitchen.
     pub fn with_options(setup: SessionSetup, options: ServiceOptions) -> Self {
         let desk = LabellingDesk::new(&setup.dir);
-        let journal = Arc::new(SharedJournal::new(setup.dir.join("journal.jsonl")));
+        let journal = Arc::new(SharedJournal::new(
+            setup.dir.join(crate::session::directory::JOURNAL_FILE),
+        ));
         let resumed = resume_from_journal(journal.path());
         KitchenServices {
             setup,
@@ -521,7 +523,12 @@ impl Services for KitchenServices {
     fn convert(&self, recipe: &str) -> Result<Converted, String> {
         // A session directory with its session.toml converts with the backend it (or
         // the configuration file) names; a bare directory with the offline converter.
-        let converter = if self.setup.dir.join("session.toml").exists() {
+        let converter = if self
+            .setup
+            .dir
+            .join(crate::session::directory::SESSION_FILE)
+            .exists()
+        {
             Converter::for_session_dir(&self.setup.dir)
         } else {
             Converter::from_config(&LlmSection::default(), "defaults", &Overrides::default())

@@ -186,7 +186,10 @@ pub fn run(args: ConvertArgs) -> anyhow::Result<ExitCode> {
             let scene = load_scene(args.scene.as_deref(), &name)?;
             let converter = Converter::from_config(&section, &origin, &wanted)?
                 .with_scene(scene)
-                .with_cache(session.join("llm"), args.replay);
+                .with_cache(
+                    session.join(souschef::session::directory::LLM_DIR),
+                    args.replay,
+                );
             (converter, recipe)
         }
     };

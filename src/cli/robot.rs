@@ -274,7 +274,7 @@ fn write_dataset_part(args: &DatasetArgs, part: &DatasetPart) -> anyhow::Result<
                 .map_err(|(field, reason)| anyhow::anyhow!("label of {name}: {field}: {reason}"))?;
         }
     }
-    let labels_path = part.dir.join("labels.toml");
+    let labels_path = part.dir.join(souschef::session::directory::LABELS_FILE);
     labels
         .save(&labels_path)
         .with_context(|| format!("writing {}", labels_path.display()))?;

@@ -460,7 +460,10 @@ fn in_session(session: &Session, err: LlmError) -> LlmError {
         LlmError::Config { origin, message } if origin == "backend" => LlmError::Config {
             origin: format!(
                 "{}: [conversion] backend",
-                session.dir().join("session.toml").display()
+                session
+                    .dir()
+                    .join(crate::session::directory::SESSION_FILE)
+                    .display()
             ),
             message,
         },

@@ -78,7 +78,10 @@ impl Driver {
         state: &str,
         ingredient: &str,
     ) -> Option<(RecordingWriter, OpenRecording)> {
-        let dir = self.setup.session_dir.join("recordings");
+        let dir = self
+            .setup
+            .session_dir
+            .join(crate::session::directory::RECORDINGS_DIR);
         let stamp = Utc::now().format("%Y%m%dT%H%M%S");
         let name = format!("recordings/{stamp}-{state}.mcap");
         let created = std::fs::create_dir_all(&dir)
@@ -176,7 +179,10 @@ impl Driver {
 
     /// Completes a recording with the labels marked in it.
     pub(super) fn finish_recording(&mut self, mut writer: RecordingWriter, open: OpenRecording) {
-        let labels_path = self.setup.session_dir.join("labels.toml");
+        let labels_path = self
+            .setup
+            .session_dir
+            .join(crate::session::directory::LABELS_FILE);
         let changes = self.true_changes();
         match self.label_true_change(&open, &labels_path, &changes, false) {
             Ok(true) => {}
@@ -307,7 +313,10 @@ impl Driver {
     }
 
     pub(super) fn label_awaited_from(&mut self, changes: &[TrueChange], left_alone: bool) {
-        let labels_path = self.setup.session_dir.join("labels.toml");
+        let labels_path = self
+            .setup
+            .session_dir
+            .join(crate::session::directory::LABELS_FILE);
         let waiting = std::mem::take(&mut self.awaiting_truth);
         for open in waiting {
             match self.label_true_change(&open, &labels_path, changes, left_alone) {
@@ -398,7 +407,10 @@ impl Driver {
         // change is at that frame, not later.
         let latest_s = open.end_ns.saturating_sub(start_ns) as f64 / 1e9;
         let at_s = (at - start_t).clamp(0.0, latest_s.max(0.0));
-        let labels_path = self.setup.session_dir.join("labels.toml");
+        let labels_path = self
+            .setup
+            .session_dir
+            .join(crate::session::directory::LABELS_FILE);
         let mut labels = LabelSet::load(&labels_path).map_err(|e| e.to_string())?;
         labels
             .add(Label {
