@@ -62,7 +62,9 @@ impl SessionSetup {
     /// scene); `scene`, when given (the command line's `--scene`), replaces its scene.
     pub fn load(dir: &Path, scene: Option<&str>) -> Result<SessionSetup, ServiceError> {
         Ok(Self::from_loaded(&LoadedSession::load_with_scene(
-            dir, scene,
+            dir,
+            scene,
+            crate::vision::probe_check::probe_status,
         )?))
     }
 
@@ -70,13 +72,18 @@ impl SessionSetup {
     /// `session.toml` names. A directory without `session.toml` (a scratch directory
     /// holding a recipe) opens with the defaults of a new session.
     pub fn open(dir: &Path, scene_name: &str) -> Result<SessionSetup, ServiceError> {
-        match LoadedSession::load_with_scene(dir, Some(scene_name)) {
+        match LoadedSession::load_with_scene(
+            dir,
+            Some(scene_name),
+            crate::vision::probe_check::probe_status,
+        ) {
             Ok(loaded) => Ok(Self::from_loaded(&loaded)),
             Err(LoadError::Session(SessionError::NotASession { .. })) => {
                 let session = Session::unconfigured(dir, SessionConfig::new(scene_name));
                 Ok(Self::from_loaded(&LoadedSession::resolve(
                     session,
                     Some(scene_name),
+                    crate::vision::probe_check::probe_status,
                 )?))
             }
             Err(err) => Err(err.into()),
@@ -289,7 +296,9 @@ impl KitchenServices {
     /// Services for an opened session with the given clock, recognisers and kitchen.
     pub fn with_options(setup: SessionSetup, options: ServiceOptions) -> Self {
         let desk = LabellingDesk::new(&setup.dir);
-        let journal = Arc::new(SharedJournal::new(setup.dir.join("journal.jsonl")));
+        let journal = Arc::new(SharedJournal::new(
+            setup.dir.join(crate::session::directory::JOURNAL_FILE),
+        ));
         let resumed = resume_from_journal(journal.path());
         KitchenServices {
             setup,
@@ -514,7 +523,12 @@ impl Services for KitchenServices {
     fn convert(&self, recipe: &str) -> Result<Converted, String> {
         // A session directory with its session.toml converts with the backend it (or
         // the configuration file) names; a bare directory with the offline converter.
-        let converter = if self.setup.dir.join("session.toml").exists() {
+        let converter = if self
+            .setup
+            .dir
+            .join(crate::session::directory::SESSION_FILE)
+            .exists()
+        {
             Converter::for_session_dir(&self.setup.dir)
         } else {
             Converter::from_config(&LlmSection::default(), "defaults", &Overrides::default())

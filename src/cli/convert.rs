@@ -151,7 +151,11 @@ pub fn run(args: ConvertArgs) -> anyhow::Result<ExitCode> {
         // A session converts with what its session.toml names: its recipe, its scene
         // (unless --scene says otherwise), its backend (unless --backend does), its cache.
         Some(dir) => {
-            let loaded = match LoadedSession::load_with_scene(&dir, args.scene.as_deref()) {
+            let loaded = match LoadedSession::load_with_scene(
+                &dir,
+                args.scene.as_deref(),
+                souschef::vision::probe_check::probe_status,
+            ) {
                 Ok(loaded) => loaded,
                 Err(err) => {
                     eprintln!("error: {err}");
@@ -182,7 +186,10 @@ pub fn run(args: ConvertArgs) -> anyhow::Result<ExitCode> {
             let scene = load_scene(args.scene.as_deref(), &name)?;
             let converter = Converter::from_config(&section, &origin, &wanted)?
                 .with_scene(scene)
-                .with_cache(session.join("llm"), args.replay);
+                .with_cache(
+                    session.join(souschef::session::directory::LLM_DIR),
+                    args.replay,
+                );
             (converter, recipe)
         }
     };

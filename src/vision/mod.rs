@@ -20,6 +20,7 @@ pub mod frame;
 pub mod gaze;
 pub mod live;
 pub mod probe;
+pub mod probe_check;
 pub mod source;
 pub mod training;
 
@@ -134,6 +135,15 @@ pub enum VisionError {
     /// detector setting; the text names it and says why.
     #[error("{0}")]
     Input(String),
+}
+
+impl From<crate::session::directory::EncoderSpecError> for VisionError {
+    fn from(err: crate::session::directory::EncoderSpecError) -> Self {
+        VisionError::EncoderSpec {
+            spec: err.spec,
+            reason: err.reason,
+        }
+    }
 }
 
 /// Where to name ONNX Runtime's library, for the errors that lack one.

@@ -7,12 +7,11 @@ pub mod clip;
 pub mod colour_stats;
 pub mod preprocess;
 
-use std::fmt;
 use std::path::PathBuf;
-use std::str::FromStr;
 
 use super::{CropView, VisionError};
 
+pub use crate::session::directory::EncoderSpec;
 pub use builtin::BuiltinEncoder;
 pub use clip::{ClipEncoder, ClipOptions};
 pub use colour_stats::ColourStatsEncoder;
@@ -42,48 +41,6 @@ pub fn feature_groups(identity: &str, dim: usize) -> Vec<std::ops::Range<usize>>
         builtin::feature_groups()
     } else {
         Vec::new()
-    }
-}
-
-/// Which encoder to use, as written on the command line and in `session.toml`.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub enum EncoderSpec {
-    /// The built-in colour and texture feature extractor.
-    Builtin,
-    /// Ten plain colour and texture statistics, the baseline the others are measured
-    /// against.
-    ColourStats,
-    /// A CLIP image tower in ONNX: a file path or the name of a fetched model.
-    Clip(String),
-}
-
-impl FromStr for EncoderSpec {
-    type Err = VisionError;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "builtin" => return Ok(EncoderSpec::Builtin),
-            "colour-stats" => return Ok(EncoderSpec::ColourStats),
-            _ => {}
-        }
-        match s.strip_prefix("clip:") {
-            Some(rest) if !rest.is_empty() => Ok(EncoderSpec::Clip(rest.to_string())),
-            _ => Err(VisionError::EncoderSpec {
-                spec: s.to_string(),
-                reason:
-                    "expected `builtin`, `colour-stats` or `clip:PATH` (an ONNX file or a fetched model's name)"
-                        .into(),
-            }),
-        }
-    }
-}
-
-impl fmt::Display for EncoderSpec {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            EncoderSpec::Builtin => f.write_str("builtin"),
-            EncoderSpec::ColourStats => f.write_str("colour-stats"),
-            EncoderSpec::Clip(p) => write!(f, "clip:{p}"),
-        }
     }
 }
 
