@@ -2,8 +2,22 @@
 //! are class 0, frames after it class 1, with an optional margin around the change
 //! left out. Timelines accumulate: each newly labelled recording extends the set.
 
+use serde::{Deserialize, Serialize};
+
 use super::VisionError;
-use super::probe::TrainingSource;
+
+/// One training recording of a probe.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrainingSource {
+    /// The recording (path or name) as given.
+    pub recording: String,
+    /// The annotated change time, seconds from the recording's start.
+    pub annotation: f64,
+    /// The recording's length in seconds (its last frame's time); absent in probes
+    /// trained before lengths were recorded.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub duration: Option<f64>,
+}
 
 /// The embeddings of one recording's frames with its annotated change time.
 #[derive(Debug, Clone)]

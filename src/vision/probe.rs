@@ -20,6 +20,7 @@ use serde::{Deserialize, Serialize};
 
 use super::VisionError;
 use super::dataset::TrainingSet;
+pub use super::dataset::TrainingSource;
 use super::detector::{HeldOutTrace, RuleChoice, choose_rule};
 
 /// Objective of L2-regularised logistic regression, as scikit-learn defines it:
@@ -258,19 +259,6 @@ impl Default for ProbeOptions {
             select_features: true,
         }
     }
-}
-
-/// One training recording of a probe.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct TrainingSource {
-    /// The recording (path or name) as given.
-    pub recording: String,
-    /// The annotated change time, seconds from the recording's start.
-    pub annotation: f64,
-    /// The recording's length in seconds (its last frame's time); absent in probes
-    /// trained before lengths were recorded.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub duration: Option<f64>,
 }
 
 /// Figures about a probe's fit.
