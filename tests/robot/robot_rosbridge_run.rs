@@ -122,31 +122,16 @@ async fn serve(stream: tokio::net::TcpStream, goals: Goals) {
 
 /// The operator confirms each food state: the robot's frames show an empty pan, so
 /// no probe decides the change by itself.
-const SCRIPT: &str = "\
-convert
-wait converted 30s
-plan
-wait planned 60s
-auto
-wait idle 60s
-approve
-wait step 2 running 20s
-confirm-change
-wait idle 60s
-auto
-wait idle 60s
-approve
-wait step 4 running 20s
-confirm-change
-wait idle 60s
-auto
-wait idle 60s
+const SCRIPT: &str = concat!(
+    include_str!("../scripts/cook-by-eye.script"),
+    "\
 expect step 5 done
 expect not fact (stove-on frying-pan)
 expect fact (arm-free arm1)
 expect fact (arm-free arm2)
 quit
-";
+"
+);
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_butter_session_runs_on_a_rosbridge_robot_with_every_action_sent_once() {

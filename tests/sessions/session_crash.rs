@@ -19,26 +19,7 @@ use souschef::app::resume::resume_from_journal;
 use souschef::session::journal::{Event, replay};
 
 /// Cooks the bundled recipe start to end, confirming each food state by eye.
-const COOK: &str = "\
-convert
-wait converted 30s
-plan
-wait planned 60s
-auto
-wait idle 60s
-approve
-wait step 2 running 20s
-confirm-change
-wait idle 60s
-auto
-wait idle 60s
-approve
-wait step 4 running 20s
-confirm-change
-wait idle 60s
-auto
-wait idle 60s
-";
+const COOK: &str = include_str!("../scripts/cook-by-eye.script");
 
 /// After the crash: answer the opening question, take the world shown as the
 /// kitchen's (the simulated kitchen died with the process, so nothing in flight
