@@ -7,6 +7,7 @@ use serde::Serialize;
 
 use super::command::{Command, PlanMode};
 use super::state::{Connection, LabellingView, Picture, PlanStep, TextEdit};
+use crate::robot::GroundAction;
 
 /// Everything the application reacts to, through one channel.
 #[derive(Debug, Clone, PartialEq)]
@@ -58,7 +59,7 @@ pub enum Effect {
     Execute {
         step: usize,
         action: usize,
-        text: String,
+        ground: GroundAction,
     },
     /// Tell the robot to stop now.
     Stop,

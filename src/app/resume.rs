@@ -14,7 +14,7 @@ use std::path::Path;
 use super::execution::{KITCHEN_START, ground_kitchen};
 use super::world::unsafe_conditions;
 use crate::robot::GroundAction;
-use crate::robot::sim::world::{ActionModel, TaskModel};
+use crate::robot::world::{ActionModel, TaskModel};
 use crate::session::journal::Event;
 
 /// The console's journal event written when it exits for good (see [`QUIT_EVENT`]).

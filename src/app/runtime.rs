@@ -12,6 +12,7 @@ use super::effect::{
     Converted, Effect, Event, Message, PlanRequest, Planned, Report, SavedSession,
 };
 use super::state::{LabellingView, Picture, PlanStep};
+use crate::robot::GroundAction;
 
 /// The sending end of the application channel, for background work to report back.
 #[derive(Debug, Clone)]
@@ -48,7 +49,7 @@ pub trait Services: Send + Sync + 'static {
     /// Plans the actions that make the kitchen safe from these facts.
     fn plan_safe_shutdown(&self, start: &[String]) -> Result<PlanStep, String>;
     /// Starts an approved action; reports started, done or failed.
-    fn execute(&self, step: usize, action: usize, text: &str, reports: Reporter);
+    fn execute(&self, step: usize, action: usize, ground: &GroundAction, reports: Reporter);
     /// Stops the robot now; reports `Stopped`.
     fn stop(&self, reports: Reporter);
     /// The operator confirmed the awaited food state of the running action.
@@ -150,9 +151,13 @@ impl Runtime {
             Effect::PlanSafeShutdown { start } => {
                 self.blocking(move |s| Report::SafeShutdownPlanned(s.plan_safe_shutdown(&start)));
             }
-            Effect::Execute { step, action, text } => {
+            Effect::Execute {
+                step,
+                action,
+                ground,
+            } => {
                 self.services
-                    .execute(step, action, &text, self.reporter.clone());
+                    .execute(step, action, &ground, self.reporter.clone());
             }
             Effect::Stop => self.services.stop(self.reporter.clone()),
             Effect::ConfirmChange { step, action } => {

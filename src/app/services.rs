@@ -25,6 +25,7 @@ use crate::recipe::goals::end_condition;
 use crate::recipe::plan::{Kitchen, PlanConfig, PlanError, PlannedStep};
 use crate::recipe::{self, Scene};
 use crate::recipe::{Atom, StepGoal, StepKind};
+use crate::robot::GroundAction;
 use crate::robot::sim::{Fault, SimConfig};
 use crate::session::journal::Event as JournalEvent;
 use crate::session::{LoadError, LoadedSession, Session, SessionConfig, SessionError};
@@ -181,17 +182,7 @@ fn kitchen() -> Result<&'static Kitchen, String> {
 fn parse_atoms(facts: &[String]) -> Result<BTreeSet<Atom>, String> {
     facts
         .iter()
-        .map(|fact| {
-            let inner = fact
-                .trim()
-                .strip_prefix('(')
-                .and_then(|f| f.strip_suffix(')'))
-                .ok_or_else(|| format!("`{fact}` is not a fact"))?;
-            let mut words = inner.split_whitespace();
-            let predicate = words.next().ok_or_else(|| format!("`{fact}` is empty"))?;
-            let args: Vec<&str> = words.collect();
-            Ok(Atom::new(predicate, &args))
-        })
+        .map(|fact| Atom::parse(fact).ok_or_else(|| format!("`{fact}` is not a ground fact")))
         .collect()
 }
 
@@ -225,7 +216,7 @@ fn plan_step_view(step: &PlannedStep) -> PlanStep {
             .actions
             .iter()
             .map(|a| PlanAction {
-                text: a.to_string(),
+                action: GroundAction::new(&a.name, &a.args),
                 filled_in: a.filled_in,
                 status: ActionStatus::Waiting,
             })
@@ -617,9 +608,9 @@ impl Services for KitchenServices {
         Ok(step)
     }
 
-    fn execute(&self, step: usize, action: usize, text: &str, reports: Reporter) {
+    fn execute(&self, step: usize, action: usize, ground: &GroundAction, reports: Reporter) {
         let sent = self.with_sim(&reports, |port| {
-            port.execute(step, action, text, false, &reports)
+            port.execute(step, action, ground, false, &reports)
         });
         if let Err(reason) = sent {
             reports.report(Report::ActionFailed {
@@ -932,7 +923,7 @@ mod tests {
             shutdown
                 .actions
                 .iter()
-                .any(|a| a.text.starts_with("(turn-off-stove")),
+                .any(|a| a.action.name == "turn-off-stove"),
             "{shutdown:?}"
         );
     }

@@ -9,6 +9,7 @@ use std::sync::Arc;
 use serde::Serialize;
 
 use super::command::{Pane, PlanMode};
+use crate::robot::GroundAction;
 
 /// Which screen is shown.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
@@ -314,8 +315,8 @@ pub enum ActionStatus {
 /// One planned action.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct PlanAction {
-    /// The action in PDDL form, e.g. `(hold butter arm1 kitchen)`.
-    pub text: String,
+    /// The ground action, e.g. `(hold butter arm1 kitchen)`.
+    pub action: GroundAction,
     /// True when the planner filled it in; false when it realises the step's function.
     pub filled_in: bool,
     pub status: ActionStatus,
@@ -765,7 +766,7 @@ mod tests {
     #[test]
     fn step_status_follows_its_actions() {
         let action = |status| PlanAction {
-            text: "(a)".into(),
+            action: GroundAction::new("a", &[] as &[&str]),
             filled_in: false,
             status,
         };

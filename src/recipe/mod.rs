@@ -1,7 +1,7 @@
 //! Cooking on top of `pddl`: the ten cooking functions, the function-sequence text
 //! format, the kitchen's scenes, the compiler from functions to planning goals (with the
-//! default and end conditions), step-by-step and whole-recipe planning, and the offline
-//! converter.
+//! default and end conditions), step-by-step and whole-recipe planning, the offline
+//! converter, and the vocabulary of the domain's actions.
 
 pub mod bundled;
 pub mod clause;
@@ -16,6 +16,7 @@ pub mod scene;
 pub mod segment;
 pub mod sequence;
 mod sexpr;
+pub mod vocabulary;
 
 use std::fmt;
 

@@ -4,7 +4,6 @@
 //! in a vessel without one is told how to declare it.
 
 use std::collections::BTreeMap;
-use std::fmt;
 
 use super::function::{CookingFunction, Kind};
 use super::sequence::FunctionCall;
@@ -30,34 +29,9 @@ pub const DOMAIN_CONSTANTS: [(&str, Kind); 12] = [
 /// The vessels that stand on a burner of the stove (a burner is named by its vessel).
 pub const BURNER_VESSELS: [&str; 2] = ["pot", "frying-pan"];
 
-/// A ground atom such as `(at egg stove)`.
-#[derive(Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub struct Atom {
-    /// Predicate name, lower case.
-    pub predicate: String,
-    /// Object names, lower case.
-    pub args: Vec<String>,
-}
-
-impl Atom {
-    /// Builds an atom from a predicate and its arguments.
-    pub fn new(predicate: &str, args: &[&str]) -> Atom {
-        Atom {
-            predicate: predicate.to_string(),
-            args: args.iter().map(|a| a.to_string()).collect(),
-        }
-    }
-}
-
-impl fmt::Display for Atom {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "({}", self.predicate)?;
-        for a in &self.args {
-            write!(f, " {a}")?;
-        }
-        write!(f, ")")
-    }
-}
+/// A ground atom such as `(at egg stove)`: the planner's own, so that facts cross
+/// from the scene to the planner and back without conversion.
+pub use crate::pddl::ground::GroundAtom as Atom;
 
 /// The kitchen before cooking: the objects besides the domain's constants, and the facts
 /// that hold initially (everything not listed is false).

@@ -1,5 +1,7 @@
-//! The robot interface and its backends: the simulated kitchen (world, heat physics,
-//! camera renderer) that is the default, and a rosbridge client for real robots.
+//! The robot interface and its backends: the simulated kitchen (heat physics, camera
+//! renderer) that is the default, and a rosbridge client for real robots; the symbolic
+//! world both the executor and the simulator advance; and the ground truth that only a
+//! simulator can offer.
 //!
 //! A [`Robot`] runs one ground action at a time. It is driven by its caller's clock:
 //! every call takes `now`, the time since the session started, and [`Robot::poll`]
@@ -10,12 +12,17 @@
 
 pub mod rosbridge;
 pub mod sim;
+pub mod world;
 
 use std::fmt;
 use std::sync::Arc;
 use std::time::Duration;
 
 use image::RgbImage;
+
+use crate::pddl::ground::GroundAtom;
+pub use crate::recipe::vocabulary::Completion;
+use crate::recipe::vocabulary::{ActionKind, Vocabulary};
 
 /// Identifies one action sent to a robot; every event about it carries the same id.
 pub type ActionId = u64;
@@ -43,46 +50,37 @@ impl GroundAction {
 
     /// Parses the IPC plan form `(name arg ...)`; `None` when it is not one.
     pub fn parse(text: &str) -> Option<Self> {
-        let inner = text.trim().strip_prefix('(')?.strip_suffix(')')?;
-        let mut words = inner.split_whitespace();
-        let name = words.next()?;
-        if name.contains(['(', ')']) {
-            return None;
-        }
-        let args: Vec<&str> = words.collect();
-        if args.iter().any(|a| a.contains(['(', ')'])) {
-            return None;
-        }
-        Some(GroundAction::new(name, &args))
+        let form = GroundAtom::parse(text)?;
+        Some(GroundAction {
+            name: form.predicate,
+            args: form.args,
+        })
     }
 
-    /// How this action ends: the open-ended cooking actions (heat, boil, cook, stir,
-    /// stir-fry) run until the executor finishes them; every other action ends itself.
+    /// What the kitchen domain says this action is; `None` for a name it lacks.
+    pub fn kind(&self) -> Option<&'static ActionKind> {
+        Vocabulary::kitchen().kind(&self.name)
+    }
+
+    /// How this action ends: the open-ended cooking actions run until the executor
+    /// finishes them; every other action (and one the domain lacks) ends itself.
     pub fn completion(&self) -> Completion {
-        match self.name.as_str() {
-            "heat" | "boil" | "cook" | "stir" | "stir-fry" => Completion::ByExecutor,
-            _ => Completion::ByRobot,
-        }
+        self.kind().map_or(Completion::ByRobot, |k| k.completion)
     }
 
     /// The target state of an open-ended cooking action (its state argument).
     pub fn target_state(&self) -> Option<&str> {
-        let index = match self.name.as_str() {
-            "heat" => 2,
-            "cook" | "boil" => 1,
-            "stir" => 3,
-            "stir-fry" => 3,
-            _ => return None,
-        };
-        self.args.get(index).map(String::as_str)
+        self.kind()?.target_of(&self.args)
     }
 
     /// The ingredient an open-ended cooking action works on.
     pub fn ingredient(&self) -> Option<&str> {
-        match self.completion() {
-            Completion::ByExecutor => self.args.first().map(String::as_str),
-            Completion::ByRobot => None,
-        }
+        self.kind()?.food_of(&self.args)
+    }
+
+    /// The vessel an open-ended cooking action cooks in.
+    pub fn vessel(&self) -> Option<&str> {
+        self.kind()?.vessel_of(&self.args)
     }
 }
 
@@ -94,16 +92,6 @@ impl fmt::Display for GroundAction {
         }
         write!(f, ")")
     }
-}
-
-/// Who decides that an action is over.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Completion {
-    /// The robot reports done when its motion is complete (walking, grasping, pouring).
-    ByRobot,
-    /// The action keeps going (waiting on the heat, stirring) until the executor calls
-    /// [`Robot::finish`]; the robot then confirms that it stopped.
-    ByExecutor,
 }
 
 /// Whether the robot can be talked to.
@@ -244,18 +232,22 @@ pub trait Robot: Send {
     fn stop(&mut self, now: Duration);
     /// What happened up to `now` since the previous poll.
     fn poll(&mut self, now: Duration) -> Vec<RobotEvent>;
-    /// The true state changes so far; only a simulator knows them (a real robot has none).
-    fn true_changes(&self) -> Vec<TrueChange> {
-        Vec::new()
+    /// The oracle of a simulated kitchen, which knows when the food really changed; a
+    /// real robot has none.
+    fn ground_truth(&self) -> Option<&dyn GroundTruth> {
+        None
     }
+}
+
+/// What only a simulator knows: when each food state change really happened, which
+/// recognition is judged against and recordings are labelled with.
+pub trait GroundTruth {
+    /// The true state changes so far.
+    fn true_changes(&self) -> Vec<TrueChange>;
     /// The true state changes so far and those still to come within `horizon` if the
     /// kitchen is left as it is now (no further action): a pan whose burner went off
-    /// keeps its heat a while, and what cooks in it goes on setting. Only a simulator
-    /// knows them.
-    fn true_changes_left_alone(&self, horizon: Duration) -> Vec<TrueChange> {
-        let _ = horizon;
-        self.true_changes()
-    }
+    /// keeps its heat a while, and what cooks in it goes on setting.
+    fn true_changes_left_alone(&self, horizon: Duration) -> Vec<TrueChange>;
 }
 
 /// A boxed robot is a robot, so drivers can choose the backend at run time.
@@ -283,11 +275,8 @@ impl<R: Robot + ?Sized> Robot for Box<R> {
     fn poll(&mut self, now: Duration) -> Vec<RobotEvent> {
         (**self).poll(now)
     }
-    fn true_changes(&self) -> Vec<TrueChange> {
-        (**self).true_changes()
-    }
-    fn true_changes_left_alone(&self, horizon: Duration) -> Vec<TrueChange> {
-        (**self).true_changes_left_alone(horizon)
+    fn ground_truth(&self) -> Option<&dyn GroundTruth> {
+        (**self).ground_truth()
     }
 }
 

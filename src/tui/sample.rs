@@ -9,6 +9,7 @@ use crate::app::state::{
     SequenceStep, WorkStatus,
 };
 use crate::app::update::waiting_step;
+use crate::robot::GroundAction;
 
 /// A colour gradient picture of the given size.
 pub fn gradient(width: u32, height: u32, generation: u64) -> Picture {
@@ -31,9 +32,18 @@ pub fn steps() -> Vec<PlanStep> {
     let mut pour = waiting_step(
         "pour(butter, frying-pan)",
         &[
-            ("(hold butter arm1 stove)", true),
-            ("(pour butter frying-pan arm1 stove)", false),
-            ("(place butter arm1 stove)", true),
+            (
+                GroundAction::new("hold", &["butter", "arm1", "stove"]),
+                true,
+            ),
+            (
+                GroundAction::new("pour", &["butter", "frying-pan", "arm1", "stove"]),
+                false,
+            ),
+            (
+                GroundAction::new("place", &["butter", "arm1", "stove"]),
+                true,
+            ),
         ],
         &["(robot-at stove)", "(in butter frying-pan)"],
     );
@@ -43,8 +53,14 @@ pub fn steps() -> Vec<PlanStep> {
     let mut heat = waiting_step(
         "heat(butter, melt)",
         &[
-            ("(turn-on-stove frying-pan arm1)", true),
-            ("(heat butter frying-pan melt)", false),
+            (
+                GroundAction::new("turn-on-stove", &["frying-pan", "arm1"]),
+                true,
+            ),
+            (
+                GroundAction::new("heat", &["butter", "frying-pan", "melt"]),
+                false,
+            ),
         ],
         &["(heated butter melt)"],
     );
@@ -53,8 +69,11 @@ pub fn steps() -> Vec<PlanStep> {
     let pour_egg = waiting_step(
         "pour(egg, frying-pan)",
         &[
-            ("(hold egg arm1 stove)", true),
-            ("(pour egg frying-pan arm1 stove)", false),
+            (GroundAction::new("hold", &["egg", "arm1", "stove"]), true),
+            (
+                GroundAction::new("pour", &["egg", "frying-pan", "arm1", "stove"]),
+                false,
+            ),
         ],
         &[],
     );

@@ -12,6 +12,8 @@ use souschef::app::state::{
 use souschef::app::update::{App, ShapeChecker, new_labelling_view, waiting_step};
 use souschef::app::{ManualClock, PlanMode};
 
+use crate::act;
+
 fn app() -> (App, ManualClock) {
     let clock = ManualClock::new();
     let state = AppState {
@@ -65,16 +67,16 @@ fn planned_app_saved(saved: &[&str]) -> App {
             waiting_step(
                 "pour(butter, frying-pan)",
                 &[
-                    ("(hold butter arm1 stove)", true),
-                    ("(pour butter frying-pan arm1 stove)", false),
+                    (act("(hold butter arm1 stove)"), true),
+                    (act("(pour butter frying-pan arm1 stove)"), false),
                 ],
                 &["(in butter frying-pan)"],
             ),
             waiting_step(
                 "heat(butter, melted-butter)",
                 &[
-                    ("(turn-on-stove frying-pan arm1)", true),
-                    ("(heat butter frying-pan melted-butter)", false),
+                    (act("(turn-on-stove frying-pan arm1)"), true),
+                    (act("(heat butter frying-pan melted-butter)"), false),
                 ],
                 &["(heated butter melted-butter)"],
             ),
@@ -108,7 +110,7 @@ fn approve_sends_one_action_at_a_time_and_marks_it_running() {
         [Effect::Execute {
             step: 0,
             action: 0,
-            text: "(hold butter arm1 stove)".into()
+            ground: act("(hold butter arm1 stove)")
         }]
     );
     assert!(app.state().robot.moving);
@@ -260,7 +262,7 @@ fn stop_works_from_any_overlay_and_offers_the_safe_shutdown() {
             function: "safe shutdown".into(),
             actions: (0..actions)
                 .map(|_| PlanAction {
-                    text: "(turn-off-stove middle frying-pan arm1)".into(),
+                    action: act("(turn-off-stove middle frying-pan arm1)"),
                     filled_in: true,
                     status: ActionStatus::Waiting,
                 })
@@ -609,7 +611,7 @@ fn a_world_in_doubt_allows_only_the_safe_shutdown_until_the_operator_accepts_it(
     app.update(Message::Report(Report::SafeShutdownPlanned(Ok(PlanStep {
         function: "safe shutdown".into(),
         actions: vec![PlanAction {
-            text: "(turn-off-stove frying-pan arm1)".into(),
+            action: act("(turn-off-stove frying-pan arm1)"),
             filled_in: true,
             status: ActionStatus::Waiting,
         }],
@@ -667,7 +669,7 @@ fn egg_app() -> App {
         from_step: 0,
         steps: calls
             .iter()
-            .map(|c| waiting_step(c, &[("(move-to stove kitchen)", false)], &[]))
+            .map(|c| waiting_step(c, &[(act("(move-to stove kitchen)"), false)], &[]))
             .collect(),
         initial_state: vec!["(robot-at stove)".into()],
     }))));

@@ -14,6 +14,9 @@ use souschef::app::state::{AppState, LabellingView, Picture, PlanStep, RecipeVie
 use souschef::app::update::{App, ShapeChecker, new_labelling_view, waiting_step};
 use souschef::app::{PlanMode, SystemClock};
 use souschef::headless::{HeadlessError, Script, run_script};
+use souschef::robot::GroundAction;
+
+use crate::act;
 
 /// A kitchen whose robot applies a fixed effect per action after a short delay.
 #[derive(Default)]
@@ -45,16 +48,16 @@ impl Services for TestKitchen {
             waiting_step(
                 "pour(butter, frying-pan)",
                 &[
-                    ("(hold butter arm1 stove)", true),
-                    ("(pour butter frying-pan arm1 stove)", false),
+                    (act("(hold butter arm1 stove)"), true),
+                    (act("(pour butter frying-pan arm1 stove)"), false),
                 ],
                 &["(in butter frying-pan)"],
             ),
             waiting_step(
                 "heat(butter, melted-butter)",
                 &[
-                    ("(turn-on-stove frying-pan arm1)", true),
-                    ("(heat butter frying-pan melted-butter)", false),
+                    (act("(turn-on-stove frying-pan arm1)"), true),
+                    (act("(heat butter frying-pan melted-butter)"), false),
                 ],
                 &["(heated butter melted-butter)"],
             ),
@@ -71,16 +74,16 @@ impl Services for TestKitchen {
     fn plan_safe_shutdown(&self, _start: &[String]) -> Result<PlanStep, String> {
         Ok(waiting_step(
             "end",
-            &[("(turn-off-stove middle frying-pan arm1)", true)],
+            &[(act("(turn-off-stove middle frying-pan arm1)"), true)],
             &[],
         ))
     }
 
-    fn execute(&self, step: usize, action: usize, text: &str, reports: Reporter) {
-        let added = match text.split_whitespace().next() {
-            Some("(pour") => "(in butter frying-pan)",
-            Some("(turn-on-stove") => "(stove-on frying-pan)",
-            Some("(heat") => "(heated butter melted-butter)",
+    fn execute(&self, step: usize, action: usize, ground: &GroundAction, reports: Reporter) {
+        let added = match ground.name.as_str() {
+            "pour" => "(in butter frying-pan)",
+            "turn-on-stove" => "(stove-on frying-pan)",
+            "heat" => "(heated butter melted-butter)",
             _ => "(arm-free arm1)",
         };
         let facts = {
@@ -88,7 +91,7 @@ impl Services for TestKitchen {
             facts.insert(added.to_string());
             facts.iter().cloned().collect()
         };
-        let waits = text.starts_with("(heat");
+        let waits = ground.name == "heat";
         std::thread::spawn(move || {
             std::thread::sleep(Duration::from_millis(5));
             reports.report(Report::ActionStarted { step, action });

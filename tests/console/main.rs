@@ -10,3 +10,8 @@ mod console_retrain;
 mod console_save;
 mod console_snapshots;
 mod console_tmux;
+
+/// A ground action written in PDDL form, as the fake kitchens plan them.
+fn act(text: &str) -> souschef::robot::GroundAction {
+    souschef::robot::GroundAction::parse(text).expect("an action in PDDL form")
+}

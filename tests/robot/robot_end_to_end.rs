@@ -84,8 +84,8 @@ fn the_butter_session_cooks_headless_detecting_its_changes_across_a_disconnect()
         .iter()
         .flat_map(|s| s.actions.iter())
         .map(|a| {
-            assert_eq!(a.status, ActionStatus::Done, "{}", a.text);
-            a.text.clone()
+            assert_eq!(a.status, ActionStatus::Done, "{}", a.action);
+            a.action.to_string()
         })
         .collect();
     let journal = replay(&dir.join("journal.jsonl")).unwrap();

@@ -21,6 +21,7 @@ use souschef::app::execution::{
 use souschef::app::resume::resume_from_journal;
 use souschef::app::runtime::channel;
 use souschef::recipe::{Atom, Scene};
+use souschef::robot::GroundAction;
 use souschef::robot::rosbridge::{CommandChannel, RosbridgeConfig};
 use souschef::robot::sim::SimConfig;
 use souschef::session::journal::{Event, replay};
@@ -70,7 +71,8 @@ fn trial(
     let (task, atoms) = kitchen();
     port.start(task, atoms);
     for (i, action) in CYCLE.iter().cycle().take(queued).enumerate() {
-        port.execute(0, i, action, true, &reporter);
+        let action = GroundAction::parse(action).expect("an action in PDDL form");
+        port.execute(0, i, &action, true, &reporter);
     }
     std::thread::sleep(delay);
     port.stop(&reporter);

@@ -26,8 +26,8 @@ use super::screen_feed::ScreenFeed;
 use super::state::Connection;
 use crate::robot::ActionId;
 use crate::robot::rosbridge::RosbridgeRobot;
-use crate::robot::sim::world::TaskModel;
 use crate::robot::sim::{Fault, SimConfig, SimKitchen};
+use crate::robot::world::TaskModel;
 use crate::robot::{ConnectionState, GroundAction, Robot, RobotEvent};
 use crate::session::journal::Event;
 use crate::session::recording::RecordingWriter;
@@ -96,7 +96,7 @@ enum Order {
     Execute {
         step: usize,
         action: usize,
-        text: String,
+        ground: GroundAction,
         filled_in: bool,
         /// Stops counted when it was approved: a later stop cancels it.
         stops_before: u64,
@@ -166,14 +166,14 @@ impl ExecutionPort {
         &self,
         step: usize,
         action: usize,
-        text: &str,
+        ground: &GroundAction,
         filled_in: bool,
         reports: &Reporter,
     ) {
         let order = Order::Execute {
             step,
             action,
-            text: text.to_string(),
+            ground: ground.clone(),
             filled_in,
             stops_before: self.gate.stops(),
         };
@@ -312,10 +312,10 @@ impl Driver {
             Order::Execute {
                 step,
                 action,
-                text,
+                ground,
                 filled_in,
                 stops_before,
-            } => self.execute(step, action, &text, filled_in, stops_before),
+            } => self.execute(step, action, ground, filled_in, stops_before),
             Order::Confirm => self.input(Input::OperatorConfirmed),
             Order::Stop { stop } => {
                 if let Some(runner) = self.runner.as_mut() {
@@ -449,7 +449,7 @@ impl Driver {
         &mut self,
         step: usize,
         action: usize,
-        text: &str,
+        ground: GroundAction,
         filled_in: bool,
         stops_before: u64,
     ) {
@@ -459,9 +459,6 @@ impl Driver {
                 action,
                 reason,
             });
-        };
-        let Some(ground) = GroundAction::parse(text) else {
-            return fail(format!("`{text}` is not an action"));
         };
         let Some(runner) = self.runner.as_ref() else {
             let reason = match &self.robot_error {

@@ -278,7 +278,8 @@ impl Driver {
     pub(super) fn true_changes(&self) -> Vec<TrueChange> {
         self.runner
             .as_ref()
-            .map(|r| r.robot.true_changes())
+            .and_then(|r| r.robot.ground_truth())
+            .map(|truth| truth.true_changes())
             .unwrap_or_default()
     }
 
@@ -308,7 +309,8 @@ impl Driver {
     pub(super) fn true_changes_left_alone(&self) -> Vec<TrueChange> {
         self.runner
             .as_ref()
-            .map(|r| r.robot.true_changes_left_alone(LEFT_ALONE_HORIZON))
+            .and_then(|r| r.robot.ground_truth())
+            .map(|truth| truth.true_changes_left_alone(LEFT_ALONE_HORIZON))
             .unwrap_or_default()
     }
 

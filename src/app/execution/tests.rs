@@ -110,7 +110,13 @@ fn heating_at(
     let port = ExecutionPort::spawn(setup, reporter.clone());
     port.start(task, atoms);
     next_report(&mut inbox);
-    port.execute(0, 0, "(heat butter frying-pan melt)", false, &reporter);
+    port.execute(
+        0,
+        0,
+        &GroundAction::parse("(heat butter frying-pan melt)").unwrap(),
+        false,
+        &reporter,
+    );
     (port, inbox)
 }
 
@@ -454,7 +460,13 @@ fn an_unreachable_robot_runs_nothing_and_still_stops() {
         Report::Connection(Connection::Connecting)
     );
     // The approved action waits for the robot instead of being marked done.
-    port.execute(0, 0, "(move-to stove kitchen)", true, &reporter);
+    port.execute(
+        0,
+        0,
+        &GroundAction::parse("(move-to stove kitchen)").unwrap(),
+        true,
+        &reporter,
+    );
     let until = Instant::now() + Duration::from_millis(400);
     while Instant::now() < until {
         if let Ok(Message::Report(report)) = inbox.try_recv() {
@@ -489,7 +501,13 @@ fn approved_actions_run_through_the_executor_and_are_journalled_first() {
         next_report(&mut inbox),
         Report::Connection(Connection::Connected)
     );
-    port.execute(0, 0, "(turn-on-stove frying-pan arm1)", false, &reporter);
+    port.execute(
+        0,
+        0,
+        &GroundAction::parse("(turn-on-stove frying-pan arm1)").unwrap(),
+        false,
+        &reporter,
+    );
     assert_eq!(
         next_report(&mut inbox),
         Report::ActionStarted { step: 0, action: 0 }
@@ -513,7 +531,13 @@ fn approved_actions_run_through_the_executor_and_are_journalled_first() {
         Some((7, "(turn-on-stove frying-pan arm1)"))
     );
     // An action the kitchen refuses fails with its reason and offers a re-plan.
-    port.execute(1, 0, "(fetch-water arm1)", false, &reporter);
+    port.execute(
+        1,
+        0,
+        &GroundAction::parse("(fetch-water arm1)").unwrap(),
+        false,
+        &reporter,
+    );
     let failed = (0..4).any(|_| {
         matches!(next_report(&mut inbox),
             Report::ActionFailed { step: 1, action: 0, reason } if !reason.is_empty())
@@ -534,7 +558,13 @@ fn a_visual_wait_without_a_recogniser_asks_the_operator_and_marks_need_a_recordi
     let port = ExecutionPort::spawn(setup(dir.path()), reporter.clone());
     port.start(task, atoms);
     next_report(&mut inbox);
-    port.execute(0, 0, "(heat butter frying-pan melt)", false, &reporter);
+    port.execute(
+        0,
+        0,
+        &GroundAction::parse("(heat butter frying-pan melt)").unwrap(),
+        false,
+        &reporter,
+    );
     let asked = (0..4).find_map(|_| match next_report(&mut inbox) {
         Report::NeedsConfirmation { target, reason } => Some((target, reason)),
         _ => None,

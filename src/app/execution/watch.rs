@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 use image::RgbImage;
 
 use crate::app::effect::Report;
-use crate::app::executor::{Input, Phase, Recognisers, detection_vessel};
+use crate::app::executor::{Input, Phase, Recognisers};
 use crate::app::screen_feed::ScreenFeed;
 use crate::robot::{ActionId, ViewInfo};
 use crate::robot::{CameraFrame, Robot};
@@ -102,7 +102,7 @@ impl Driver {
             return;
         };
         let state = action.target_state().unwrap_or("").to_string();
-        let vessel = detection_vessel(&action);
+        let vessel = action.vessel().unwrap_or_default();
         let Some(view) = self
             .runner
             .as_ref()
@@ -149,7 +149,7 @@ impl Driver {
         let Some(action) = self.running_action() else {
             return;
         };
-        let vessel = detection_vessel(&action);
+        let vessel = action.vessel().unwrap_or_default();
         let view = self
             .runner
             .as_ref()

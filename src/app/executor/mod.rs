@@ -19,7 +19,7 @@ use std::time::Duration;
 
 use serde_json::json;
 
-use crate::robot::sim::world::{ActionModel, AtomSet};
+use crate::robot::world::{ActionModel, AtomSet};
 use crate::robot::{ActionId, GroundAction, RobotEvent};
 use crate::session::journal::{Event, Journal};
 
@@ -683,7 +683,7 @@ impl Executor {
             return Ok(Vec::new());
         }
         let action = &self.plan[index].action;
-        let vessel = detection_vessel(action);
+        let vessel = action.vessel().unwrap_or_default().to_string();
         let state = action.target_state().unwrap_or("").to_string();
         self.record(Event::Detection {
             vessel,
@@ -820,15 +820,5 @@ impl Executor {
             _ => {}
         }
         Ok(out)
-    }
-}
-
-/// The vessel an open-ended action cooks in.
-pub fn detection_vessel(action: &GroundAction) -> String {
-    match action.name.as_str() {
-        "cook" => "frying-pan".into(),
-        "boil" => "pot".into(),
-        "stir" => action.args.get(2).cloned().unwrap_or_default(),
-        _ => action.args.get(1).cloned().unwrap_or_default(),
     }
 }

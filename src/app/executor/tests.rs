@@ -2,9 +2,9 @@ use std::sync::{Arc, Mutex};
 
 use super::*;
 use crate::app::clock::ManualClock;
-use crate::robot::sim::world::TaskModel;
-use crate::robot::sim::world::tests::task_from;
 use crate::robot::sim::{Fault, SimConfig, SimKitchen};
+use crate::robot::world::TaskModel;
+use crate::robot::world::tests::task_from;
 
 /// A journal kept in memory and shared with the test.
 #[derive(Clone, Default)]

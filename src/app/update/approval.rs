@@ -24,7 +24,9 @@ impl App {
 
     pub(super) fn approve_next(&mut self, out: &mut Vec<Effect>) {
         if let Some((step, action)) = self.running_action() {
-            let text = self.state.plan.steps[step].actions[action].text.clone();
+            let text = self.state.plan.steps[step].actions[action]
+                .action
+                .to_string();
             self.warn(format!("{text} is still running"));
             return;
         }
@@ -56,7 +58,8 @@ impl App {
         }
         let planned = &mut self.state.plan.steps[step].actions[action];
         planned.status = ActionStatus::Running;
-        let text = planned.text.clone();
+        let ground = planned.action.clone();
+        let text = ground.to_string();
         self.state.robot.moving = true;
         self.state.selected_step = step;
         self.record(
@@ -65,7 +68,11 @@ impl App {
             json!({"step": step + 1, "action": action + 1, "text": text}),
         );
         self.report_progress(format!("running {text}"));
-        out.push(Effect::Execute { step, action, text });
+        out.push(Effect::Execute {
+            step,
+            action,
+            ground,
+        });
     }
 
     /// Says that the plan is done and whether the kitchen is left as the end condition
@@ -116,7 +123,7 @@ impl App {
                     .state
                     .plan
                     .action(at)
-                    .is_some_and(|a| waits_on_food(&a.text));
+                    .is_some_and(|a| waits_on_food(&a.action));
                 if waits {
                     self.state.exec = ExecMode::Manual;
                     self.say("auto paused before a step that waits on the food: approve it");

@@ -108,7 +108,7 @@ impl App {
         for action in &step.actions {
             let fill = if action.filled_in { "+" } else { " " };
             let status = format!("{:?}", action.status).to_lowercase();
-            text.push_str(&format!("  {fill} {}  [{status}]\n", action.text));
+            text.push_str(&format!("  {fill} {}  [{status}]\n", action.action));
         }
         if !step.state_after.is_empty() {
             text.push_str("\nstate after the step:\n");

@@ -213,20 +213,12 @@ impl App {
 /// A fact in canonical form `(pred arg ...)`: lower case, single spaces.
 pub fn normalize_fact(text: &str) -> Result<String, String> {
     let trimmed = text.trim();
-    let inner = trimmed
-        .strip_prefix('(')
-        .and_then(|t| t.strip_suffix(')'))
-        .ok_or_else(|| format!("`{trimmed}` is not a fact: write it as (predicate arg ...)"))?;
-    let words: Vec<String> = inner
-        .split_whitespace()
-        .map(str::to_ascii_lowercase)
-        .collect();
-    if words.is_empty()
-        || words
-            .iter()
-            .any(|w| w.contains(['(', ')']) || w.starts_with('?'))
-    {
-        return Err(format!("`{trimmed}` is not a ground fact"));
+    if !(trimmed.starts_with('(') && trimmed.ends_with(')')) {
+        return Err(format!(
+            "`{trimmed}` is not a fact: write it as (predicate arg ...)"
+        ));
     }
-    Ok(format!("({})", words.join(" ")))
+    crate::recipe::Atom::parse(trimmed)
+        .map(|atom| atom.to_string())
+        .ok_or_else(|| format!("`{trimmed}` is not a ground fact"))
 }

@@ -16,6 +16,7 @@ use super::state::{
     WorkStatus,
 };
 use crate::recipe::Kind;
+use crate::robot::{Completion, GroundAction};
 
 mod approval;
 mod details;
@@ -76,13 +77,8 @@ impl CallChecker for ShapeChecker {
 }
 
 /// Actions whose end is decided by the food's state or a timer rather than the robot.
-pub fn waits_on_food(action: &str) -> bool {
-    let name = action
-        .trim_start_matches('(')
-        .split_whitespace()
-        .next()
-        .unwrap_or("");
-    matches!(name, "heat" | "boil" | "cook" | "stir" | "stir-fry")
+pub fn waits_on_food(action: &GroundAction) -> bool {
+    action.completion() == Completion::ByExecutor
 }
 
 /// The application: its state, its clock and the checker of typed calls.
@@ -524,14 +520,18 @@ impl App {
 }
 
 /// The plan step with these actions, all waiting (for tests and adapters).
-pub fn waiting_step(function: &str, actions: &[(&str, bool)], state_after: &[&str]) -> PlanStep {
+pub fn waiting_step(
+    function: &str,
+    actions: &[(GroundAction, bool)],
+    state_after: &[&str],
+) -> PlanStep {
     PlanStep {
         function: function.to_string(),
         actions: actions
             .iter()
-            .map(|&(text, filled_in)| super::state::PlanAction {
-                text: text.to_string(),
-                filled_in,
+            .map(|(action, filled_in)| super::state::PlanAction {
+                action: action.clone(),
+                filled_in: *filled_in,
                 status: ActionStatus::Waiting,
             })
             .collect(),

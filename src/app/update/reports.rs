@@ -45,13 +45,14 @@ impl App {
                 action,
                 facts,
             } => {
-                let text = match self.action_mut(step, action) {
+                let ground = match self.action_mut(step, action) {
                     Some(a) => {
                         a.status = ActionStatus::Done;
-                        a.text.clone()
+                        a.action.clone()
                     }
                     None => return,
                 };
+                let text = ground.to_string();
                 self.state.robot.moving = false;
                 self.record(
                     out,
@@ -61,7 +62,7 @@ impl App {
                 self.state.world.advance(facts);
                 self.state.world.edited = false;
                 self.history.forget_world();
-                if self.state.recognition.target.is_some() && waits_on_food(&text) {
+                if self.state.recognition.target.is_some() && waits_on_food(&ground) {
                     self.state.recognition.last_target = self.state.recognition.target.take();
                 }
                 if self

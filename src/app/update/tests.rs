@@ -8,6 +8,11 @@ use crate::app::ManualClock;
 use crate::app::command::PlanMode;
 use crate::app::state::{Detail, LogEntry, RecipeView, TimelineLabel};
 
+/// A ground action written in PDDL form.
+fn act(text: &str) -> GroundAction {
+    GroundAction::parse(text).expect("an action in PDDL form")
+}
+
 fn run(app: &mut App, command: &str) -> Vec<Effect> {
     app.update(Message::Command(command.parse().unwrap()))
 }
@@ -67,12 +72,15 @@ fn plan(app: &mut App, facts: &[&str]) {
     let steps = vec![
         waiting_step(
             "pour(butter, frying-pan)",
-            &[("(hold butter arm1 stove)", true), ("(pour butter)", false)],
+            &[
+                (act("(hold butter arm1 stove)"), true),
+                (act("(pour butter)"), false),
+            ],
             &["(in butter frying-pan)"],
         ),
         waiting_step("heat(butter, melt)", &[], &["(in butter frying-pan)"]),
-        waiting_step("pour(egg, frying-pan)", &[("(pour egg)", false)], &[]),
-        waiting_step("end", &[("(turn-off-stove frying-pan)", true)], &[]),
+        waiting_step("pour(egg, frying-pan)", &[(act("(pour egg)"), false)], &[]),
+        waiting_step("end", &[(act("(turn-off-stove frying-pan)"), true)], &[]),
     ];
     app.update(Message::Report(Report::Planned(Ok(Planned {
         mode: PlanMode::Stepwise,
@@ -256,7 +264,7 @@ fn world_edits_undo_until_the_robot_changes_the_world() {
     app.update(Message::Report(Report::Planned(Ok(Planned {
         mode: PlanMode::Stepwise,
         from_step: 0,
-        steps: vec![waiting_step("end", &[("(close-tap)", true)], &[])],
+        steps: vec![waiting_step("end", &[(act("(close-tap)"), true)], &[])],
         initial_state: vec!["(arm-free arm1)".into()],
     }))));
     run(&mut app, "approve");

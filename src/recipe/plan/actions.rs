@@ -10,7 +10,7 @@ use crate::recipe::compile::may_realise;
 use crate::recipe::goals::{Literal, StepGoal, StepKind};
 use crate::recipe::scene::Atom;
 
-use super::{PlannedAction, from_ground, to_ground};
+use super::PlannedAction;
 
 /// Checks actions against the lifted domain and a problem with the PDDL validator.
 pub(super) fn validate_actions(
@@ -37,7 +37,7 @@ pub(super) fn find_operator(task: &Task, name: &str, args: &[String]) -> Option<
 }
 
 pub(super) fn literal_holds(task: &GroundedTask, state: &State, literal: &Literal) -> bool {
-    let atom = to_ground(&literal.atom);
+    let atom = literal.atom.clone();
     let is_true = match task.fact_of(&atom) {
         Some(f) => state.contains(f),
         None => task.is_static_true(&atom),
@@ -52,9 +52,9 @@ pub(super) fn atoms_after(
     state: &State,
     before: &BTreeSet<Atom>,
 ) -> BTreeSet<Atom> {
-    let mut atoms: BTreeSet<Atom> = task.atoms_of_state(state).iter().map(from_ground).collect();
+    let mut atoms: BTreeSet<Atom> = task.atoms_of_state(state).into_iter().collect();
     for atom in before {
-        if task.is_static_true(&to_ground(atom)) {
+        if task.is_static_true(atom) {
             atoms.insert(atom.clone());
         }
     }

@@ -192,18 +192,6 @@ pub struct Kitchen {
     changed: BTreeSet<String>,
 }
 
-fn to_ground(atom: &Atom) -> GroundAtom {
-    let args: Vec<&str> = atom.args.iter().map(String::as_str).collect();
-    GroundAtom::new(&atom.predicate, &args)
-}
-
-fn from_ground(atom: &GroundAtom) -> Atom {
-    Atom {
-        predicate: atom.predicate.clone(),
-        args: atom.args.clone(),
-    }
-}
-
 /// A step problem grounded and ready for search.
 struct Grounded {
     problem: Problem,
@@ -322,7 +310,7 @@ impl Kitchen {
             prefer_first_arm(&mut task.task);
             keep_relevant(&mut task.task);
         }
-        let atoms: Vec<GroundAtom> = state.iter().map(to_ground).collect();
+        let atoms: Vec<GroundAtom> = state.iter().cloned().collect();
         let initial = task
             .state_from_atoms(atoms.iter())
             .map_err(|e| PlanError::BadState(e.to_string()))?;
@@ -742,7 +730,7 @@ fn step_start_and_goal(
     step: &StepGoal,
     state: &BTreeSet<Atom>,
 ) -> Option<(State, Vec<FactId>)> {
-    let atoms: Vec<GroundAtom> = state.iter().map(to_ground).collect();
+    let atoms: Vec<GroundAtom> = state.iter().cloned().collect();
     let initial = base.task.state_from_atoms(atoms.iter()).ok()?;
     Some((initial, step_goal_facts(base, step)?))
 }
@@ -753,7 +741,7 @@ fn step_goal_facts(base: &Grounded, step: &StepGoal) -> Option<Vec<FactId>> {
     let grounded = &base.task;
     let mut goal = Vec::new();
     for literal in step.literals() {
-        let atom = to_ground(&literal.atom);
+        let atom = literal.atom.clone();
         let fact = grounded.fact_of(&atom);
         match (literal.positive, fact) {
             (true, Some(f)) => goal.push(f),

@@ -9,7 +9,6 @@ pub mod look;
 pub mod physics;
 pub mod render;
 pub mod timeline;
-pub mod world;
 
 use std::collections::{HashMap, VecDeque};
 use std::sync::Arc;
@@ -21,11 +20,12 @@ use rand_chacha::ChaCha8Rng;
 
 use self::physics::{Crossing, Level, Physics, Portion, VesselKind};
 use self::render::Renderer;
-use self::world::{ActionModel, AtomSet, split_atom};
+use super::world::{ActionModel, AtomSet};
 use super::{
-    ActionId, CameraFrame, Completion, ConnectionState, FrameImage, GroundAction, Robot,
-    RobotError, RobotEvent, ViewInfo,
+    ActionId, CameraFrame, Completion, ConnectionState, FrameImage, GroundAction, GroundTruth,
+    Robot, RobotError, RobotEvent, TrueChange, ViewInfo,
 };
+use crate::pddl::ground::GroundAtom;
 
 /// The longest stretch of the past a poll films: a camera takes pictures of the
 /// present, so when the kitchen is advanced over a longer stretch at once (its driver
@@ -201,10 +201,10 @@ impl SimKitchen {
         self.physics.crossings()
     }
 
-    fn true_changes_of(&self, crossings: &[Crossing]) -> Vec<super::TrueChange> {
+    fn true_changes_of(&self, crossings: &[Crossing]) -> Vec<TrueChange> {
         crossings
             .iter()
-            .map(|c| super::TrueChange {
+            .map(|c| TrueChange {
                 ingredient: c.ingredient.clone(),
                 vessel: c.vessel.name().to_string(),
                 state: timeline::label_state(c.change).to_string(),
@@ -256,12 +256,16 @@ impl SimKitchen {
         for kind in [VesselKind::FryingPan, VesselKind::Pot] {
             let vessel = kind.name();
             let lit = self.atoms.contains(&format!("(stove-on {vessel})"));
-            let level = self.atoms.iter().find_map(|atom| match split_atom(atom) {
-                Some(("heat-level", args)) if args.first() == Some(&vessel) => {
-                    args.get(1).and_then(|l| Level::from_name(l))
-                }
-                _ => None,
-            });
+            let level = self
+                .atoms
+                .iter()
+                .filter_map(|a| GroundAtom::parse(a))
+                .find_map(
+                    |atom| match (atom.predicate.as_str(), atom.args.as_slice()) {
+                        ("heat-level", [v, level]) if v == vessel => Level::from_name(level),
+                        _ => None,
+                    },
+                );
             self.physics.set_burner(
                 kind,
                 if lit {
@@ -273,12 +277,13 @@ impl SimKitchen {
             let wanted: Vec<String> = self
                 .atoms
                 .iter()
-                .filter_map(|atom| match split_atom(atom) {
-                    Some(("in", args)) if args.len() == 2 && args[1] == vessel => {
-                        Some(args[0].to_string())
-                    }
-                    _ => None,
-                })
+                .filter_map(|a| GroundAtom::parse(a))
+                .filter_map(
+                    |atom| match (atom.predicate.as_str(), atom.args.as_slice()) {
+                        ("in", [food, v]) if v == vessel => Some(food.clone()),
+                        _ => None,
+                    },
+                )
                 .collect();
             let present: Vec<String> = self
                 .physics
@@ -433,14 +438,7 @@ impl SimKitchen {
         match action.completion() {
             Completion::ByRobot => format!("{} in progress", action.name),
             Completion::ByExecutor => {
-                let vessel = match action.name.as_str() {
-                    "boil" => Some(VesselKind::Pot),
-                    "cook" => Some(VesselKind::FryingPan),
-                    _ => action
-                        .args
-                        .get(if action.name == "stir" { 2 } else { 1 })
-                        .and_then(|v| VesselKind::from_name(v)),
-                };
+                let vessel = action.vessel().and_then(VesselKind::from_name);
                 match vessel {
                     Some(kind) => format!(
                         "{} at {:.0} °C",
@@ -493,16 +491,8 @@ impl Robot for SimKitchen {
         self.views.iter().map(|(info, _, _)| info.clone()).collect()
     }
 
-    fn true_changes(&self) -> Vec<super::TrueChange> {
-        self.true_changes_of(self.crossings())
-    }
-
-    fn true_changes_left_alone(&self, horizon: Duration) -> Vec<super::TrueChange> {
-        // The same physics run on, burners as they are, on a copy: the kitchen itself
-        // stays at its present time.
-        let mut ahead = self.physics.clone();
-        ahead.advance_to(self.physics.now + horizon);
-        self.true_changes_of(ahead.crossings())
+    fn ground_truth(&self) -> Option<&dyn GroundTruth> {
+        Some(self)
     }
 
     fn connection(&self) -> ConnectionState {
@@ -591,11 +581,26 @@ impl Robot for SimKitchen {
     }
 }
 
+/// The simulator knows its physics, so it knows when the food really changed.
+impl GroundTruth for SimKitchen {
+    fn true_changes(&self) -> Vec<TrueChange> {
+        self.true_changes_of(self.crossings())
+    }
+
+    fn true_changes_left_alone(&self, horizon: Duration) -> Vec<TrueChange> {
+        // The same physics run on, burners as they are, on a copy: the kitchen itself
+        // stays at its present time.
+        let mut ahead = self.physics.clone();
+        ahead.advance_to(self.physics.now + horizon);
+        self.true_changes_of(ahead.crossings())
+    }
+}
+
 #[cfg(test)]
 mod tests {
-    use super::world::TaskModel;
-    use super::world::tests::task_from;
     use super::*;
+    use crate::robot::world::TaskModel;
+    use crate::robot::world::tests::task_from;
 
     fn kitchen(fps: f64) -> SimKitchen {
         let task = task_from(

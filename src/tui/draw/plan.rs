@@ -123,7 +123,7 @@ pub(super) fn draw_plan(frame: &mut Frame, state: &AppState, ui: &Ui, area: Rect
             items.push(ListItem::new(wrapped_row(
                 &prefix,
                 style,
-                &action.text,
+                &action.action.to_string(),
                 style,
                 width,
             )));

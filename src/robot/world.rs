@@ -1,5 +1,6 @@
-//! The simulated kitchen's symbolic world: the set of true atoms, advanced by the PDDL
-//! effects of each completed action, as a real kitchen would be after the robot acted.
+//! The kitchen's symbolic world: the set of true atoms, advanced by the PDDL effects of
+//! each completed action. The executor keeps the world the console believes with it,
+//! and the simulator the world it simulates, so the two agree by construction.
 
 use std::collections::{BTreeSet, HashMap};
 use std::sync::Arc;
@@ -113,14 +114,6 @@ impl ActionModel for TaskModel {
     }
 }
 
-/// Splits an atom `(pred a b)` into its predicate and arguments.
-pub fn split_atom(atom: &str) -> Option<(&str, Vec<&str>)> {
-    let inner = atom.strip_prefix('(')?.strip_suffix(')')?;
-    let mut words = inner.split_whitespace();
-    let predicate = words.next()?;
-    Some((predicate, words.collect()))
-}
-
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
@@ -141,10 +134,10 @@ pub(crate) mod tests {
         let mut facts: Vec<Fact> = atoms
             .iter()
             .map(|a| {
-                let (p, args) = split_atom(a).unwrap();
+                let atom = crate::pddl::ground::GroundAtom::parse(a).unwrap();
                 Fact {
-                    predicate: p.to_string(),
-                    args: args.iter().map(|s| s.to_string()).collect(),
+                    predicate: atom.predicate,
+                    args: atom.args,
                     kind: FactKind::Atom,
                 }
             })
