@@ -251,7 +251,7 @@ pub struct Script {
 }
 
 /// The timeout of a `wait` without one.
-pub const DEFAULT_TIMEOUT: f64 = 60.0;
+pub(crate) const DEFAULT_TIMEOUT: f64 = 60.0;
 
 fn parse_duration(word: &str) -> Option<f64> {
     let number = word.strip_suffix("ms").map_or_else(

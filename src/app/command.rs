@@ -24,7 +24,7 @@ pub enum Pane {
 
 impl Pane {
     /// The panes in focus order (the log only when shown).
-    pub const ORDER: [Pane; 6] = [
+    pub(crate) const ORDER: [Pane; 6] = [
         Pane::Recipe,
         Pane::Conversion,
         Pane::Plan,
@@ -89,7 +89,7 @@ impl PlanMode {
     }
 
     /// The other mode.
-    pub fn toggled(self) -> PlanMode {
+    pub(crate) fn toggled(self) -> PlanMode {
         match self {
             PlanMode::Stepwise => PlanMode::Whole,
             PlanMode::Whole => PlanMode::Stepwise,
@@ -139,7 +139,7 @@ macro_rules! commands {
         }
 
         /// Every command, in the order the palette and the help list them.
-        pub const COMMANDS: &[CommandSpec] = &[
+        pub(crate) const COMMANDS: &[CommandSpec] = &[
             $( CommandSpec { name: $name, arg: $argkind, doc: concat!($($doc),+).trim_ascii() }, )*
         ];
 
@@ -297,7 +297,7 @@ fn suggestion(name: &str) -> String {
 }
 
 /// The known command name closest to `name`, when one is close enough to suggest.
-pub fn closest_command(name: &str) -> Option<&'static str> {
+pub(crate) fn closest_command(name: &str) -> Option<&'static str> {
     COMMANDS
         .iter()
         .map(|spec| {

@@ -25,7 +25,7 @@ struct OpenRecording {
 }
 
 /// One session's recordings and labels.
-pub struct LabellingDesk {
+pub(crate) struct LabellingDesk {
     session_dir: PathBuf,
     open: Mutex<Option<OpenRecording>>,
 }

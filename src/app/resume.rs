@@ -18,10 +18,10 @@ use crate::robot::world::{ActionModel, TaskModel};
 use crate::session::journal::Event;
 
 /// The console's journal event written when it exits for good (see [`QUIT_EVENT`]).
-pub const QUIT_EVENT: &str = "quit";
+pub(crate) const QUIT_EVENT: &str = "quit";
 /// The console's journal event written when the operator, having checked the kitchen,
 /// declares the world shown to be the kitchen's (its detail holds the facts).
-pub const ACCEPT_WORLD_EVENT: &str = "accept-world";
+pub(crate) const ACCEPT_WORLD_EVENT: &str = "accept-world";
 
 /// Where a session that ended with its kitchen not reset stands, from its journal.
 #[derive(Debug, Clone, PartialEq)]

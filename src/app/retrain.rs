@@ -20,7 +20,7 @@ use crate::vision::{CropKind, DetectorConfig};
 
 /// Why a probe could not be retrained, in words for the operator.
 #[derive(Debug, thiserror::Error)]
-pub enum RetrainError {
+pub(crate) enum RetrainError {
     /// The session directory or its configuration cannot be read.
     #[error("the session cannot be opened: {0}")]
     Session(String),
@@ -154,7 +154,7 @@ fn labelled_recordings(
 /// atomically. The probe keeps the settings of the previous one (encoder, crop,
 /// detector, ingredient); without one, the session's encoder and the content crop.
 /// With `use_cache`, embeddings come from and go to the embedding cache.
-pub fn retrain_probe(
+pub(crate) fn retrain_probe(
     session_dir: &Path,
     state: &str,
     use_cache: bool,
@@ -254,7 +254,7 @@ pub fn retrain_probe(
 }
 
 /// An error with its causes, joined by `: `.
-pub fn error_chain(error: &dyn std::error::Error) -> String {
+pub(crate) fn error_chain(error: &dyn std::error::Error) -> String {
     let mut text = error.to_string();
     let mut source = error.source();
     while let Some(cause) = source {

@@ -20,9 +20,9 @@ use crate::recipe::{self, Scene};
 
 /// Where earlier versions kept the edited sequence, next to the functions file; read
 /// when present, and removed once a save has written its steps to the functions file.
-pub const LEGACY_SEQUENCE_FILE: &str = "sequence.txt";
+pub(crate) const LEGACY_SEQUENCE_FILE: &str = "sequence.txt";
 /// The console's other saved settings, in the session directory.
-pub const CONSOLE_FILE: &str = "console.toml";
+pub(crate) const CONSOLE_FILE: &str = "console.toml";
 
 /// What can go wrong saving or reading the console's files.
 #[derive(Debug, thiserror::Error)]

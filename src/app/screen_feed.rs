@@ -11,17 +11,17 @@ use crate::robot::{CameraFrame, FrameImage, PixelRect};
 
 /// The longest side of a picture sent to the screen: a pane shows it in a few dozen
 /// cells, so more pixels would only cost the terminal.
-pub const PICTURE_SIZE: u32 = 96;
+pub(crate) const PICTURE_SIZE: u32 = 96;
 /// Pictures sent per second of wall time at most: what a terminal redraws smoothly.
 /// A camera at 10 Hz in a kitchen at real speed is shown at its own rate; a kitchen
 /// run faster than real time is shown at this rate.
-pub const MAX_PICTURES_PER_SECOND: f64 = 30.0;
+pub(crate) const MAX_PICTURES_PER_SECOND: f64 = 30.0;
 /// The stretch of frame stamps over which the camera's rate is measured.
 const RATE_WINDOW: Duration = Duration::from_secs(2);
 
 /// Which frames of one view go to the screen, and how fast that view's camera runs.
 #[derive(Debug)]
-pub struct ScreenFeed {
+pub(crate) struct ScreenFeed {
     view: String,
     /// The part of the frame shown (the gazing area); the whole frame when none.
     area: Option<PixelRect>,
@@ -63,7 +63,7 @@ impl ScreenFeed {
     }
 
     /// Frames per second of the camera's own time, over the last frames seen.
-    pub fn camera_fps(&self) -> f64 {
+    pub(crate) fn camera_fps(&self) -> f64 {
         match (self.stamps.front(), self.stamps.back()) {
             (Some(&first), Some(&last)) if last > first => {
                 (self.stamps.len() - 1) as f64 / (last - first).as_secs_f64()
@@ -85,14 +85,14 @@ impl ScreenFeed {
     }
 
     /// The screen picture of an already decoded crop (the recogniser's), when one is due.
-    pub fn offer_crop(&mut self, crop: &RgbImage) -> Option<Picture> {
+    pub(crate) fn offer_crop(&mut self, crop: &RgbImage) -> Option<Picture> {
         self.due().then(|| screen_picture(crop))
     }
 
     /// The screen picture of the newest of `frames` that belongs to the view, decoded
     /// and cut to the area, when one is due. Older frames are only counted: the eye
     /// needs the newest.
-    pub fn offer_frames(&mut self, frames: &[CameraFrame]) -> Option<Picture> {
+    pub(crate) fn offer_frames(&mut self, frames: &[CameraFrame]) -> Option<Picture> {
         for frame in frames {
             self.saw(frame);
         }
@@ -133,7 +133,7 @@ fn cut(image: &RgbImage, area: Option<PixelRect>) -> RgbImage {
 }
 
 /// A picture no larger than [`PICTURE_SIZE`] on its longest side.
-pub fn screen_picture(crop: &RgbImage) -> Picture {
+pub(crate) fn screen_picture(crop: &RgbImage) -> Picture {
     let (width, height) = crop.dimensions();
     let scale = f64::from(PICTURE_SIZE) / f64::from(width.max(height).max(1));
     let small = if scale < 1.0 {

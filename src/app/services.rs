@@ -105,12 +105,12 @@ impl SessionSetup {
     }
 
     /// The recipe pane's view of the recipe.
-    pub fn recipe_view(&self) -> RecipeView {
+    pub(crate) fn recipe_view(&self) -> RecipeView {
         RecipeView::from_text(&self.name, &self.recipe)
     }
 
     /// The status bar's view of the session.
-    pub fn session_view(&self) -> SessionView {
+    pub(crate) fn session_view(&self) -> SessionView {
         SessionView {
             name: self.name.clone(),
             dir: Some(self.dir.clone()),
@@ -133,7 +133,7 @@ impl SessionSetup {
 
 /// Checks calls with the recipe module's sequence reader against a scene.
 #[derive(Debug, Clone)]
-pub struct SceneChecker {
+pub(crate) struct SceneChecker {
     pub scene: Scene,
 }
 
@@ -693,7 +693,7 @@ impl Services for KitchenServices {
 }
 
 /// The bundled example session, embedded so the main job works from any directory.
-pub const BUNDLED_SESSION_NAME: &str = "butter-sunny-side-up";
+pub(crate) const BUNDLED_SESSION_NAME: &str = "butter-sunny-side-up";
 const BUNDLED_SESSION_FILES: &[(&str, &str)] = &[
     (
         "recipe.md",

@@ -438,7 +438,7 @@ impl WorldView {
 }
 
 /// A fresh generation number for a [`Picture`], unique in this process.
-pub fn next_picture_generation() -> u64 {
+pub(crate) fn next_picture_generation() -> u64 {
     static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
     NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
 }
@@ -485,7 +485,7 @@ pub struct RecognitionView {
 
 impl RecognitionView {
     /// The most samples kept for the chart.
-    pub const MAX_SAMPLES: usize = 2400;
+    pub(crate) const MAX_SAMPLES: usize = 2400;
 
     /// Adds a sample, dropping the oldest beyond [`Self::MAX_SAMPLES`].
     pub fn push(&mut self, t: f64, p: f64) {
@@ -497,7 +497,7 @@ impl RecognitionView {
 }
 
 /// Seconds as a countdown reads them: `2:05`, `0:09`, `1:02:05`.
-pub fn clock_text(seconds: f64) -> String {
+pub(crate) fn clock_text(seconds: f64) -> String {
     let total = seconds.max(0.0).ceil() as u64;
     let (h, m, s) = (total / 3600, total / 60 % 60, total % 60);
     if h > 0 {
@@ -625,7 +625,7 @@ pub struct LabellingView {
 impl LabellingView {
     /// Puts the label of `state` at `at`, or removes it when `at` is none; a state has
     /// one label at most. Returns where its label was before.
-    pub fn set_label(&mut self, state: &str, at: Option<f64>) -> Option<f64> {
+    pub(crate) fn set_label(&mut self, state: &str, at: Option<f64>) -> Option<f64> {
         let before = self.labels.iter().find(|l| l.state == state).map(|l| l.at);
         self.labels.retain(|l| l.state != state);
         if let Some(at) = at {
@@ -643,7 +643,7 @@ impl LabellingView {
     }
 
     /// One frame's length in seconds.
-    pub fn frame_step(&self) -> f64 {
+    pub(crate) fn frame_step(&self) -> f64 {
         if self.fps > 0.0 { 1.0 / self.fps } else { 0.1 }
     }
 }
@@ -722,7 +722,7 @@ pub struct AppState {
 
 impl AppState {
     /// The panes the focus cycles through.
-    pub fn focusable_panes(&self) -> Vec<Pane> {
+    pub(crate) fn focusable_panes(&self) -> Vec<Pane> {
         Pane::ORDER
             .into_iter()
             .filter(|p| *p != Pane::Log || self.show_log)

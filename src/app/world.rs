@@ -5,7 +5,7 @@ use std::collections::{BTreeMap, BTreeSet};
 
 /// A group of facts about one object (or the robot, or the kitchen itself).
 #[derive(Debug, Clone, PartialEq, Eq)]
-pub struct FactGroup {
+pub(crate) struct FactGroup {
     /// The object, `robot` or `kitchen`.
     pub subject: String,
     /// Where the object is, when the facts say so (`stove`, `in frying-pan`, `arm1`).
@@ -33,7 +33,7 @@ fn subject_of(fact: &str) -> String {
 
 /// What keeps the kitchen in `facts` from the end condition (burners off, tap closed,
 /// hands free), in the operator's words; empty when it is safe to leave.
-pub fn unsafe_conditions(facts: &BTreeSet<String>) -> Vec<String> {
+pub(crate) fn unsafe_conditions(facts: &BTreeSet<String>) -> Vec<String> {
     unsafe_conditions_of(&crate::recipe::goals::end_condition(), facts)
 }
 
@@ -69,7 +69,7 @@ fn unsafe_conditions_of(
 /// One part of the end condition as the operator checks it, e.g. "burners off", and
 /// what keeps it from holding (empty when it holds).
 #[derive(Debug, Clone, PartialEq, Eq)]
-pub struct EndCheck {
+pub(crate) struct EndCheck {
     pub label: String,
     pub failing: Vec<String>,
 }
@@ -83,7 +83,7 @@ impl EndCheck {
 
 /// The end condition in the parts an operator checks (burners off, tap closed, hands
 /// free), in that order, each with what keeps it from holding in `facts`.
-pub fn end_checks(facts: &BTreeSet<String>) -> Vec<EndCheck> {
+pub(crate) fn end_checks(facts: &BTreeSet<String>) -> Vec<EndCheck> {
     let mut checks: Vec<EndCheck> = Vec::new();
     for literal in crate::recipe::goals::end_condition() {
         let label = match literal.atom.predicate.as_str() {
@@ -110,7 +110,7 @@ pub fn end_checks(facts: &BTreeSet<String>) -> Vec<EndCheck> {
 
 /// Groups facts by subject; `removed` facts are listed in their group too, so a
 /// vanished fact shows where it was. Groups of objects at a spot come first, by spot.
-pub fn group_facts(facts: &BTreeSet<String>, removed: &BTreeSet<String>) -> Vec<FactGroup> {
+pub(crate) fn group_facts(facts: &BTreeSet<String>, removed: &BTreeSet<String>) -> Vec<FactGroup> {
     let mut places: BTreeMap<String, String> = BTreeMap::new();
     for fact in facts {
         match words(fact).as_slice() {
@@ -171,7 +171,7 @@ pub fn group_facts(facts: &BTreeSet<String>, removed: &BTreeSet<String>) -> Vec<
 }
 
 /// The facts true now, in the order the world pane lists them.
-pub fn display_order(facts: &BTreeSet<String>) -> Vec<String> {
+pub(crate) fn display_order(facts: &BTreeSet<String>) -> Vec<String> {
     group_facts(facts, &BTreeSet::new())
         .into_iter()
         .flat_map(|g| g.facts)

@@ -24,9 +24,9 @@ use super::config::{BackendConfig, BackendKind};
 use super::{LlmError, Result};
 
 /// The version header the Anthropic Messages API requires.
-pub const ANTHROPIC_VERSION: &str = "2023-06-01";
+pub(crate) const ANTHROPIC_VERSION: &str = "2023-06-01";
 /// The longest wait souschef accepts between two tries, whatever `Retry-After` says.
-pub const MAX_RETRY_DELAY: Duration = Duration::from_secs(60);
+pub(crate) const MAX_RETRY_DELAY: Duration = Duration::from_secs(60);
 
 /// Who speaks a turn of the conversation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -111,7 +111,7 @@ impl Backend {
     }
 
     /// The URL requests go to.
-    pub fn endpoint(&self) -> String {
+    pub(crate) fn endpoint(&self) -> String {
         let base = &self.config.base_url;
         match self.config.kind {
             BackendKind::OpenAi => format!("{base}/chat/completions"),
@@ -123,7 +123,7 @@ impl Backend {
     }
 
     /// The JSON body for `messages` in this backend's wire format.
-    pub fn request_body(&self, messages: &[Message]) -> Value {
+    pub(crate) fn request_body(&self, messages: &[Message]) -> Value {
         let c = &self.config;
         match c.kind {
             BackendKind::OpenAi => json!({
@@ -309,7 +309,7 @@ impl Backend {
 
 /// The wait before try number `tries + 1`: `Retry-After` when the server gave one (capped
 /// at [`MAX_RETRY_DELAY`]), otherwise `base * 2^(tries-1)` plus up to half as much jitter.
-pub fn retry_delay(base: Duration, tries: u32, retry_after: Option<Duration>) -> Duration {
+pub(crate) fn retry_delay(base: Duration, tries: u32, retry_after: Option<Duration>) -> Duration {
     if let Some(wait) = retry_after {
         return wait.min(MAX_RETRY_DELAY);
     }
@@ -319,7 +319,7 @@ pub fn retry_delay(base: Duration, tries: u32, retry_after: Option<Duration>) ->
 }
 
 /// Reads a `Retry-After` value: delay seconds or an HTTP date.
-pub fn parse_retry_after(value: &str) -> Option<Duration> {
+pub(crate) fn parse_retry_after(value: &str) -> Option<Duration> {
     let value = value.trim();
     if let Ok(seconds) = value.parse::<u64>() {
         return Some(Duration::from_secs(seconds));
@@ -343,7 +343,7 @@ fn api_message(body: &str) -> String {
 
 /// Extracts the reply text from a success body of `kind`, naming the missing field when
 /// the body is not what the API documents.
-pub fn parse_reply(kind: BackendKind, body: &str) -> Result<Reply> {
+pub(crate) fn parse_reply(kind: BackendKind, body: &str) -> Result<Reply> {
     let backend = kind.to_string();
     let raw: Value = serde_json::from_str(body).map_err(|err| LlmError::MalformedBody {
         backend: backend.clone(),

@@ -10,7 +10,6 @@
 //! conversion asks anew instead of repeating the same failure.
 
 use std::fs;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
@@ -46,7 +45,7 @@ pub struct RequestKey {
 
 impl RequestKey {
     /// The hex SHA-256 of the key's canonical JSON form.
-    pub fn hash(&self) -> String {
+    pub(crate) fn hash(&self) -> String {
         let canonical = json!({
             "backend": self.backend,
             "base_url": self.base_url,
@@ -146,7 +145,7 @@ impl Cache {
 
     /// Marks the stored reply to `request` as having failed validation with `errors`,
     /// so that it is never served again. A request with no entry is left alone.
-    pub fn reject(&self, request: &RequestKey, errors: &[String]) -> Result<()> {
+    pub(crate) fn reject(&self, request: &RequestKey, errors: &[String]) -> Result<()> {
         let Some(mut entry) = self.get(request)? else {
             return Ok(());
         };
@@ -165,20 +164,6 @@ impl Cache {
             message: format!("cannot write: {err}"),
         })
     }
-}
-
-/// Appends one line to `path` and fsyncs it (for run logs).
-pub fn append_line(path: &Path, line: &str) -> std::io::Result<()> {
-    if let Some(dir) = path.parent() {
-        fs::create_dir_all(dir)?;
-    }
-    let mut file = fs::OpenOptions::new()
-        .create(true)
-        .append(true)
-        .open(path)?;
-    file.write_all(line.as_bytes())?;
-    file.write_all(b"\n")?;
-    file.sync_all()
 }
 
 #[cfg(test)]

@@ -58,7 +58,7 @@ impl BackendKind {
     }
 
     /// The public endpoint used when no `base_url` is configured.
-    pub fn default_base_url(self) -> &'static str {
+    pub(crate) fn default_base_url(self) -> &'static str {
         match self {
             BackendKind::OpenAi => "https://api.openai.com/v1",
             BackendKind::Anthropic => "https://api.anthropic.com",
@@ -67,7 +67,7 @@ impl BackendKind {
     }
 
     /// The environment variable read for the key when `api_key_env` is not configured.
-    pub fn default_key_env(self) -> &'static str {
+    pub(crate) fn default_key_env(self) -> &'static str {
         match self {
             BackendKind::OpenAi => "OPENAI_API_KEY",
             BackendKind::Anthropic => "ANTHROPIC_API_KEY",
@@ -135,7 +135,7 @@ pub struct LlmSection {
 
 impl LlmSection {
     /// The table of one backend, if the file has it.
-    pub fn backend_section(&self, kind: BackendKind) -> Option<&BackendSection> {
+    pub(crate) fn backend_section(&self, kind: BackendKind) -> Option<&BackendSection> {
         match kind {
             BackendKind::OpenAi => self.openai.as_ref(),
             BackendKind::Anthropic => self.anthropic.as_ref(),
@@ -152,7 +152,7 @@ struct FileRoot {
 
 /// Reads the `[llm]` table of the TOML file at `path`; other tables belong to other parts
 /// of souschef and are left alone.
-pub fn load_file(path: &Path) -> Result<LlmSection> {
+pub(crate) fn load_file(path: &Path) -> Result<LlmSection> {
     let text = std::fs::read_to_string(path).map_err(|err| LlmError::Config {
         origin: path.display().to_string(),
         message: format!("cannot read: {err}"),
@@ -161,9 +161,9 @@ pub fn load_file(path: &Path) -> Result<LlmSection> {
 }
 
 /// The environment variable naming the configuration file.
-pub const CONFIG_ENV: &str = "SOUSCHEF_CONFIG";
+pub(crate) const CONFIG_ENV: &str = "SOUSCHEF_CONFIG";
 /// The configuration file read from the working directory when [`CONFIG_ENV`] is unset.
-pub const CONFIG_FILE: &str = "souschef.toml";
+pub(crate) const CONFIG_FILE: &str = "souschef.toml";
 
 /// The `[llm]` table of the configuration file and the file's name: the file that
 /// `SOUSCHEF_CONFIG` names (an error when it is missing), else `souschef.toml` in the
@@ -192,7 +192,7 @@ pub fn load_configured() -> Result<(LlmSection, String)> {
 }
 
 /// Parses configuration text; `origin` names it in errors.
-pub fn parse_file(origin: &str, text: &str) -> Result<LlmSection> {
+pub(crate) fn parse_file(origin: &str, text: &str) -> Result<LlmSection> {
     let root: FileRoot = toml::from_str(text).map_err(|err| LlmError::Config {
         origin: origin.to_string(),
         message: err.to_string().trim_end().to_string(),
@@ -225,13 +225,13 @@ pub struct BackendConfig {
 
 impl BackendConfig {
     /// Default reply length bound.
-    pub const DEFAULT_MAX_TOKENS: u32 = 1024;
+    pub(crate) const DEFAULT_MAX_TOKENS: u32 = 1024;
     /// Default request timeout in seconds.
-    pub const DEFAULT_TIMEOUT_SECS: f64 = 60.0;
+    pub(crate) const DEFAULT_TIMEOUT_SECS: f64 = 60.0;
     /// Default number of retries.
-    pub const DEFAULT_RETRIES: u32 = 3;
+    pub(crate) const DEFAULT_RETRIES: u32 = 3;
     /// Default base backoff in milliseconds.
-    pub const DEFAULT_BACKOFF_MS: u64 = 500;
+    pub(crate) const DEFAULT_BACKOFF_MS: u64 = 500;
 
     /// Decides every value of `kind` from the file's table and the command-line
     /// overrides; `origin` names the file in errors.
@@ -309,7 +309,7 @@ impl BackendConfig {
 
     /// Whether the request may go without a key: only OpenAI-compatible servers at a
     /// base URL other than OpenAI's own (local Ollama, vLLM, llama.cpp, LM Studio).
-    pub fn key_optional(&self) -> bool {
+    pub(crate) fn key_optional(&self) -> bool {
         self.kind == BackendKind::OpenAi && self.base_url != BackendKind::OpenAi.default_base_url()
     }
 }

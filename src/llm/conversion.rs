@@ -153,7 +153,7 @@ impl RecipeConversion {
 
     /// Each call with its recipe section, in the shape the console's conversion pane
     /// shows (`(call, section)`).
-    pub fn sectioned(&self) -> Vec<(String, Option<usize>)> {
+    pub(crate) fn sectioned(&self) -> Vec<(String, Option<usize>)> {
         self.calls
             .iter()
             .map(|c| (c.call.clone(), c.section))
@@ -161,7 +161,7 @@ impl RecipeConversion {
     }
 
     /// The errors of every attempt, in order (empty lists for attempts that validated).
-    pub fn attempt_errors(&self) -> Vec<Vec<String>> {
+    pub(crate) fn attempt_errors(&self) -> Vec<Vec<String>> {
         self.attempts.iter().map(|a| a.errors.clone()).collect()
     }
 
@@ -235,7 +235,7 @@ impl Converter {
 
     /// Opens the session in `dir` and builds its converter, with the `[llm]` table of the
     /// configuration file (see [`config::load_configured`]).
-    pub fn for_session_dir(dir: &Path) -> Result<Self> {
+    pub(crate) fn for_session_dir(dir: &Path) -> Result<Self> {
         let session = Session::open(dir)?;
         let (section, origin) = config::load_configured()?;
         Converter::for_session(&session, &section, &origin)
@@ -256,7 +256,7 @@ impl Converter {
     }
 
     /// The same converter reading recipes offline with `lexicon`.
-    pub fn with_lexicon(mut self, lexicon: Lexicon) -> Self {
+    pub(crate) fn with_lexicon(mut self, lexicon: Lexicon) -> Self {
         self.lexicon = lexicon;
         self
     }
@@ -307,7 +307,7 @@ impl Converter {
     }
 
     /// Converts `recipe` on the caller's async runtime.
-    pub async fn convert_async(&self, recipe: &str) -> Result<RecipeConversion> {
+    pub(crate) async fn convert_async(&self, recipe: &str) -> Result<RecipeConversion> {
         let config = match &self.choice {
             BackendChoice::Offline => return Ok(self.convert_offline(recipe)),
             BackendChoice::Model(config) => config,
@@ -431,11 +431,11 @@ fn sourced(
 
 /// The longest recipe sent to a model, in characters: a recipe is a page, and a longer
 /// text is most likely the wrong file (and would cost many tokens).
-pub const MAX_RECIPE_CHARS: usize = 20_000;
+pub(crate) const MAX_RECIPE_CHARS: usize = 20_000;
 
 /// Refuses a recipe that is empty or longer than [`MAX_RECIPE_CHARS`] before anything is
 /// sent: a model asked to convert nothing invents a recipe.
-pub fn check_recipe_size(recipe: &str) -> Result<()> {
+pub(crate) fn check_recipe_size(recipe: &str) -> Result<()> {
     if recipe.trim().is_empty() {
         return Err(LlmError::Recipe {
             message: "the recipe is empty: there is nothing to convert (nothing was sent)"
@@ -538,7 +538,7 @@ pub fn prompts_for(section: &LlmSection) -> Result<PromptSet> {
 
 /// The offline converter's lexicon for the `[llm]` table: `lexicon.txt` of its
 /// `prompts` directory (or of `prompts/` in the working directory), else the built-in one.
-pub fn lexicon_for(section: &LlmSection) -> Result<Lexicon> {
+pub(crate) fn lexicon_for(section: &LlmSection) -> Result<Lexicon> {
     let dir = section
         .prompts
         .clone()
@@ -547,7 +547,7 @@ pub fn lexicon_for(section: &LlmSection) -> Result<Lexicon> {
 }
 
 /// The function catalogue as the prompt shows it: one signature and its meaning a line.
-pub fn catalogue_text() -> String {
+pub(crate) fn catalogue_text() -> String {
     CookingFunction::ALL
         .iter()
         .map(|f| format!("{}: {}", f.signature(), f.doc()))
@@ -556,7 +556,7 @@ pub fn catalogue_text() -> String {
 }
 
 /// The scene's objects as the prompt shows them, grouped by kind, one group a line.
-pub fn scene_objects_text(scene: Option<&Scene>) -> String {
+pub(crate) fn scene_objects_text(scene: Option<&Scene>) -> String {
     let Some(scene) = scene else {
         return "(no scene given: name objects in lower case with hyphens)".to_string();
     };
@@ -604,7 +604,11 @@ pub fn line_sections(recipe: &str) -> Vec<Option<usize>> {
 /// match best, calls of the same function on the same first argument next. Calls left
 /// unmatched take the line of the nearest matched call before them (after them at the
 /// start); with nothing matched at all, no line is known.
-pub fn align_lines(calls: &[String], read: &[String], read_lines: &[usize]) -> Vec<Option<usize>> {
+pub(crate) fn align_lines(
+    calls: &[String],
+    read: &[String],
+    read_lines: &[usize],
+) -> Vec<Option<usize>> {
     let score = |a: &str, b: &str| -> usize {
         if a == b {
             3

@@ -104,7 +104,7 @@ impl Asker {
 
     /// The same asker for one conversion: the prompt template and the recipe become
     /// part of every request's cache key.
-    pub fn for_recipe(mut self, prompt: &str, recipe: &str) -> Self {
+    pub(crate) fn for_recipe(mut self, prompt: &str, recipe: &str) -> Self {
         self.prompt = prompt.to_string();
         self.recipe = recipe.to_string();
         self
@@ -116,7 +116,7 @@ impl Asker {
     }
 
     /// The cache key of `messages` for this backend and its parameters.
-    pub fn request_key(&self, messages: &[Message]) -> RequestKey {
+    pub(crate) fn request_key(&self, messages: &[Message]) -> RequestKey {
         let config = self.backend.config();
         RequestKey {
             backend: config.kind.to_string(),
@@ -166,7 +166,7 @@ impl Asker {
 
     /// Marks the cached reply to `messages` as failed with `errors`, so it is not served
     /// again.
-    pub fn reject(&self, messages: &[Message], errors: &[String]) -> Result<()> {
+    pub(crate) fn reject(&self, messages: &[Message], errors: &[String]) -> Result<()> {
         match &self.cache {
             Some(cache) => cache.reject(&self.request_key(messages), errors),
             None => Ok(()),

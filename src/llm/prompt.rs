@@ -12,14 +12,14 @@ use std::path::{Path, PathBuf};
 use super::{LlmError, Result};
 
 /// The conversion prompt built into the binary.
-pub const DEFAULT_CONVERT: &str = include_str!("../../prompts/convert.md");
+pub(crate) const DEFAULT_CONVERT: &str = include_str!("../../prompts/convert.md");
 /// The feedback prompt built into the binary.
-pub const DEFAULT_FEEDBACK: &str = include_str!("../../prompts/feedback.md");
+pub(crate) const DEFAULT_FEEDBACK: &str = include_str!("../../prompts/feedback.md");
 
 /// Slots the conversion prompt may use; `recipe` is required.
-pub const CONVERT_SLOTS: &[&str] = &["functions", "objects", "examples", "recipe"];
+pub(crate) const CONVERT_SLOTS: &[&str] = &["functions", "objects", "examples", "recipe"];
 /// Slots the feedback prompt may use; `errors` is required.
-pub const FEEDBACK_SLOTS: &[&str] = &["errors", "functions", "objects", "recipe"];
+pub(crate) const FEEDBACK_SLOTS: &[&str] = &["errors", "functions", "objects", "recipe"];
 
 /// One piece of a parsed template.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -96,7 +96,7 @@ impl Template {
     }
 
     /// The slot names the template uses, in order of appearance (with repeats).
-    pub fn slots(&self) -> impl Iterator<Item = &str> {
+    pub(crate) fn slots(&self) -> impl Iterator<Item = &str> {
         self.pieces.iter().filter_map(|piece| match piece {
             Piece::Slot(name) => Some(name.as_str()),
             Piece::Text(_) => None,
@@ -207,7 +207,12 @@ impl PromptSet {
 
     /// Renders the first turn for `recipe`, given the catalogue and the scene's objects
     /// already written out as text.
-    pub fn render_convert(&self, functions: &str, objects: &str, recipe: &str) -> Result<String> {
+    pub(crate) fn render_convert(
+        &self,
+        functions: &str,
+        objects: &str,
+        recipe: &str,
+    ) -> Result<String> {
         let mut values = BTreeMap::new();
         values.insert("functions", functions.trim_end().to_string());
         values.insert("objects", objects.trim_end().to_string());
@@ -217,7 +222,7 @@ impl PromptSet {
     }
 
     /// Renders a follow-up turn listing `errors`, one per line.
-    pub fn render_feedback(
+    pub(crate) fn render_feedback(
         &self,
         errors: &[String],
         functions: &str,
@@ -235,7 +240,7 @@ impl PromptSet {
 }
 
 /// The examples as `[Recipe]` / `[Function Sequence]` pairs, separated by blank lines.
-pub fn render_examples(examples: &[Example]) -> String {
+pub(crate) fn render_examples(examples: &[Example]) -> String {
     let mut out = String::new();
     for example in examples {
         out.push_str("[Recipe]\n");
@@ -249,7 +254,7 @@ pub fn render_examples(examples: &[Example]) -> String {
 
 /// Reads the examples of `dir`: every `NAME.md` that has a `NAME.functions` next to it,
 /// sorted by name.
-pub fn read_examples(dir: &Path) -> Result<Vec<Example>> {
+pub(crate) fn read_examples(dir: &Path) -> Result<Vec<Example>> {
     let entries = std::fs::read_dir(dir).map_err(|err| LlmError::Template {
         origin: dir.display().to_string(),
         message: format!("cannot list the examples: {err}"),

@@ -15,7 +15,7 @@ use super::convert::{Checked, Validator};
 
 /// Checks replies against a scene (or only the catalogue without one).
 #[derive(Debug, Clone)]
-pub struct SceneValidator {
+pub(crate) struct SceneValidator {
     scene: Option<Scene>,
     source: String,
 }
@@ -69,7 +69,7 @@ impl Validator for SceneValidator {
 /// Warnings for calls that parse but contradict what the earlier calls set up: `cook`
 /// (frying pan only) of something in the pot, `boil` (pot only) of something in the
 /// pan, and heating something that was never put into a vessel.
-pub fn suspicious_patterns(calls: &[FunctionCall], scene: Option<&Scene>) -> Vec<String> {
+pub(crate) fn suspicious_patterns(calls: &[FunctionCall], scene: Option<&Scene>) -> Vec<String> {
     let mut location: BTreeMap<String, String> = BTreeMap::new();
     if let Some(scene) = scene {
         for atom in &scene.init {
@@ -125,7 +125,7 @@ pub fn suspicious_patterns(calls: &[FunctionCall], scene: Option<&Scene>) -> Vec
 
 /// Errors for steps whose goal cannot be reached from the scene even with every action
 /// of the kitchen domain, each with what blocks it.
-pub fn unreachable_steps(calls: &[FunctionCall], scene: &Scene) -> Vec<String> {
+pub(crate) fn unreachable_steps(calls: &[FunctionCall], scene: &Scene) -> Vec<String> {
     let mut goal_of_step: Vec<(usize, crate::recipe::Literal)> = Vec::new();
     for (index, call) in calls.iter().enumerate() {
         for literal in function_goal(call) {

@@ -85,18 +85,18 @@ impl TypeTable {
     }
 
     /// True when every object of type `sub` is also of type `sup`.
-    pub fn is_subtype(&self, sub: &str, sup: &str) -> bool {
+    pub(crate) fn is_subtype(&self, sub: &str, sup: &str) -> bool {
         sup == "object" || self.ancestors.get(sub).is_some_and(|a| a.contains(sup))
     }
 
     /// True when an object typed `sub` (one of several for `either`) is of one of `sup`.
-    pub fn fits(&self, sub: &[Name], sup: &[Name]) -> bool {
+    pub(crate) fn fits(&self, sub: &[Name], sup: &[Name]) -> bool {
         sub.iter()
             .all(|s| sup.iter().any(|p| self.is_subtype(&s.text, &p.text)))
     }
 
     /// True when some object could have one of the types of `a` and one of `b`.
-    pub fn overlaps(&self, a: &[Name], b: &[Name]) -> bool {
+    pub(crate) fn overlaps(&self, a: &[Name], b: &[Name]) -> bool {
         a.iter().any(|x| {
             b.iter()
                 .any(|y| self.is_subtype(&x.text, &y.text) || self.is_subtype(&y.text, &x.text))

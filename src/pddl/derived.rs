@@ -13,7 +13,7 @@ use super::syntax::{Condition, Domain, Span};
 
 /// The strata of a domain's rules, lowest first.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
-pub struct Strata {
+pub(crate) struct Strata {
     /// Stratum of every derived predicate (by lower-case name).
     pub of_predicate: HashMap<String, u32>,
     /// Indices into `domain.derived` of the rules of each stratum, in source order.
@@ -69,7 +69,7 @@ fn derived_uses<'a>(domain: &Domain, c: &'a Condition, positive: bool, out: &mut
 
 /// Stratifies the rules of `domain` (which the checker has accepted), or says which
 /// negated occurrence makes that impossible.
-pub fn stratify(domain: &Domain) -> Result<Strata, NotStratifiable> {
+pub(crate) fn stratify(domain: &Domain) -> Result<Strata, NotStratifiable> {
     let uses: Vec<Vec<Use>> = domain
         .derived
         .iter()

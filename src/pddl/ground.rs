@@ -127,12 +127,12 @@ pub struct GroundedTask {
 
 impl GroundedTask {
     /// The fact id of an atom that actions can change, if it is reachable.
-    pub fn fact_of(&self, atom: &GroundAtom) -> Option<FactId> {
+    pub(crate) fn fact_of(&self, atom: &GroundAtom) -> Option<FactId> {
         self.facts.get(atom).copied()
     }
 
     /// True for atoms of static predicates that hold in the problem.
-    pub fn is_static_true(&self, atom: &GroundAtom) -> bool {
+    pub(crate) fn is_static_true(&self, atom: &GroundAtom) -> bool {
         self.static_atoms.contains(atom)
     }
 

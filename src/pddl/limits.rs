@@ -78,7 +78,7 @@ impl Budget {
     }
 
     /// The cap on action instances set by [`Budget::with_max_instances`].
-    pub fn max_instances(&self) -> Option<usize> {
+    pub(crate) fn max_instances(&self) -> Option<usize> {
         self.max_instances
     }
 
@@ -100,7 +100,7 @@ impl Budget {
 
     /// A cheap check for hot loops: reads the clock every few hundred calls and the
     /// process's memory more rarely. `Some` once a limit is reached.
-    pub fn tick(&self) -> Option<Exceeded> {
+    pub(crate) fn tick(&self) -> Option<Exceeded> {
         if let Some(e) = self.exceeded.get() {
             return Some(e);
         }

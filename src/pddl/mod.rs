@@ -22,14 +22,17 @@ pub mod validate;
 use std::path::Path;
 
 pub use check::check;
+pub use ground::{Achiever, StateError, Unreachable};
 pub use ground::{
-    Achiever, GroundAtom, GroundError, GroundedTask, StateError, Unreachable, explain_unreachable,
-    ground, ground_within,
+    GroundAtom, GroundError, GroundedTask, explain_unreachable, ground, ground_within,
 };
-pub use limits::{Budget, Exceeded};
+pub use limits::Budget;
+pub use limits::Exceeded;
 pub use plan::{PlanStep, format_plan, parse_plan};
-pub use syntax::{Diagnostic, Diagnostics, Domain, Problem, parse_domain, parse_problem};
-pub use validate::{Reason, ValidPlan, ValidationFailure, validate};
+pub use syntax::Diagnostic;
+pub use syntax::{Diagnostics, Domain, Problem, parse_domain, parse_problem};
+pub use validate::ValidPlan;
+pub use validate::{Reason, ValidationFailure, validate};
 
 /// Why a domain/problem pair could not be loaded.
 #[derive(Debug, thiserror::Error)]
@@ -44,7 +47,7 @@ pub enum PddlError {
 }
 
 /// Reads a domain file, naming it by its path in diagnostics.
-pub fn load_domain(path: &Path) -> Result<Domain, PddlError> {
+pub(crate) fn load_domain(path: &Path) -> Result<Domain, PddlError> {
     let (text, name) = read(path)?;
     parse_domain(&text, &name).map_err(PddlError::Invalid)
 }

@@ -11,7 +11,7 @@
 use std::fmt;
 
 /// Index of a ground fact in [`Task::facts`].
-pub type FactId = u32;
+pub(crate) type FactId = u32;
 /// Index of a ground operator in [`Task::operators`].
 pub type OpId = u32;
 

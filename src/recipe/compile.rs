@@ -54,7 +54,7 @@ fn write_objects(out: &mut String, scene: &Scene, indent: &str) {
 }
 
 /// The name of a step problem, e.g. `step-03` (steps counted from 1).
-pub fn step_problem_name(index: usize) -> String {
+pub(crate) fn step_problem_name(index: usize) -> String {
     format!("step-{:02}", index + 1)
 }
 
@@ -173,7 +173,7 @@ fn realisers(
 
 /// True when an action of the domain named `action` may realise `function` (the
 /// distinction between realising and filled-in actions).
-pub fn may_realise(function: CookingFunction, action: &str) -> bool {
+pub(crate) fn may_realise(function: CookingFunction, action: &str) -> bool {
     realisers(function).iter().any(|(name, _)| *name == action)
 }
 

@@ -34,7 +34,7 @@ pub struct Explanation {
 
 impl Explanation {
     /// An explanation that is only a note.
-    pub fn conflict(note: &str) -> Explanation {
+    pub(crate) fn conflict(note: &str) -> Explanation {
         Explanation {
             unreachable: Vec::new(),
             note: Some(note.to_string()),
@@ -199,7 +199,7 @@ fn read_pattern(text: &str) -> Option<Pattern> {
 /// Explains why `step` has no plan from `state`: the front end's relaxed reachability
 /// names the unreachable goal atoms and the blocked preconditions of the actions that
 /// could add them; one more level says why those preconditions cannot be reached.
-pub fn explain_step(
+pub(crate) fn explain_step(
     domain: &Domain,
     problem: &Problem,
     domain_text: &str,

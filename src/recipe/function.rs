@@ -52,7 +52,7 @@ impl Kind {
     }
 
     /// The kind named by a PDDL type name (lower case), if it is one of the domain's.
-    pub fn from_name(name: &str) -> Option<Kind> {
+    pub(crate) fn from_name(name: &str) -> Option<Kind> {
         Kind::ALL.into_iter().find(|k| k.name() == name)
     }
 
@@ -68,7 +68,7 @@ impl Kind {
 
     /// True when an object of this kind may stand where `wanted` is asked for (a
     /// mixture is an ingredient, a level is a state).
-    pub fn is_a(self, wanted: Kind) -> bool {
+    pub(crate) fn is_a(self, wanted: Kind) -> bool {
         self == wanted || self.parent() == Some(wanted)
     }
 }
@@ -96,7 +96,7 @@ pub enum CookingFunction {
 
 /// One parameter of a cooking function: what it is called and which kind it takes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Param {
+pub(crate) struct Param {
     /// The role of the argument, e.g. `ingredient`, `mixture`, `tool`.
     pub role: &'static str,
     /// The kind of object the argument must be.
@@ -139,12 +139,12 @@ impl CookingFunction {
     }
 
     /// The function with this exact (lower-case) name.
-    pub fn from_name(name: &str) -> Option<CookingFunction> {
+    pub(crate) fn from_name(name: &str) -> Option<CookingFunction> {
         CookingFunction::ALL.into_iter().find(|f| f.name() == name)
     }
 
     /// The parameters in call order.
-    pub fn params(self) -> &'static [Param] {
+    pub(crate) fn params(self) -> &'static [Param] {
         use Kind::*;
         const INGREDIENT: Param = param("ingredient", Ingredient);
         const STATE: Param = param("state", State);
@@ -171,12 +171,12 @@ impl CookingFunction {
     }
 
     /// The number of arguments a call takes.
-    pub fn arity(self) -> usize {
+    pub(crate) fn arity(self) -> usize {
         self.params().len()
     }
 
     /// What the function does, in one sentence (shown in prompts and help).
-    pub fn doc(self) -> &'static str {
+    pub(crate) fn doc(self) -> &'static str {
         match self {
             CookingFunction::Pour => "put the ingredient into the vessel",
             CookingFunction::Mix => {
@@ -197,7 +197,7 @@ impl CookingFunction {
 
     /// The catalogue line in the recipe language's four argument kinds, e.g.
     /// `pour(ingredient, vessel)` (a heat level is written as a state there).
-    pub fn signature(self) -> String {
+    pub(crate) fn signature(self) -> String {
         let kinds: Vec<&str> = self
             .params()
             .iter()
@@ -212,7 +212,7 @@ impl CookingFunction {
 
     /// Positions whose argument may be an object the scene does not have yet: a target
     /// state, or the mixture that `mix` makes. Such arguments become new objects.
-    pub fn creates_object_at(self, position: usize) -> bool {
+    pub(crate) fn creates_object_at(self, position: usize) -> bool {
         match self.params().get(position) {
             Some(p) => matches!(p.kind, Kind::State | Kind::Mixture),
             None => false,
@@ -256,7 +256,10 @@ pub fn edit_distance(a: &str, b: &str) -> usize {
 
 /// The candidate closest to `word`, if it is close enough to be a likely misspelling
 /// (at most a third of the word's length in edits, and at least one).
-pub fn closest<'a>(word: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
+pub(crate) fn closest<'a>(
+    word: &str,
+    candidates: impl IntoIterator<Item = &'a str>,
+) -> Option<&'a str> {
     let limit = (word.chars().count() / 3).max(1);
     candidates
         .into_iter()
@@ -267,7 +270,7 @@ pub fn closest<'a>(word: &str, candidates: impl IntoIterator<Item = &'a str>) ->
 }
 
 /// The cooking function whose name is closest to `word`, if any is close.
-pub fn closest_function(word: &str) -> Option<CookingFunction> {
+pub(crate) fn closest_function(word: &str) -> Option<CookingFunction> {
     closest(word, CookingFunction::ALL.iter().map(|f| f.name()))
         .and_then(CookingFunction::from_name)
 }

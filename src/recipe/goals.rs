@@ -27,7 +27,7 @@ impl Literal {
     }
 
     /// `(not ATOM)`.
-    pub fn neg(predicate: &str, args: &[&str]) -> Literal {
+    pub(crate) fn neg(predicate: &str, args: &[&str]) -> Literal {
         Literal {
             positive: false,
             atom: Atom::new(predicate, args),
@@ -35,7 +35,7 @@ impl Literal {
     }
 
     /// True when the literal holds in a state given by its true atoms.
-    pub fn holds_in(&self, holds: impl Fn(&Atom) -> bool) -> bool {
+    pub(crate) fn holds_in(&self, holds: impl Fn(&Atom) -> bool) -> bool {
         holds(&self.atom) == self.positive
     }
 }
@@ -88,7 +88,7 @@ impl StepGoal {
 }
 
 /// The literals a function call asks for (the design's function -> goal table).
-pub fn function_goal(call: &FunctionCall) -> Vec<Literal> {
+pub(crate) fn function_goal(call: &FunctionCall) -> Vec<Literal> {
     let a = |i: usize| call.arg(i);
     match call.function {
         CookingFunction::Pour => vec![Literal::pos("in", &[a(0), a(1)])],
@@ -108,7 +108,7 @@ pub fn function_goal(call: &FunctionCall) -> Vec<Literal> {
 }
 
 /// The default condition of every step: both arms free.
-pub fn default_condition() -> Vec<Literal> {
+pub(crate) fn default_condition() -> Vec<Literal> {
     vec![
         Literal::pos("arm-free", &["arm1"]),
         Literal::pos("arm-free", &["arm2"]),
@@ -116,7 +116,7 @@ pub fn default_condition() -> Vec<Literal> {
 }
 
 /// The end condition: both arms free, every burner off, the tap closed.
-pub fn end_condition() -> Vec<Literal> {
+pub(crate) fn end_condition() -> Vec<Literal> {
     let mut literals = default_condition();
     for vessel in BURNER_VESSELS {
         literals.push(Literal::neg("stove-on", &[vessel]));

@@ -9,9 +9,9 @@ use std::fmt;
 use std::path::Path;
 
 /// The lexicon built into the binary.
-pub const BUILTIN: &str = include_str!("../../prompts/lexicon.txt");
+pub(crate) const BUILTIN: &str = include_str!("../../prompts/lexicon.txt");
 /// The name of the lexicon file in a prompts directory.
-pub const FILE_NAME: &str = "lexicon.txt";
+pub(crate) const FILE_NAME: &str = "lexicon.txt";
 
 /// What a verb does in the kitchen.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
@@ -99,7 +99,7 @@ impl Meaning {
 
 /// A verb of the lexicon: what it does, and the tool it implies (whisk -> the whisk).
 #[derive(Debug, Clone, PartialEq, Eq)]
-pub struct VerbEntry {
+pub(crate) struct VerbEntry {
     /// What the verb does.
     pub meaning: Meaning,
     /// The tool the verb names by itself, if any.
@@ -136,7 +136,7 @@ impl Level {
 
 /// A visual end state and the cues that name it.
 #[derive(Debug, Clone, PartialEq, Eq)]
-pub struct StateEntry {
+pub(crate) struct StateEntry {
     /// The state's name; `{i}` stands for the ingredient.
     pub template: String,
     /// Each cue is a set of words that must all appear.
@@ -218,7 +218,7 @@ impl Lexicon {
     }
 
     /// The lexicon of a prompts directory when it has one, else the built-in one.
-    pub fn for_prompts_dir(dir: Option<&Path>) -> Result<Lexicon, LexiconError> {
+    pub(crate) fn for_prompts_dir(dir: Option<&Path>) -> Result<Lexicon, LexiconError> {
         match dir.map(|d| d.join(FILE_NAME)).filter(|p| p.is_file()) {
             Some(path) => Lexicon::load(&path),
             None => Ok(Lexicon::builtin()),
@@ -402,13 +402,13 @@ impl Lexicon {
     }
 
     /// The verb `word` (already a base form), if the lexicon has it.
-    pub fn verb(&self, word: &str) -> Option<&VerbEntry> {
+    pub(crate) fn verb(&self, word: &str) -> Option<&VerbEntry> {
         self.verbs.get(word)
     }
 
     /// The verb a written form stands for: the word itself, or its base form
     /// ("stirring" -> stir, "melts" -> melt), with whether it was the base form.
-    pub fn verb_form(&self, word: &str) -> Option<(String, &VerbEntry, Form)> {
+    pub(crate) fn verb_form(&self, word: &str) -> Option<(String, &VerbEntry, Form)> {
         if let Some(entry) = self.verbs.get(word) {
             return Some((word.to_string(), entry, Form::Base));
         }
@@ -421,13 +421,13 @@ impl Lexicon {
     }
 
     /// The synonyms: phrases and the object each may stand for, in file order.
-    pub fn synonyms(&self) -> &[(Vec<String>, String)] {
+    pub(crate) fn synonyms(&self) -> &[(Vec<String>, String)] {
         &self.synonyms
     }
 
     /// The heat level named by the words at `at`, with how many words it takes
     /// (a trailing "heat", "flame" or "setting" included).
-    pub fn level_at(&self, words: &[&str], at: usize) -> Option<(Level, usize)> {
+    pub(crate) fn level_at(&self, words: &[&str], at: usize) -> Option<(Level, usize)> {
         let mut best: Option<(Level, usize)> = None;
         for (phrase, level) in &self.levels {
             let n = phrase.len();
@@ -449,23 +449,23 @@ impl Lexicon {
     }
 
     /// Whether `word` names a burner ("stove", "heat", "hob").
-    pub fn is_burner(&self, word: &str) -> bool {
+    pub(crate) fn is_burner(&self, word: &str) -> bool {
         self.burner.contains(word)
     }
 
     /// Whether `word` is an amount or a describing word skipped before an ingredient.
-    pub fn is_amount(&self, word: &str) -> bool {
+    pub(crate) fn is_amount(&self, word: &str) -> bool {
         self.amounts.contains(word)
     }
 
     /// Whether `word` may come before a verb without changing it.
-    pub fn is_skip(&self, word: &str) -> bool {
+    pub(crate) fn is_skip(&self, word: &str) -> bool {
         self.skip.contains(word)
     }
 
     /// The state named by the words after "until" for `ingredient`: a lexicon state
     /// whose cue they hold, else their content words joined by hyphens.
-    pub fn state_of(&self, words: &[&str], ingredient: &str, is_mixture: bool) -> String {
+    pub(crate) fn state_of(&self, words: &[&str], ingredient: &str, is_mixture: bool) -> String {
         let set: BTreeSet<&str> = words.iter().copied().collect();
         let lists: Vec<&Vec<StateEntry>> = if is_mixture {
             vec![&self.mixture_states, &self.states]
@@ -491,7 +491,7 @@ impl Lexicon {
     }
 
     /// Whether the words hold one of the lexicon's state cues (any ingredient).
-    pub fn names_state(&self, words: &[&str]) -> bool {
+    pub(crate) fn names_state(&self, words: &[&str]) -> bool {
         let set: BTreeSet<&str> = words.iter().copied().collect();
         self.states
             .iter()
@@ -500,24 +500,24 @@ impl Lexicon {
     }
 
     /// Whether the words say that heating has done its work ("boils", "is hot").
-    pub fn signs_heat(&self, words: &[&str]) -> bool {
+    pub(crate) fn signs_heat(&self, words: &[&str]) -> bool {
         self.names_state(words) || words.iter().any(|w| self.signs.contains(*w))
     }
 
     /// Whether `word` is a verb of a step the robot does not do ("serve", "season").
-    pub fn is_not_robot(&self, word: &str) -> bool {
+    pub(crate) fn is_not_robot(&self, word: &str) -> bool {
         self.not_robot.contains(word)
     }
 
     /// The verbs the lexicon knows, for messages.
-    pub fn verb_words(&self) -> impl Iterator<Item = &str> {
+    pub(crate) fn verb_words(&self) -> impl Iterator<Item = &str> {
         self.verbs.keys().map(String::as_str)
     }
 }
 
 /// How a verb was written.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Form {
+pub(crate) enum Form {
     /// The base form ("stir").
     Base,
     /// The -ing form ("stirring").
@@ -566,7 +566,7 @@ fn base_forms(word: &str) -> Vec<(String, Form)> {
 
 /// A word as the lexicon and the converter compare it: lower case, accents of the
 /// usual recipe words folded, surrounding punctuation removed.
-pub fn normalise(word: &str) -> String {
+pub(crate) fn normalise(word: &str) -> String {
     let lower = word.to_lowercase();
     let folded: String = lower
         .chars()

@@ -11,7 +11,7 @@ use super::sexpr::{self, Sexpr};
 use super::{RecipeError, Span};
 
 /// The objects the kitchen domain declares as constants, with their kinds.
-pub const DOMAIN_CONSTANTS: [(&str, Kind); 12] = [
+pub(crate) const DOMAIN_CONSTANTS: [(&str, Kind); 12] = [
     ("water", Kind::Ingredient),
     ("frying-pan", Kind::Vessel),
     ("pot", Kind::Vessel),
@@ -27,7 +27,7 @@ pub const DOMAIN_CONSTANTS: [(&str, Kind); 12] = [
 ];
 
 /// The vessels that stand on a burner of the stove (a burner is named by its vessel).
-pub const BURNER_VESSELS: [&str; 2] = ["pot", "frying-pan"];
+pub(crate) const BURNER_VESSELS: [&str; 2] = ["pot", "frying-pan"];
 
 /// A ground atom such as `(at egg stove)`: the planner's own, so that facts cross
 /// from the scene to the planner and back without conversion.
@@ -210,7 +210,7 @@ impl Scene {
     }
 
     /// The kind of an object of the scene or of a domain constant.
-    pub fn kind_of(&self, name: &str) -> Option<Kind> {
+    pub(crate) fn kind_of(&self, name: &str) -> Option<Kind> {
         constant_kind(name).or_else(|| self.objects.get(name).copied())
     }
 
@@ -229,7 +229,7 @@ impl Scene {
 
     /// Adds an object (a new target state or mixture named by the recipe). Returns false
     /// when the name is already an object of another kind.
-    pub fn add_object(&mut self, name: &str, kind: Kind) -> bool {
+    pub(crate) fn add_object(&mut self, name: &str, kind: Kind) -> bool {
         match self.kind_of(name) {
             Some(existing) => existing == kind,
             None => {
@@ -240,7 +240,7 @@ impl Scene {
     }
 
     /// Whether the scene says that `vessel` stands over a burner (`(has-burner VESSEL)`).
-    pub fn has_burner(&self, vessel: &str) -> bool {
+    pub(crate) fn has_burner(&self, vessel: &str) -> bool {
         self.init
             .iter()
             .any(|a| a.predicate == "has-burner" && a.args.len() == 1 && a.args[0] == vessel)
@@ -248,7 +248,7 @@ impl Scene {
 
     /// Why `vessel` cannot be heated in this scene, and how to declare its burner, when
     /// the scene has no `(has-burner VESSEL)` fact for it.
-    pub fn missing_burner(&self, vessel: &str) -> Option<String> {
+    pub(crate) fn missing_burner(&self, vessel: &str) -> Option<String> {
         if self.has_burner(vessel) {
             return None;
         }
@@ -313,7 +313,7 @@ impl Scene {
 
     /// The scene as PDDL problem text with the given goal lines (each a literal), using
     /// `problem_name`; with no goals the text is a fragment like the scene files.
-    pub fn to_problem(&self, problem_name: &str, goal: &[String]) -> String {
+    pub(crate) fn to_problem(&self, problem_name: &str, goal: &[String]) -> String {
         let mut out = format!("(define (problem {problem_name})\n  (:domain kitchen)\n");
         out.push_str("  (:objects");
         for kind in Kind::ALL {
@@ -357,7 +357,7 @@ fn is_empty_goal(parts: &[Sexpr]) -> bool {
 }
 
 /// The kind of a domain constant.
-pub fn constant_kind(name: &str) -> Option<Kind> {
+pub(crate) fn constant_kind(name: &str) -> Option<Kind> {
     DOMAIN_CONSTANTS
         .iter()
         .find(|(n, _)| *n == name)

@@ -279,7 +279,7 @@ fn column_of(line: &str, byte: usize) -> usize {
 
 /// The words and punctuation of `line` from byte `from`, contractions opened
 /// ("it's" -> it is, "you'll" -> you will) and possessives dropped ("pot's" -> pot).
-pub fn tokenize(number: usize, line: &str, from: usize) -> Vec<Token> {
+pub(crate) fn tokenize(number: usize, line: &str, from: usize) -> Vec<Token> {
     let mut out = Vec::new();
     let chars: Vec<(usize, char)> = line.char_indices().filter(|(b, _)| *b >= from).collect();
     let mut i = 0;

@@ -105,14 +105,6 @@ pub struct FunctionSequence {
 }
 
 impl FunctionSequence {
-    /// The sequence of these calls (no notes, no new objects).
-    pub fn from_calls(calls: Vec<FunctionCall>) -> FunctionSequence {
-        FunctionSequence {
-            calls,
-            ..FunctionSequence::default()
-        }
-    }
-
     /// The scene extended with the objects this sequence introduces.
     pub fn extend_scene(&self, scene: &Scene) -> Scene {
         let mut extended = scene.clone();

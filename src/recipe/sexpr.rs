@@ -4,7 +4,7 @@ use super::Span;
 
 /// A form of an s-expression: a word or a parenthesised list, with where it starts.
 #[derive(Debug, Clone, PartialEq, Eq)]
-pub enum Sexpr {
+pub(crate) enum Sexpr {
     /// A word, lower-cased (PDDL names are case-insensitive).
     Atom(String, Span),
     /// A parenthesised list of forms.

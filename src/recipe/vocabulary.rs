@@ -64,17 +64,17 @@ impl ActionKind {
     }
 
     /// The food among a ground action's arguments.
-    pub fn food_of<'a>(&self, args: &'a [String]) -> Option<&'a str> {
+    pub(crate) fn food_of<'a>(&self, args: &'a [String]) -> Option<&'a str> {
         self.food.and_then(|i| args.get(i)).map(String::as_str)
     }
 
     /// The target state among a ground action's arguments.
-    pub fn target_of<'a>(&self, args: &'a [String]) -> Option<&'a str> {
+    pub(crate) fn target_of<'a>(&self, args: &'a [String]) -> Option<&'a str> {
         self.target.and_then(|i| args.get(i)).map(String::as_str)
     }
 
     /// The vessel of a ground action with these arguments.
-    pub fn vessel_of<'a>(&'a self, args: &'a [String]) -> Option<&'a str> {
+    pub(crate) fn vessel_of<'a>(&'a self, args: &'a [String]) -> Option<&'a str> {
         match self.vessel.as_ref()? {
             VesselSlot::Parameter(i) => args.get(*i).map(String::as_str),
             VesselSlot::Fixed(name) => Some(name),
@@ -166,7 +166,7 @@ pub struct Vocabulary {
 
 impl Vocabulary {
     /// The vocabulary of a parsed domain.
-    pub fn of_domain(domain: &Domain) -> Vocabulary {
+    pub(crate) fn of_domain(domain: &Domain) -> Vocabulary {
         // An ill-typed hierarchy still yields a table; `pddl::check` reports it.
         let (types, _) = TypeTable::new(domain);
         Vocabulary {

@@ -25,7 +25,7 @@ pub use crate::recipe::vocabulary::Completion;
 use crate::recipe::vocabulary::{ActionKind, Vocabulary};
 
 /// Identifies one action sent to a robot; every event about it carries the same id.
-pub type ActionId = u64;
+pub(crate) type ActionId = u64;
 
 /// A ground action of the kitchen domain as a robot receives it: name and arguments.
 #[derive(Debug, Clone, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
@@ -69,7 +69,7 @@ impl GroundAction {
     }
 
     /// The target state of an open-ended cooking action (its state argument).
-    pub fn target_state(&self) -> Option<&str> {
+    pub(crate) fn target_state(&self) -> Option<&str> {
         self.kind()?.target_of(&self.args)
     }
 
@@ -107,7 +107,7 @@ pub enum ConnectionState {
 
 impl ConnectionState {
     /// True when commands can be sent.
-    pub fn is_connected(&self) -> bool {
+    pub(crate) fn is_connected(&self) -> bool {
         matches!(self, ConnectionState::Connected)
     }
 }

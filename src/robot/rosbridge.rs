@@ -23,7 +23,9 @@ use serde_json::{Value, json};
 use tokio::sync::mpsc;
 use tokio_tungstenite::tungstenite::Message;
 
-pub use crate::session::directory::{CommandChannel, is_websocket_url};
+pub use crate::session::directory::CommandChannel;
+
+pub(crate) use crate::session::directory::is_websocket_url;
 
 use super::{
     ActionId, CameraFrame, Completion, ConnectionState, FrameImage, GroundAction, Robot,
@@ -747,7 +749,7 @@ fn with_default(note: String, default: &str) -> String {
 
 /// Decodes a `sensor_msgs/CompressedImage` in rosbridge's JSON form (`data` as base64
 /// or as a list of bytes); `None` when it is not one.
-pub fn decode_compressed_image(view: &str, msg: &Value) -> Option<CameraFrame> {
+pub(crate) fn decode_compressed_image(view: &str, msg: &Value) -> Option<CameraFrame> {
     let bytes = match msg.get("data")? {
         Value::String(b64) => base64::engine::general_purpose::STANDARD.decode(b64).ok()?,
         Value::Array(items) => items

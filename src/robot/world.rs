@@ -9,7 +9,7 @@ use crate::pddl::task::{FactId, FactKind, Task};
 use crate::robot::GroundAction;
 
 /// The true ground atoms, printed as `(predicate arg ...)`.
-pub type AtomSet = BTreeSet<String>;
+pub(crate) type AtomSet = BTreeSet<String>;
 
 /// How actions change the world: checks an action's preconditions and applies its
 /// effects to a set of atoms.

@@ -7,7 +7,7 @@ use base64::Engine;
 
 /// A decoded `foxglove.CompressedImage`.
 #[derive(Debug, Clone, PartialEq, Eq)]
-pub struct FoxgloveImage {
+pub(crate) struct FoxgloveImage {
     /// `timestamp` in nanoseconds since the Unix epoch.
     pub stamp_ns: i64,
     /// `frame_id`.
@@ -75,7 +75,7 @@ enum Field<'a> {
 }
 
 /// Decodes a protobuf `foxglove.CompressedImage`.
-pub fn decode_protobuf(bytes: &[u8]) -> Result<FoxgloveImage, String> {
+pub(crate) fn decode_protobuf(bytes: &[u8]) -> Result<FoxgloveImage, String> {
     let mut image = FoxgloveImage {
         stamp_ns: 0,
         frame_id: String::new(),
@@ -129,7 +129,7 @@ struct JsonImage {
 }
 
 /// Decodes a JSON `foxglove.CompressedImage`.
-pub fn decode_json(bytes: &[u8]) -> Result<FoxgloveImage, String> {
+pub(crate) fn decode_json(bytes: &[u8]) -> Result<FoxgloveImage, String> {
     let image: JsonImage = serde_json::from_slice(bytes).map_err(|e| e.to_string())?;
     let data = base64::engine::general_purpose::STANDARD
         .decode(image.data.as_bytes())

@@ -43,7 +43,7 @@ fn dir_of(path: &Path) -> &Path {
 
 /// Syncs the directory that holds `path`, so a rename or a new file survives a power cut
 /// (best effort: some file systems refuse to sync directories).
-pub fn sync_dir_of(path: &Path) {
+pub(crate) fn sync_dir_of(path: &Path) {
     if let Ok(dir) = File::open(dir_of(path)) {
         let _ = dir.sync_all();
     }

@@ -107,7 +107,7 @@ impl RawEncoding {
     }
 
     /// Bytes per pixel.
-    pub fn bytes_per_pixel(self) -> u32 {
+    pub(crate) fn bytes_per_pixel(self) -> u32 {
         match self {
             RawEncoding::Rgb8 | RawEncoding::Bgr8 => 3,
             RawEncoding::Rgba8 | RawEncoding::Bgra8 => 4,
@@ -195,14 +195,6 @@ impl EncodedImage {
                 step,
                 data,
             } => decode_raw(*encoding, *width, *height, *step, data),
-        }
-    }
-
-    /// Width and height without decoding compressed data (`None` for JPEG/PNG).
-    pub fn raw_size(&self) -> Option<(u32, u32)> {
-        match self {
-            EncodedImage::Raw { width, height, .. } => Some((*width, *height)),
-            EncodedImage::Compressed { .. } => None,
         }
     }
 }

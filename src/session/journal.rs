@@ -188,7 +188,7 @@ pub enum ProblemKind {
 
 impl JournalProblem {
     /// True when events may be missing, so a state folded from the journal may be wrong.
-    pub fn loses_events(&self) -> bool {
+    pub(crate) fn loses_events(&self) -> bool {
         self.kind != ProblemKind::UnknownKind
     }
 }
@@ -495,7 +495,7 @@ impl Journal {
 
     /// Appends an event with a given time (scripts and tests use their own clock);
     /// returns once it is on disk.
-    pub fn append_at(
+    pub(crate) fn append_at(
         &mut self,
         event: Event,
         at: DateTime<Utc>,

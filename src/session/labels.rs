@@ -145,7 +145,7 @@ impl LabelSet {
     }
 
     /// The TOML text of the set.
-    pub fn to_toml(&self) -> Result<String, String> {
+    pub(crate) fn to_toml(&self) -> Result<String, String> {
         let file = LabelsFile {
             labels: self.labels.clone(),
         };

@@ -42,7 +42,7 @@ impl SessionScene {
     }
 
     /// The bundled scene's name (`all-in-kitchen`), or the file's stem.
-    pub fn short_name(&self) -> String {
+    pub(crate) fn short_name(&self) -> String {
         match &self.source {
             SceneRef::Bundled { scene, .. } => scene.clone(),
             SceneRef::File(path) => path.file_stem().map_or_else(
@@ -268,7 +268,7 @@ fn unknown_bundled(recipe: &str, scene: &str) -> String {
 }
 
 /// The scene `session.toml` names, read and parsed.
-pub fn configured_scene(session: &Session) -> Result<SessionScene, LoadError> {
+pub(crate) fn configured_scene(session: &Session) -> Result<SessionScene, LoadError> {
     let source = session.scene();
     let scene = match &source {
         SceneRef::Bundled { recipe, scene } => {

@@ -7,11 +7,11 @@
 //! byte of the message a field went wrong.
 
 /// Schema name of a compressed camera frame.
-pub const COMPRESSED_IMAGE: &str = "sensor_msgs/msg/CompressedImage";
+pub(crate) const COMPRESSED_IMAGE: &str = "sensor_msgs/msg/CompressedImage";
 /// Schema name of an uncompressed camera frame.
-pub const RAW_IMAGE: &str = "sensor_msgs/msg/Image";
+pub(crate) const RAW_IMAGE: &str = "sensor_msgs/msg/Image";
 /// Schema name of Foxglove's ROS 2 compressed frame (different field order).
-pub const FOXGLOVE_COMPRESSED_IMAGE: &str = "foxglove_msgs/msg/CompressedImage";
+pub(crate) const FOXGLOVE_COMPRESSED_IMAGE: &str = "foxglove_msgs/msg/CompressedImage";
 
 const SEPARATOR: &str =
     "================================================================================";
@@ -20,12 +20,12 @@ const HEADER_DEFINITION: &str = "builtin_interfaces/Time stamp\nstring frame_id\
 const TIME_DEFINITION: &str = "int32 sec\nuint32 nanosec\n";
 
 /// The `ros2msg` schema text of `sensor_msgs/msg/CompressedImage`, dependencies included.
-pub fn compressed_image_schema() -> String {
+pub(crate) fn compressed_image_schema() -> String {
     with_dependencies("std_msgs/Header header\nstring format\nuint8[] data\n")
 }
 
 /// The `ros2msg` schema text of `sensor_msgs/msg/Image`, dependencies included.
-pub fn raw_image_schema() -> String {
+pub(crate) fn raw_image_schema() -> String {
     with_dependencies(
         "std_msgs/Header header\nuint32 height\nuint32 width\nstring encoding\n\
          uint8 is_bigendian\nuint32 step\nuint8[] data\n",
@@ -41,7 +41,7 @@ fn with_dependencies(main: &str) -> String {
 
 /// A malformed CDR message: what was being read and at which byte of the message.
 #[derive(Debug, thiserror::Error, PartialEq, Eq)]
-pub enum CdrError {
+pub(crate) enum CdrError {
     /// The message is shorter than its fields say.
     #[error("CDR message ends at byte {len} while reading {field} at byte {at}")]
     Truncated {
@@ -79,7 +79,7 @@ pub struct Header<'a> {
 
 /// A decoded `sensor_msgs/msg/CompressedImage` (or Foxglove's equivalent), borrowing its data.
 #[derive(Debug, Clone, PartialEq, Eq)]
-pub struct CompressedImageRef<'a> {
+pub(crate) struct CompressedImageRef<'a> {
     /// Stamp and frame.
     pub header: Header<'a>,
     /// The free-text format field (`jpeg`, `png`, `bgr8; jpeg compressed bgr8`, ...).
@@ -90,7 +90,7 @@ pub struct CompressedImageRef<'a> {
 
 /// A decoded `sensor_msgs/msg/Image`, borrowing its pixels.
 #[derive(Debug, Clone, PartialEq, Eq)]
-pub struct RawImageRef<'a> {
+pub(crate) struct RawImageRef<'a> {
     /// Stamp and frame.
     pub header: Header<'a>,
     /// Rows.
@@ -108,7 +108,7 @@ pub struct RawImageRef<'a> {
 }
 
 /// Splits a stamp in nanoseconds into `builtin_interfaces/Time` seconds and nanoseconds.
-pub fn split_stamp(stamp_ns: i64) -> Result<(i32, u32), CdrError> {
+pub(crate) fn split_stamp(stamp_ns: i64) -> Result<(i32, u32), CdrError> {
     let sec = stamp_ns.div_euclid(1_000_000_000);
     let nanosec = stamp_ns.rem_euclid(1_000_000_000) as u32;
     let sec = i32::try_from(sec).map_err(|_| {
@@ -120,7 +120,7 @@ pub fn split_stamp(stamp_ns: i64) -> Result<(i32, u32), CdrError> {
 }
 
 /// Joins `builtin_interfaces/Time` seconds and nanoseconds into nanoseconds.
-pub fn join_stamp(sec: i32, nanosec: u32) -> i64 {
+pub(crate) fn join_stamp(sec: i32, nanosec: u32) -> i64 {
     i64::from(sec) * 1_000_000_000 + i64::from(nanosec)
 }
 
@@ -283,7 +283,7 @@ impl CdrWriter {
 }
 
 /// Serialises a `sensor_msgs/msg/CompressedImage` as little-endian CDR.
-pub fn encode_compressed_image(
+pub(crate) fn encode_compressed_image(
     stamp_ns: i64,
     frame_id: &str,
     format: &str,
@@ -297,7 +297,7 @@ pub fn encode_compressed_image(
 }
 
 /// Serialises a `sensor_msgs/msg/Image` as little-endian CDR.
-pub fn encode_raw_image(image: &RawImageRef<'_>) -> Result<Vec<u8>, CdrError> {
+pub(crate) fn encode_raw_image(image: &RawImageRef<'_>) -> Result<Vec<u8>, CdrError> {
     let mut w = CdrWriter::new(image.data.len() + image.header.frame_id.len());
     w.header(image.header.stamp_ns, image.header.frame_id)?;
     w.u32(image.height);
@@ -310,7 +310,7 @@ pub fn encode_raw_image(image: &RawImageRef<'_>) -> Result<Vec<u8>, CdrError> {
 }
 
 /// Decodes a `sensor_msgs/msg/CompressedImage`.
-pub fn decode_compressed_image(bytes: &[u8]) -> Result<CompressedImageRef<'_>, CdrError> {
+pub(crate) fn decode_compressed_image(bytes: &[u8]) -> Result<CompressedImageRef<'_>, CdrError> {
     let mut r = CdrReader::new(bytes)?;
     let header = r.header()?;
     let format = r.string("format")?;
@@ -323,7 +323,9 @@ pub fn decode_compressed_image(bytes: &[u8]) -> Result<CompressedImageRef<'_>, C
 }
 
 /// Decodes a `foxglove_msgs/msg/CompressedImage` (stamp, frame id, data, then format).
-pub fn decode_foxglove_compressed_image(bytes: &[u8]) -> Result<CompressedImageRef<'_>, CdrError> {
+pub(crate) fn decode_foxglove_compressed_image(
+    bytes: &[u8],
+) -> Result<CompressedImageRef<'_>, CdrError> {
     let mut r = CdrReader::new(bytes)?;
     let header = r.header()?;
     let data = r.byte_sequence("data")?;
@@ -336,7 +338,7 @@ pub fn decode_foxglove_compressed_image(bytes: &[u8]) -> Result<CompressedImageR
 }
 
 /// Decodes a `sensor_msgs/msg/Image`.
-pub fn decode_raw_image(bytes: &[u8]) -> Result<RawImageRef<'_>, CdrError> {
+pub(crate) fn decode_raw_image(bytes: &[u8]) -> Result<RawImageRef<'_>, CdrError> {
     let mut r = CdrReader::new(bytes)?;
     let header = r.header()?;
     let height = r.u32("height")?;

@@ -29,7 +29,7 @@ pub struct BundledProbe {
 }
 
 /// The probes of the bundled sessions, trained on the simulated kitchen's cameras.
-pub const BUNDLED_PROBES: [BundledProbe; 3] = [
+pub(crate) const BUNDLED_PROBES: [BundledProbe; 3] = [
     BundledProbe {
         file: "melted-butter.json",
         text: include_str!("../../sessions/butter-sunny-side-up/probes/melted-butter.json"),

@@ -19,20 +19,20 @@ use crate::app::command::{COMMANDS, Command};
 use crate::app::state::Screen;
 
 /// The bundled default layer.
-pub const DEFAULT_KEYMAP: &str = include_str!("../../keymaps/default.toml");
+pub(crate) const DEFAULT_KEYMAP: &str = include_str!("../../keymaps/default.toml");
 /// The bundled vim layer (goes over the default one).
-pub const VIM_KEYMAP: &str = include_str!("../../keymaps/vim.toml");
+pub(crate) const VIM_KEYMAP: &str = include_str!("../../keymaps/vim.toml");
 
 /// A section of a keymap file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum Section {
+pub(crate) enum Section {
     Global,
     Screen(ScreenKey),
 }
 
 /// A screen, ordered so sections can key a map.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum ScreenKey {
+pub(crate) enum ScreenKey {
     Main,
     Labelling,
 }
@@ -437,7 +437,7 @@ impl Keymap {
     }
 
     /// The first key bound to exactly this command on `screen`, for hints.
-    pub fn key_for(&self, screen: Screen, command: &Command) -> Option<Key> {
+    pub(crate) fn key_for(&self, screen: Screen, command: &Command) -> Option<Key> {
         let bindings = self.bindings(screen);
         bindings
             .iter()
@@ -447,7 +447,7 @@ impl Keymap {
     }
 
     /// The global keys that stop the robot and that work even while typing.
-    pub fn stop_keys_while_typing(&self) -> Vec<Key> {
+    pub(crate) fn stop_keys_while_typing(&self) -> Vec<Key> {
         self.global()
             .filter(|b| b.command == Command::Stop && !b.key.is_printable())
             .map(|b| b.key)

@@ -87,7 +87,7 @@ impl Key {
     }
 
     /// The key of a crossterm key event, if a keymap can name it.
-    pub fn from_event(event: &KeyEvent) -> Option<Key> {
+    pub(crate) fn from_event(event: &KeyEvent) -> Option<Key> {
         let code = match event.code {
             KeyCode::Char(c) => KeyCodeOrd::Char(c),
             KeyCode::F(n) => KeyCodeOrd::F(n),
@@ -164,7 +164,7 @@ impl Key {
     }
 
     /// True for a plain character that a text prompt would type.
-    pub fn is_printable(&self) -> bool {
+    pub(crate) fn is_printable(&self) -> bool {
         matches!(self.code, KeyCodeOrd::Char(_)) && !self.ctrl && !self.alt
     }
 }

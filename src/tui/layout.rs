@@ -17,7 +17,7 @@ pub struct MainLayout {
 
 impl MainLayout {
     /// The pane drawn at a cell, if any.
-    pub fn pane_at(&self, column: u16, row: u16) -> Option<Pane> {
+    pub(crate) fn pane_at(&self, column: u16, row: u16) -> Option<Pane> {
         self.panes
             .iter()
             .find(|(_, r)| {
@@ -34,7 +34,7 @@ impl MainLayout {
 
 /// Lays the main screen out: two columns below 120 columns, three from there on; the
 /// log under the panes when shown; a zoomed pane takes all the room.
-pub fn main_layout(area: Rect, state: &AppState) -> MainLayout {
+pub(crate) fn main_layout(area: Rect, state: &AppState) -> MainLayout {
     let [body, message, status] = Layout::vertical([
         Constraint::Fill(1),
         Constraint::Length(1),

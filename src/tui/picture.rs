@@ -32,21 +32,16 @@ pub struct Pictures {
 
 impl Pictures {
     /// Halfblocks only: works in every terminal and in tests.
-    pub fn halfblocks() -> Self {
+    pub(crate) fn halfblocks() -> Self {
         Pictures::with_picker(Picker::halfblocks())
     }
 
     /// Uses the given picker (e.g. one queried from the terminal at start-up).
-    pub fn with_picker(picker: Picker) -> Self {
+    pub(crate) fn with_picker(picker: Picker) -> Self {
         Pictures {
             picker,
             cache: HashMap::new(),
         }
-    }
-
-    /// The protocol in use, for the status line.
-    pub fn protocol_name(&self) -> String {
-        format!("{:?}", self.picker.protocol_type()).to_lowercase()
     }
 
     /// Draws `picture` fitted into `area`; returns false when it could not be encoded.

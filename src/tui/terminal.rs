@@ -29,7 +29,7 @@ use crate::app::state::Screen;
 use crate::app::update::App;
 
 /// The time between two frames at most.
-pub const FRAME: Duration = Duration::from_micros(16_667);
+pub(crate) const FRAME: Duration = Duration::from_micros(16_667);
 
 fn restore_terminal() {
     let _ = disable_raw_mode();

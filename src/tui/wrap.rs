@@ -16,7 +16,7 @@ fn char_columns(c: char) -> usize {
 
 /// `text` broken into lines of at most `width` columns, at spaces where it can, inside
 /// words where a word alone is wider. Line breaks in `text` are kept. Never empty.
-pub fn wrap(text: &str, width: usize) -> Vec<String> {
+pub(crate) fn wrap(text: &str, width: usize) -> Vec<String> {
     let width = width.max(1);
     let mut lines = Vec::new();
     for paragraph in text.split('\n') {
@@ -55,7 +55,7 @@ pub fn wrap(text: &str, width: usize) -> Vec<String> {
 
 /// Lines for a list row: `prefix` then `text` wrapped to `width`, each further line
 /// indented by the prefix's width, all in `style` (the prefix in `prefix_style`).
-pub fn wrapped_row<'a>(
+pub(crate) fn wrapped_row<'a>(
     prefix: &str,
     prefix_style: Style,
     text: &str,
@@ -82,7 +82,7 @@ pub fn wrapped_row<'a>(
 }
 
 /// `text` cut to `width` columns, ending in `…` when it was cut.
-pub fn truncate(text: &str, width: usize) -> (String, bool) {
+pub(crate) fn truncate(text: &str, width: usize) -> (String, bool) {
     if columns(text) <= width {
         return (text.to_string(), false);
     }

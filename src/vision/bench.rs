@@ -41,7 +41,7 @@ impl BenchReport {
 
     /// Frames per second of the model alone (no preprocessing), for encoders that run
     /// one: the figure to hold against the runtime's own timing of the same model.
-    pub fn model_fps(&self) -> Option<f64> {
+    pub(crate) fn model_fps(&self) -> Option<f64> {
         self.model
             .map(|m| self.frames as f64 / m.as_secs_f64().max(1e-12))
     }
@@ -116,7 +116,7 @@ pub fn synthetic_jpegs(
 }
 
 /// A probe with random weights of the encoder's size: the cost of a real one.
-pub fn random_probe(dim: usize, encoder: &str) -> Probe {
+pub(crate) fn random_probe(dim: usize, encoder: &str) -> Probe {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(dim as u64);
     Probe {
         format: PROBE_FORMAT.into(),

@@ -14,7 +14,7 @@ const MAGIC: &[u8; 8] = b"SCEMB01\n";
 
 /// Where cached embeddings live: `SOUSCHEF_CACHE_DIR`, else the platform's cache
 /// directory (`~/.cache/souschef/embeddings` on Linux).
-pub fn cache_dir() -> Option<PathBuf> {
+pub(crate) fn cache_dir() -> Option<PathBuf> {
     if let Some(d) = std::env::var_os("SOUSCHEF_CACHE_DIR").filter(|d| !d.is_empty()) {
         return Some(PathBuf::from(d));
     }
@@ -106,7 +106,7 @@ impl EmbeddingCache {
     }
 
     /// The cache in [`cache_dir`], if the system has one.
-    pub fn default_location() -> Option<Self> {
+    pub(crate) fn default_location() -> Option<Self> {
         cache_dir().map(Self::new)
     }
 

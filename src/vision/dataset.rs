@@ -115,7 +115,7 @@ impl TrainingSet {
     /// Splits sample indices into training and validation: within each timeline,
     /// consecutive blocks of `block` samples, one block out of every `every` going to
     /// validation (the middle one of each run, so no timeline loses its start or end).
-    pub fn validation_split(&self, block: usize, every: usize) -> (Vec<usize>, Vec<usize>) {
+    pub(crate) fn validation_split(&self, block: usize, every: usize) -> (Vec<usize>, Vec<usize>) {
         let block = block.max(1);
         let every = every.max(2);
         let mut train = Vec::new();

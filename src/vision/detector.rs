@@ -73,7 +73,7 @@ impl DetectorConfig {
 }
 
 /// A confidence trace: `(time, p(post-change))` per frame.
-pub type Trace = Vec<(f64, f64)>;
+pub(crate) type Trace = Vec<(f64, f64)>;
 
 /// A declared change.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -256,7 +256,7 @@ fn window_for(span: f64, interval: f64) -> DecisionRule {
 /// Chooses the threshold and k-of-n window that land closest to the annotations of
 /// held-out traces (mean absolute error), trying shorter windows first, so that a
 /// longer one must earn its latency. `None` without traces.
-pub fn choose_rule(traces: &[HeldOutTrace]) -> Option<RuleChoice> {
+pub(crate) fn choose_rule(traces: &[HeldOutTrace]) -> Option<RuleChoice> {
     if traces.is_empty() {
         return None;
     }

@@ -6,7 +6,7 @@ use super::source::Source;
 use super::{CropView, Encoder, Frame, GazingArea, VisionError};
 
 /// Embeds in-memory frames (times in seconds) with an optional gazing area.
-pub fn embed_frames(
+pub(crate) fn embed_frames(
     frames: &[Frame],
     area: Option<&GazingArea>,
     encoder: &mut dyn Encoder,

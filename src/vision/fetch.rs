@@ -14,7 +14,7 @@ use super::VisionError;
 
 /// Where souschef keeps user data: `SOUSCHEF_DATA_DIR`, else the platform's data
 /// directory (`~/.local/share/souschef` on Linux).
-pub fn data_dir() -> Result<PathBuf, VisionError> {
+pub(crate) fn data_dir() -> Result<PathBuf, VisionError> {
     if let Some(d) = std::env::var_os("SOUSCHEF_DATA_DIR").filter(|d| !d.is_empty()) {
         return Ok(PathBuf::from(d));
     }
@@ -27,13 +27,13 @@ pub fn data_dir() -> Result<PathBuf, VisionError> {
 }
 
 /// The directory of fetched models.
-pub fn models_dir() -> Result<PathBuf, VisionError> {
+pub(crate) fn models_dir() -> Result<PathBuf, VisionError> {
     Ok(data_dir()?.join("models"))
 }
 
 /// One registered model.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ModelEntry {
+pub(crate) struct ModelEntry {
     /// File name inside the models directory.
     pub file: String,
     /// Its SHA-256, lowercase hex.
@@ -44,7 +44,7 @@ pub struct ModelEntry {
 
 /// The registry of fetched models (`models.toml` in the models directory).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-pub struct Registry {
+pub(crate) struct Registry {
     /// Models by name.
     #[serde(default)]
     pub models: BTreeMap<String, ModelEntry>,
@@ -81,7 +81,7 @@ impl Registry {
 }
 
 /// The file of a model registered under `name`, if any.
-pub fn registered_model(name: &str) -> Result<Option<PathBuf>, VisionError> {
+pub(crate) fn registered_model(name: &str) -> Result<Option<PathBuf>, VisionError> {
     let dir = models_dir()?;
     let registry = Registry::load(&dir)?;
     Ok(registry.models.get(name).map(|m| dir.join(&m.file)))
@@ -105,7 +105,7 @@ fn check_name(name: &str) -> Result<(), VisionError> {
 }
 
 /// The default name of a model: the last path segment of its URL without `.onnx`.
-pub fn default_name(url: &str) -> String {
+pub(crate) fn default_name(url: &str) -> String {
     let last = url
         .split(['?', '#'])
         .next()
@@ -296,7 +296,7 @@ async fn download_once(
 }
 
 /// SHA-256 of a file, lowercase hex.
-pub fn file_sha256(path: &Path) -> Result<String, VisionError> {
+pub(crate) fn file_sha256(path: &Path) -> Result<String, VisionError> {
     let mut file = std::fs::File::open(path).map_err(|e| VisionError::io(path, e))?;
     let mut hasher = Sha256::new();
     let mut buf = vec![0u8; 1 << 16];

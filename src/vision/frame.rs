@@ -17,7 +17,7 @@ pub struct Frame {
 }
 
 /// Decodes JPEG or PNG bytes (the format is sniffed) into RGB pixels.
-pub fn decode_image(bytes: &[u8], what: &str) -> Result<RgbImage, VisionError> {
+pub(crate) fn decode_image(bytes: &[u8], what: &str) -> Result<RgbImage, VisionError> {
     image::load_from_memory(bytes)
         .map(|img| img.into_rgb8())
         .map_err(|source| VisionError::Decode {
@@ -80,7 +80,7 @@ pub fn from_raw(
 /// Lists the frames of a directory timeline: image files (`.jpg`, `.jpeg`, `.png`) whose
 /// name without extension is the frame's time in seconds (`12.300.jpg`), or any names
 /// listed with their times in a `times.txt` of `FILE SECONDS` lines. Sorted by time.
-pub fn list_frame_dir(dir: &Path) -> Result<Vec<(f64, PathBuf)>, VisionError> {
+pub(crate) fn list_frame_dir(dir: &Path) -> Result<Vec<(f64, PathBuf)>, VisionError> {
     let times = dir.join("times.txt");
     let mut out = Vec::new();
     if times.is_file() {

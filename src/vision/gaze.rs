@@ -67,7 +67,7 @@ pub struct GazingArea {
 
 impl GazingArea {
     /// The gazing area a session's view gives for a crop kind, if it gives one.
-    pub fn of_view(view: &ViewConfig, kind: CropKind) -> Option<Self> {
+    pub(crate) fn of_view(view: &ViewConfig, kind: CropKind) -> Option<Self> {
         let region = match kind {
             CropKind::Content => view.content.as_ref(),
             CropKind::Entire => view.entire.as_ref(),
@@ -210,7 +210,7 @@ impl<'a> CropView<'a> {
     }
 
     /// Whether a polygon mask applies.
-    pub fn is_masked(&self) -> bool {
+    pub(crate) fn is_masked(&self) -> bool {
         self.mask.is_some()
     }
 
@@ -222,7 +222,7 @@ impl<'a> CropView<'a> {
     }
 
     /// The pixel at window coordinates `(x, y)`.
-    pub fn pixel(&self, x: u32, y: u32) -> [u8; 3] {
+    pub(crate) fn pixel(&self, x: u32, y: u32) -> [u8; 3] {
         let row = self.row(y);
         let i = x as usize * 3;
         [row[i], row[i + 1], row[i + 2]]

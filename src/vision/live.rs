@@ -23,7 +23,7 @@ use crate::robot::{CameraFrame, FrameImage};
 use crate::session::{Session, ViewConfig};
 
 /// How many times the longest training timeline the executor waits for a change.
-pub const TIMEOUT_FACTOR: f64 = 3.0;
+pub(crate) const TIMEOUT_FACTOR: f64 = 3.0;
 
 /// Settings that override what the probe file says about declaring the change.
 #[derive(Debug, Clone, Default)]
@@ -264,17 +264,6 @@ impl LiveRecogniser {
         Ok(live)
     }
 
-    /// A recogniser from a loaded probe and its gazing area, opening the probe's encoder.
-    pub fn from_probe(
-        state: &str,
-        probe: Probe,
-        area: GazingArea,
-        options: &LiveOptions,
-    ) -> Result<Self, VisionError> {
-        let encoder = open_encoder(&probe, None, &options.clip)?;
-        Self::with_encoder(state, probe, encoder, area, options)
-    }
-
     fn with_encoder(
         state: &str,
         probe: Probe,
@@ -307,7 +296,11 @@ impl LiveRecogniser {
     }
 
     /// Recognises one picture taken at `time` seconds.
-    pub fn push_image(&mut self, time: f64, image: &RgbImage) -> Result<Reading, VisionError> {
+    pub(crate) fn push_image(
+        &mut self,
+        time: f64,
+        image: &RgbImage,
+    ) -> Result<Reading, VisionError> {
         let readings = self.recognise(&[(time, image)], Instant::now())?;
         only_reading(readings)
     }

@@ -86,7 +86,7 @@ impl LogisticRegression {
     }
 
     /// Per-sample weights: 1, or `n / (2 n_class)` when balanced.
-    pub fn sample_weights(&self, y: &[bool]) -> Vec<f64> {
+    pub(crate) fn sample_weights(&self, y: &[bool]) -> Vec<f64> {
         if !self.balanced {
             return vec![1.0; y.len()];
         }
@@ -335,7 +335,7 @@ pub struct Probe {
 }
 
 /// Format marker of probe files.
-pub const PROBE_FORMAT: &str = "souschef-probe-1";
+pub(crate) const PROBE_FORMAT: &str = "souschef-probe-1";
 
 /// A feature group chosen by validation: its columns, and the raw embeddings'
 /// standardised matrix, mean and reciprocal deviation.
@@ -372,7 +372,7 @@ fn standardisation(rows: &[Vec<f32>], d: usize) -> (Vec<f32>, Vec<f32>) {
 }
 
 /// Scales an embedding to unit length.
-pub fn l2_normalise(v: &[f32]) -> Vec<f32> {
+pub(crate) fn l2_normalise(v: &[f32]) -> Vec<f32> {
     let n = v.iter().map(|x| x * x).sum::<f32>().sqrt();
     if n > 0.0 {
         v.iter().map(|x| x / n).collect()
@@ -571,7 +571,7 @@ impl Probe {
     /// The length of the longest training timeline in seconds. Probes written before
     /// lengths were recorded stand in twice the annotation (the simulator films about
     /// twice the time of the change); `None` without training timelines.
-    pub fn longest_training_timeline(&self) -> Option<f64> {
+    pub(crate) fn longest_training_timeline(&self) -> Option<f64> {
         self.training
             .iter()
             .map(|s| s.duration.unwrap_or(2.0 * s.annotation))

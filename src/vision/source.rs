@@ -10,7 +10,7 @@ use super::{CropKind, GazingArea, VisionError};
 use crate::session::recording::RecordingReader;
 
 /// Metadata record in which the simulator describes a timeline.
-pub const SIM_METADATA: &str = "souschef.sim";
+pub(crate) const SIM_METADATA: &str = "souschef.sim";
 
 /// A recording named on the command line, with an optional annotation.
 #[derive(Debug, Clone, PartialEq)]
@@ -102,7 +102,7 @@ impl Source {
     }
 
     /// The file whose size and time key the embedding cache.
-    pub fn cache_path(&self) -> &Path {
+    pub(crate) fn cache_path(&self) -> &Path {
         match self {
             Source::Mcap { file, .. } => file,
             Source::Frames { dir } => dir,
@@ -157,7 +157,7 @@ impl Source {
     }
 
     /// The states labelled in the recording.
-    pub fn labelled_states(&self) -> Vec<String> {
+    pub(crate) fn labelled_states(&self) -> Vec<String> {
         match self {
             Source::Mcap { reader, .. } => reader
                 .labels()
@@ -183,7 +183,7 @@ impl Source {
     }
 
     /// The vessel the recording films, as the simulator's metadata names it.
-    pub fn declared_vessel(&self) -> Option<String> {
+    pub(crate) fn declared_vessel(&self) -> Option<String> {
         let Source::Mcap { reader, .. } = self else {
             return None;
         };
@@ -209,7 +209,7 @@ impl Source {
     /// Calls `each` with every decoded frame of `topic` in time order; times are seconds
     /// from the recording's first message. A frame that cannot be read is an error that
     /// names it.
-    pub fn for_each_frame(
+    pub(crate) fn for_each_frame(
         &self,
         topic: &str,
         each: &mut dyn FnMut(Frame) -> Result<(), VisionError>,

@@ -47,7 +47,8 @@ pub(crate) use kitchen::ground_kitchen;
 pub use kitchen::{KitchenTask, kitchen_task};
 use recording::{OpenRecording, Tail};
 use watch::RecognisersOf;
-pub use watch::{NoRecognition, Reading, Recognition, Watch};
+pub use watch::{NoRecognition, Recognition};
+pub use watch::{Reading, Watch};
 
 /// How often the driver polls the robot when nothing else wakes it: often enough that
 /// a kitchen run ten times faster than real time still renders 10 frames a second.

@@ -29,7 +29,7 @@ mod runner;
 mod tests;
 
 pub use ending::{Ending, NoRecognisers, Recognisers, ending_for, parse_duration_state};
-pub use runner::{Runner, Step, StopGate};
+pub(crate) use runner::{Runner, Step, StopGate};
 
 /// One approved action of a plan.
 #[derive(Debug, Clone, PartialEq)]

@@ -18,7 +18,7 @@ use crate::robot::{CameraFrame, Robot, RobotError, RobotEvent};
 /// they were given after. So once `stop` returns, nothing reaches the robot but the stop
 /// itself and what the operator approves afterwards, whatever the driver was doing.
 #[derive(Debug, Default)]
-pub struct StopGate {
+pub(crate) struct StopGate {
     stops: Mutex<u64>,
 }
 
@@ -45,7 +45,7 @@ impl StopGate {
 
 /// An executor wired to a robot and a clock: polls the robot, feeds its events to the
 /// executor and carries out the robot-facing outputs.
-pub struct Runner<R: Robot> {
+pub(crate) struct Runner<R: Robot> {
     pub executor: Executor,
     pub robot: R,
     clock: Box<dyn Clock>,
@@ -59,7 +59,7 @@ pub struct Runner<R: Robot> {
 
 /// What one [`Runner::step`] produced for the driver.
 #[derive(Debug, Default)]
-pub struct Step {
+pub(crate) struct Step {
     /// Outputs the driver handles (watch, ask, offers, completed).
     pub outputs: Vec<Output>,
     /// Camera frames received, for the detector and the display.
@@ -82,7 +82,7 @@ impl<R: Robot> Runner<R> {
     }
 
     /// Takes stops from `gate` (stops counted before now are history).
-    pub fn with_gate(mut self, gate: Arc<StopGate>) -> Self {
+    pub(crate) fn with_gate(mut self, gate: Arc<StopGate>) -> Self {
         self.stops_seen = gate.stops();
         self.gate = gate;
         self

@@ -211,7 +211,7 @@ impl App {
 }
 
 /// A fact in canonical form `(pred arg ...)`: lower case, single spaces.
-pub fn normalize_fact(text: &str) -> Result<String, String> {
+pub(crate) fn normalize_fact(text: &str) -> Result<String, String> {
     let trimmed = text.trim();
     if !(trimmed.starts_with('(') && trimmed.ends_with(')')) {
         return Err(format!(

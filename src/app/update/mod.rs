@@ -28,7 +28,7 @@ mod text;
 mod timeline;
 mod undo;
 
-pub use editing::normalize_fact;
+pub(crate) use editing::normalize_fact;
 pub use probes::{awaited_food_state, probe_key, watched_state};
 pub use timeline::new_labelling_view;
 
@@ -77,7 +77,7 @@ impl CallChecker for ShapeChecker {
 }
 
 /// Actions whose end is decided by the food's state or a timer rather than the robot.
-pub fn waits_on_food(action: &GroundAction) -> bool {
+pub(crate) fn waits_on_food(action: &GroundAction) -> bool {
     action.completion() == Completion::ByExecutor
 }
 

@@ -16,17 +16,17 @@ use super::normal::{
 };
 use crate::pddl::limits::Budget;
 
-pub type AtomId = u32;
+pub(crate) type AtomId = u32;
 
 /// A ground literal over an interned atom.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub struct Lit {
+pub(crate) struct Lit {
     pub atom: AtomId,
     pub positive: bool,
 }
 
 /// A conjunction of literals, sorted and without duplicates.
-pub type Conj = Vec<Lit>;
+pub(crate) type Conj = Vec<Lit>;
 
 /// Most terms a grounded disjunctive normal form may have before grounding gives up.
 const MAX_TERMS: usize = 20_000;
@@ -36,7 +36,7 @@ pub const MAX_INSTANCES: usize = 2_000_000;
 
 /// A ground effect: add or delete `atom` when `condition` holds.
 #[derive(Debug, Clone)]
-pub struct GroundEffect {
+pub(crate) struct GroundEffect {
     pub condition: Conj,
     pub add: bool,
     pub atom: AtomId,
@@ -44,7 +44,7 @@ pub struct GroundEffect {
 
 /// A schema with all its join variables bound.
 #[derive(Debug)]
-pub struct Instance {
+pub(crate) struct Instance {
     pub schema: u32,
     pub binding: Box<[ObjId]>,
     pub effects: Vec<GroundEffect>,
@@ -54,7 +54,7 @@ pub struct Instance {
 
 /// One disjunct of an instance's precondition.
 #[derive(Debug)]
-pub struct OpTerm {
+pub(crate) struct OpTerm {
     pub instance: u32,
     pub precondition: Conj,
     pub missing: u32,
@@ -81,7 +81,7 @@ struct Plan {
 }
 
 /// The state of the fixpoint and, once it is reached, its result.
-pub struct Explorer<'a> {
+pub(crate) struct Explorer<'a> {
     pub uni: &'a Universe,
     budget: &'a Budget,
     pub schemas: &'a [Schema],
@@ -407,7 +407,7 @@ impl<'a> Explorer<'a> {
     }
 
     /// The id of an atom, interning it on first use.
-    pub fn intern(&mut self, key: &[u32]) -> AtomId {
+    pub(crate) fn intern(&mut self, key: &[u32]) -> AtomId {
         if let Some(&id) = self.atom_index.get(key) {
             return id;
         }
@@ -422,13 +422,13 @@ impl<'a> Explorer<'a> {
     }
 
     /// The id of an atom if it was ever interned.
-    pub fn lookup(&self, key: &[u32]) -> Option<AtomId> {
+    pub(crate) fn lookup(&self, key: &[u32]) -> Option<AtomId> {
         self.atom_index.get(key).copied()
     }
 
     /// True when some reached atom matches `atom` under `binding` (unbound variables
     /// match anything of their type, repeated ones consistently).
-    pub fn has_match(&self, atom: &LAtom, binding: &[ObjId], schema: &Schema) -> bool {
+    pub(crate) fn has_match(&self, atom: &LAtom, binding: &[ObjId], schema: &Schema) -> bool {
         self.by_pred[atom.pred as usize].iter().any(|&id| {
             let mut local = binding.to_vec();
             let key = &self.atoms[id as usize];
@@ -456,7 +456,7 @@ impl<'a> Explorer<'a> {
     }
 
     /// Binds `atom`'s variables so that it equals the ground `key`; false when it cannot.
-    pub fn has_match_key(
+    pub(crate) fn has_match_key(
         &self,
         atom: &LAtom,
         key: &[u32],
@@ -512,7 +512,7 @@ impl<'a> Explorer<'a> {
     }
 
     /// Like [`Explorer::within_budget`], but reads the clock and memory now.
-    pub fn within_budget_now(&self) -> Result<(), GroundError> {
+    pub(crate) fn within_budget_now(&self) -> Result<(), GroundError> {
         match self.budget.check() {
             None => Ok(()),
             Some(_) => self.within_budget(),
@@ -527,7 +527,7 @@ impl<'a> Explorer<'a> {
     }
 
     /// An error naming how far grounding got when a limit of the run is reached.
-    pub fn within_budget(&self) -> Result<(), GroundError> {
+    pub(crate) fn within_budget(&self) -> Result<(), GroundError> {
         match self.budget.tick() {
             None => Ok(()),
             Some(limit) => Err(GroundError::LimitReached {
@@ -837,7 +837,7 @@ impl<'a> Explorer<'a> {
 
     /// The ground disjunctive normal form of `f` under `binding`, with static atoms and
     /// equalities evaluated: `[]` is false, `[[]]` is true.
-    pub fn dnf(
+    pub(crate) fn dnf(
         &mut self,
         f: &Form,
         binding: &mut Vec<ObjId>,
@@ -959,7 +959,7 @@ impl<'a> Explorer<'a> {
 type EachCase<'c, 'a> = dyn FnMut(&mut Explorer<'a>, Vec<Conj>) -> Result<bool, GroundError> + 'c;
 
 /// The key of a lifted atom under a complete binding of its variables.
-pub fn ground_key(atom: &LAtom, binding: &[ObjId]) -> Vec<u32> {
+pub(crate) fn ground_key(atom: &LAtom, binding: &[ObjId]) -> Vec<u32> {
     let mut key = Vec::with_capacity(atom.args.len() + 1);
     key.push(atom.pred);
     key.extend(atom.args.iter().map(|a| match a {

@@ -11,31 +11,31 @@ use crate::pddl::syntax::{
     Span, Term, TypedName,
 };
 
-pub type ObjId = u32;
-pub type PredId = u32;
+pub(crate) type ObjId = u32;
+pub(crate) type PredId = u32;
 /// Marks a variable that is not bound yet.
-pub const UNBOUND: ObjId = u32::MAX;
+pub(crate) const UNBOUND: ObjId = u32::MAX;
 
 /// A ground atom as a key: the predicate id followed by the object ids.
 pub type Key = Box<[u32]>;
 
 /// An argument of a lifted atom.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Arg {
+pub(crate) enum Arg {
     Var(u32),
     Obj(ObjId),
 }
 
 /// A lifted atom over numbered variables.
 #[derive(Debug, Clone, PartialEq, Eq)]
-pub struct LAtom {
+pub(crate) struct LAtom {
     pub pred: PredId,
     pub args: Vec<Arg>,
 }
 
 /// A formula in negation normal form.
 #[derive(Debug, Clone, PartialEq, Eq)]
-pub enum Form {
+pub(crate) enum Form {
     True,
     False,
     /// A literal: `(p ...)` when the flag is true, `(not (p ...))` otherwise.
@@ -50,7 +50,7 @@ pub enum Form {
 
 /// Objects, predicates and types of one domain/problem pair, numbered.
 #[derive(Debug)]
-pub struct Universe {
+pub(crate) struct Universe {
     pub objects: Vec<String>,
     pub object_index: HashMap<String, ObjId>,
     pub predicates: Vec<String>,
@@ -70,7 +70,7 @@ pub struct Universe {
 
 /// The objects of a type or `(either ...)`.
 #[derive(Debug)]
-pub struct TypeSet {
+pub(crate) struct TypeSet {
     pub members: Vec<ObjId>,
     pub contains: Vec<bool>,
 }
@@ -180,7 +180,7 @@ impl Universe {
     }
 
     /// The key of a ground atom of the problem file.
-    pub fn ground_key(&self, atom: &Atom, src: &SourceFile) -> Result<Key, GroundError> {
+    pub(crate) fn ground_key(&self, atom: &Atom, src: &SourceFile) -> Result<Key, GroundError> {
         let mut key = Vec::with_capacity(atom.args.len() + 1);
         key.push(self.predicate(&atom.predicate, src)?);
         for t in &atom.args {
@@ -190,7 +190,7 @@ impl Universe {
     }
 
     /// The id of the type set for `types`, built on first use.
-    pub fn type_set(&mut self, types: &[Name]) -> usize {
+    pub(crate) fn type_set(&mut self, types: &[Name]) -> usize {
         let mut names: Vec<String> = types.iter().map(|t| t.text.clone()).collect();
         names.sort();
         names.dedup();
@@ -215,7 +215,7 @@ impl Universe {
     }
 
     /// The printed form of a key, e.g. `(at ball1 rooma)`.
-    pub fn key_text(&self, key: &[u32]) -> (String, Vec<String>) {
+    pub(crate) fn key_text(&self, key: &[u32]) -> (String, Vec<String>) {
         let pred = self.predicates[key[0] as usize].clone();
         let args = key[1..]
             .iter()
@@ -228,7 +228,7 @@ impl Universe {
 /// One effect of a schema: an add or delete under a condition, for all values of its
 /// `forall` variables.
 #[derive(Debug, Clone)]
-pub struct EffectRule {
+pub(crate) struct EffectRule {
     pub vars: Vec<u32>,
     pub condition: Form,
     pub add: bool,
@@ -237,14 +237,14 @@ pub struct EffectRule {
 
 /// An `(increase (total-cost) ...)` amount over schema variables.
 #[derive(Debug, Clone)]
-pub enum CostTerm {
+pub(crate) enum CostTerm {
     Number(u32),
     Fluent(String, Vec<Arg>, String),
 }
 
 /// An action ready for grounding.
 #[derive(Debug, Clone)]
-pub struct Schema {
+pub(crate) struct Schema {
     pub name: String,
     pub num_params: usize,
     /// Type set of every variable (parameters first, then quantified ones).
@@ -269,7 +269,7 @@ pub struct Schema {
 }
 
 /// Builds formulas over numbered variables; shared by schemas and the goal.
-pub struct FormBuilder<'u> {
+pub(crate) struct FormBuilder<'u> {
     pub uni: &'u mut Universe,
     pub src: &'u SourceFile,
     pub var_types: Vec<usize>,
@@ -289,7 +289,7 @@ impl<'u> FormBuilder<'u> {
     }
 
     /// Declares variables in the current scope and returns their numbers.
-    pub fn push_vars(&mut self, vars: &[TypedName]) -> Vec<u32> {
+    pub(crate) fn push_vars(&mut self, vars: &[TypedName]) -> Vec<u32> {
         vars.iter()
             .map(|v| {
                 let id = self.var_types.len() as u32;
@@ -434,7 +434,7 @@ impl<'u> FormBuilder<'u> {
 }
 
 /// Flattens nested conjunctions and disjunctions and removes `true`/`false` parts.
-pub fn simplify(f: Form) -> Form {
+pub(crate) fn simplify(f: Form) -> Form {
     match f {
         Form::And(parts) => {
             let mut out = Vec::new();
@@ -518,7 +518,7 @@ fn form_vars(f: &Form, out: &mut Vec<u32>) {
 }
 
 /// The variables of a literal or equality.
-pub fn literal_vars(f: &Form) -> Vec<u32> {
+pub(crate) fn literal_vars(f: &Form) -> Vec<u32> {
     let mut out = Vec::new();
     form_vars(f, &mut out);
     out
@@ -562,7 +562,7 @@ impl Schema {
 impl Schema {
     /// Normalises one `:derived` rule of stratum `stratum`: its head's parameters are
     /// the schema's, its body the precondition, and adding the head its one effect.
-    pub fn for_rule(
+    pub(crate) fn for_rule(
         uni: &mut Universe,
         domain: &Domain,
         rule: &DerivedRule,
@@ -680,7 +680,11 @@ fn split_schemas(
 impl Schema {
     /// A schema without precondition or effects that only provides variable types to
     /// formula grounding (used for the goal).
-    pub fn formula_only(name: &str, var_types: Vec<usize>, var_names: Vec<String>) -> Schema {
+    pub(crate) fn formula_only(
+        name: &str,
+        var_types: Vec<usize>,
+        var_names: Vec<String>,
+    ) -> Schema {
         Schema {
             name: name.to_string(),
             num_params: 0,

@@ -166,7 +166,7 @@ impl LmCutHeuristic {
     /// Builds LM-cut for `task` with its `axioms` as relaxed operators of cost 0 (they
     /// share the goal operator's cost slot, which no cut ever lowers: a zero-cost
     /// operator adding a fact of the goal zone pulls its precondition into the zone).
-    pub fn with_axioms(task: &Task, axioms: &Axioms) -> Self {
+    pub(crate) fn with_axioms(task: &Task, axioms: &Axioms) -> Self {
         let relaxed = RelaxedTask::with_axioms(task, axioms, CostModel::Actual);
         let num_ops = task.operators.len();
         let mut groups_start = vec![0u32; num_ops + 1];

@@ -7,7 +7,7 @@ use crate::pddl::task::{Axioms, FactId, OpId, Task};
 
 /// Marks a relaxed operator without an original operator: the goal one and those that
 /// stand for the task's axioms.
-pub const NO_OPERATOR: OpId = OpId::MAX;
+pub(crate) const NO_OPERATOR: OpId = OpId::MAX;
 
 /// Which costs a heuristic counts.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -65,7 +65,7 @@ impl RelaxedTask {
     /// negated derived fact can become true by deleting what it is derived from, which
     /// the delete relaxation cannot express). Dropping conditions only relaxes further,
     /// so admissible estimates stay admissible.
-    pub fn with_axioms(task: &Task, axioms: &Axioms, costs: CostModel) -> Self {
+    pub(crate) fn with_axioms(task: &Task, axioms: &Axioms, costs: CostModel) -> Self {
         let num_task_facts = task.num_facts();
         let true_fact = num_task_facts as FactId;
         let goal_fact = true_fact + 1;
@@ -157,24 +157,24 @@ impl RelaxedTask {
     }
 
     /// Number of relaxed operators, the goal operator included.
-    pub fn num_ops(&self) -> usize {
+    pub(crate) fn num_ops(&self) -> usize {
         self.origin.len()
     }
 
     /// Precondition facts of relaxed operator `u` (never empty).
-    pub fn pre(&self, u: u32) -> &[FactId] {
+    pub(crate) fn pre(&self, u: u32) -> &[FactId] {
         let u = u as usize;
         &self.pre[self.pre_start[u] as usize..self.pre_start[u + 1] as usize]
     }
 
     /// Added facts of relaxed operator `u`.
-    pub fn eff(&self, u: u32) -> &[FactId] {
+    pub(crate) fn eff(&self, u: u32) -> &[FactId] {
         let u = u as usize;
         &self.eff[self.eff_start[u] as usize..self.eff_start[u + 1] as usize]
     }
 
     /// Relaxed operators that have `fact` in their precondition.
-    pub fn pre_of(&self, fact: FactId) -> &[u32] {
+    pub(crate) fn pre_of(&self, fact: FactId) -> &[u32] {
         let f = fact as usize;
         &self.pre_of[self.pre_of_start[f] as usize..self.pre_of_start[f + 1] as usize]
     }
@@ -186,7 +186,7 @@ impl RelaxedTask {
     }
 
     /// Precondition sizes of all relaxed operators, to reset counters with one copy.
-    pub fn pre_counts(&self) -> Vec<u32> {
+    pub(crate) fn pre_counts(&self) -> Vec<u32> {
         self.pre_start.windows(2).map(|w| w[1] - w[0]).collect()
     }
 }
@@ -212,7 +212,7 @@ fn invert(num_facts: usize, start: &[u32], facts: &[FactId]) -> (Vec<u32>, Vec<u
 }
 
 /// Calls `visit` for every fact set in packed state words, up to `limit` facts.
-pub fn for_each_fact(words: &[u64], limit: usize, mut visit: impl FnMut(FactId)) {
+pub(crate) fn for_each_fact(words: &[u64], limit: usize, mut visit: impl FnMut(FactId)) {
     for (i, &word) in words.iter().enumerate() {
         let mut rest = word;
         while rest != 0 {
@@ -231,7 +231,7 @@ const BUCKETS: usize = 1024;
 /// A priority queue for Dijkstra-style explorations whose popped keys never decrease:
 /// small keys live in buckets (constant time), large ones in a binary heap.
 #[derive(Debug, Clone)]
-pub struct MonotoneQueue {
+pub(crate) struct MonotoneQueue {
     buckets: Vec<Vec<FactId>>,
     current: usize,
     in_buckets: usize,

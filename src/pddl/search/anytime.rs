@@ -55,7 +55,7 @@ pub fn anytime(
 /// with its own open lists and both naming preferred operators, in lazy greedy search
 /// (unit costs) for the first plan and in lazy weighted A* (actual costs) for the
 /// cheaper ones. `on_plan` sees every plan that is cheaper than the ones before.
-pub fn anytime_landmarks(
+pub(crate) fn anytime_landmarks(
     task: &Task,
     axioms: &Axioms,
     config: &SearchConfig,

@@ -11,7 +11,7 @@ use crate::pddl::task::{Axioms, OpId, State, Task};
 /// a pass removes nothing or `stop` says to (a time limit, a cancelled search): the
 /// plan as shortened so far is valid at any point. Each pass tries every action once,
 /// so it costs one replay of the rest of the plan per action.
-pub fn eliminate_redundant_actions(
+pub(crate) fn eliminate_redundant_actions(
     task: &Task,
     initial: &State,
     plan: Vec<OpId>,
@@ -22,7 +22,7 @@ pub fn eliminate_redundant_actions(
 
 /// [`eliminate_redundant_actions`] for a task with derived facts: every replayed state
 /// gets them from `axioms`.
-pub fn eliminate_redundant_actions_with_axioms(
+pub(crate) fn eliminate_redundant_actions_with_axioms(
     task: &Task,
     axioms: &Axioms,
     initial: &State,

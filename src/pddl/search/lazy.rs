@@ -14,7 +14,7 @@ use crate::pddl::task::OpId;
 /// preferred open list that alternates with the full one and is boosted on progress,
 /// as in Fast Downward's `lazy_greedy`; unlike there, ties come out newest first.
 /// States reached before are skipped.
-pub fn lazy_greedy(space: &mut Space, heuristic: &mut dyn Heuristic) -> Outcome {
+pub(crate) fn lazy_greedy(space: &mut Space, heuristic: &mut dyn Heuristic) -> Outcome {
     let mut current = space.register_initial();
     space.load(current);
     let Some(mut h) = space.evaluate(heuristic, current, false) else {
@@ -83,7 +83,7 @@ pub fn lazy_greedy(space: &mut Space, heuristic: &mut dyn Heuristic) -> Outcome 
 
 /// How [`lazy_alternating`] orders its open lists.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum LazyOrder {
+pub(crate) enum LazyOrder {
     /// By h alone; each state is expanded once.
     Greedy,
     /// By g + weight * h; a state reached again on a cheaper path is expanded again.
@@ -97,7 +97,7 @@ pub enum LazyOrder {
 /// as (parent, operator) under its parent's values and is built and evaluated when it
 /// comes out; ties come out newest first, as in [`lazy_greedy`]. Every transition is
 /// announced to the heuristics, so path-dependent ones (the landmark count) can follow.
-pub fn lazy_alternating(
+pub(crate) fn lazy_alternating(
     space: &mut Space,
     heuristics: &mut [&mut dyn Heuristic],
     order: LazyOrder,

@@ -24,9 +24,11 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
-use super::heuristic::{CostModel, FfHeuristic, Heuristic, LmCutHeuristic, MaxHeuristic};
+use super::heuristic::{CostModel, FfHeuristic, LmCutHeuristic, MaxHeuristic};
 use super::task::{Axioms, OpId, Task};
-pub use elimination::{eliminate_redundant_actions, eliminate_redundant_actions_with_axioms};
+pub(crate) use elimination::{
+    eliminate_redundant_actions, eliminate_redundant_actions_with_axioms,
+};
 use space::Space;
 
 /// A search algorithm together with its heuristic.
@@ -72,7 +74,7 @@ impl Algorithm {
     }
 
     /// True when the plans found are guaranteed to be of minimal cost.
-    pub fn is_optimal(self) -> bool {
+    pub(crate) fn is_optimal(self) -> bool {
         matches!(self, Algorithm::AstarLmcut | Algorithm::AstarHmax)
     }
 }
@@ -304,22 +306,6 @@ fn stubborn_sets(
 ) -> Option<pruning::StubbornSets> {
     (config.pruning == Pruning::StubbornSets && axioms.is_empty())
         .then(|| pruning::StubbornSets::new(task))
-}
-
-/// Runs A* with any heuristic; for comparing heuristics in tests and benchmarks.
-pub fn astar_with(
-    task: &Task,
-    config: &SearchConfig,
-    heuristic: &mut dyn Heuristic,
-) -> SearchResult {
-    let no_axioms = Axioms::default();
-    let mut space = Space::new(task, &no_axioms, config);
-    let mut pruning = stubborn_sets(task, &no_axioms, config);
-    let outcome = astar::astar(&mut space, heuristic, pruning.as_mut());
-    SearchResult {
-        outcome,
-        stats: space.finish(),
-    }
 }
 
 #[cfg(test)]

@@ -6,7 +6,7 @@ use std::collections::{BTreeMap, VecDeque};
 
 /// Which of the entries with the same key comes out first.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Ties {
+pub(crate) enum Ties {
     /// The oldest: the search widens evenly across a plateau.
     Fifo,
     /// The newest: the search follows its latest line across a plateau, depth first.
@@ -15,7 +15,7 @@ pub enum Ties {
 
 /// Entries grouped by key; the smallest key comes out first, ties as [`Ties`] says.
 #[derive(Debug)]
-pub struct BucketQueue<T> {
+pub(crate) struct BucketQueue<T> {
     buckets: BTreeMap<u32, VecDeque<T>>,
     len: usize,
     ties: Ties,
@@ -66,7 +66,7 @@ const BOOST: i64 = 1000;
 /// operators. The preferred queues get [`BOOST`] extra turns whenever the search
 /// makes progress.
 #[derive(Debug)]
-pub struct Alternation<T> {
+pub(crate) struct Alternation<T> {
     /// Queue `2k` holds every entry by key `k`, queue `2k + 1` the preferred ones.
     queues: Vec<BucketQueue<T>>,
     /// Turns taken by each queue, minus boosts; the queue with fewest goes next.
@@ -80,7 +80,7 @@ impl<T: Copy> Alternation<T> {
     }
 
     /// Two empty queues for each of `keys` keys (at least one).
-    pub fn with_keys(ties: Ties, keys: usize) -> Self {
+    pub(crate) fn with_keys(ties: Ties, keys: usize) -> Self {
         let queues = (0..2 * keys.max(1))
             .map(|_| BucketQueue::new(ties))
             .collect();
@@ -98,7 +98,7 @@ impl<T: Copy> Alternation<T> {
 
     /// Adds an entry to every key's all-successors queue, and to the preferred ones
     /// too when `preferred`; `keys[k]` is its key in the queues of key `k`.
-    pub fn push_keys(&mut self, keys: &[u32], item: T, preferred: bool) {
+    pub(crate) fn push_keys(&mut self, keys: &[u32], item: T, preferred: bool) {
         for (k, &key) in keys.iter().enumerate().take(self.queues.len() / 2) {
             self.queues[2 * k].push(key, item);
             if preferred {
@@ -118,7 +118,7 @@ impl<T: Copy> Alternation<T> {
     }
 
     /// Rewards progress by favouring the preferred queues.
-    pub fn boost_preferred(&mut self) {
+    pub(crate) fn boost_preferred(&mut self) {
         for turns in self.turns.iter_mut().skip(1).step_by(2) {
             *turns -= BOOST;
         }

@@ -147,7 +147,7 @@ impl StubbornSets {
 
     /// Keeps in `applicable` (the operators applicable in `state`) only those of a
     /// strong stubborn set of `state`.
-    pub fn prune(&mut self, task: &Task, state: &[u64], applicable: &mut Vec<OpId>) {
+    pub(crate) fn prune(&mut self, task: &Task, state: &[u64], applicable: &mut Vec<OpId>) {
         if !self.enabled || applicable.len() < 2 {
             return;
         }

@@ -1,14 +1,14 @@
 //! Hash-consed storage of the states a search has seen.
 
 /// Dense id of a registered state, in registration order.
-pub type StateId = u32;
+pub(crate) type StateId = u32;
 
 const EMPTY: u32 = u32::MAX;
 
 /// Stores every distinct state once, packed in one arena of words, and finds the id of
 /// a state through an open-addressing hash table of ids.
 #[derive(Debug, Clone)]
-pub struct StateRegistry {
+pub(crate) struct StateRegistry {
     words_per_state: usize,
     arena: Vec<u64>,
     len: usize,
@@ -38,7 +38,7 @@ impl StateRegistry {
     }
 
     /// Bytes held by the arena and the table.
-    pub fn memory_bytes(&self) -> usize {
+    pub(crate) fn memory_bytes(&self) -> usize {
         self.arena.capacity() * 8 + self.table.capacity() * 4
     }
 

@@ -12,20 +12,20 @@ use crate::pddl::heuristic::{Estimate, Heuristic};
 use crate::pddl::task::{AxiomBuffers, Axioms, OpId, Task};
 
 /// `h` of a node proven to be a dead end.
-pub const H_DEAD: u32 = u32::MAX;
+pub(crate) const H_DEAD: u32 = u32::MAX;
 /// `h` of a node not evaluated yet.
-pub const H_UNKNOWN: u32 = u32::MAX - 1;
+pub(crate) const H_UNKNOWN: u32 = u32::MAX - 1;
 /// Largest stored heuristic value; larger estimates are clamped (still admissible).
 const H_LARGEST: u64 = (u32::MAX - 2) as u64;
 /// Parent of the initial state.
-pub const NO_PARENT: StateId = StateId::MAX;
+pub(crate) const NO_PARENT: StateId = StateId::MAX;
 
 /// Limits are checked once per this many expansions and evaluations.
 const CHECK_EVERY: u32 = 128;
 
 /// The search node of one registered state.
 #[derive(Debug, Clone, Copy)]
-pub struct Node {
+pub(crate) struct Node {
     /// Cost of the cheapest known path from the initial state.
     pub g: u64,
     pub parent: StateId,
@@ -90,7 +90,7 @@ impl<'t> Space<'t> {
     }
 
     /// Registers the initial state, with g = 0.
-    pub fn register_initial(&mut self) -> StateId {
+    pub(crate) fn register_initial(&mut self) -> StateId {
         let mut initial = self.task.initial.words().to_vec();
         self.axioms
             .evaluate_words(&mut initial, &mut self.axiom_buffers);
@@ -107,7 +107,7 @@ impl<'t> Space<'t> {
 
     /// Registers `self.child` reached from `parent` by `op`; returns its id and whether
     /// it is new (then its node is created with the given g).
-    pub fn register_child(&mut self, parent: StateId, op: OpId, g: u64) -> (StateId, bool) {
+    pub(crate) fn register_child(&mut self, parent: StateId, op: OpId, g: u64) -> (StateId, bool) {
         let (id, new) = self.registry.insert(&self.child);
         if new {
             self.nodes.push(Node {
@@ -136,7 +136,7 @@ impl<'t> Space<'t> {
 
     /// Evaluates state `id`, built in `self.child` from `self.parent` by `op`, after
     /// [`Space::begin_expansion`]: the heuristic may reuse what it found for the parent.
-    pub fn evaluate_successor(
+    pub(crate) fn evaluate_successor(
         &mut self,
         heuristic: &mut dyn Heuristic,
         id: StateId,
@@ -150,7 +150,7 @@ impl<'t> Space<'t> {
     /// Evaluates state `id` (in `self.child` when `child`, else in `self.parent`) with
     /// every heuristic, writing their values into `values`; `false` as soon as one
     /// proves a dead end. The node keeps the first heuristic's value.
-    pub fn evaluate_all(
+    pub(crate) fn evaluate_all(
         &mut self,
         heuristics: &mut [&mut dyn Heuristic],
         id: StateId,
@@ -175,7 +175,7 @@ impl<'t> Space<'t> {
 
     /// Tells every heuristic that the search registered its initial state `id`, loaded
     /// in `self.parent`.
-    pub fn notify_initial(&self, heuristics: &mut [&mut dyn Heuristic], id: StateId) {
+    pub(crate) fn notify_initial(&self, heuristics: &mut [&mut dyn Heuristic], id: StateId) {
         for heuristic in heuristics.iter_mut() {
             heuristic.notify_initial_state(id, &self.parent);
         }
@@ -183,7 +183,7 @@ impl<'t> Space<'t> {
 
     /// Tells every heuristic that `child`, built in `self.child`, was reached from
     /// `parent`, loaded in `self.parent`, by `op`.
-    pub fn notify_transition(
+    pub(crate) fn notify_transition(
         &self,
         heuristics: &mut [&mut dyn Heuristic],
         parent: StateId,
@@ -203,7 +203,7 @@ impl<'t> Space<'t> {
     }
 
     /// Tells the heuristic that the successors of `self.parent` come next.
-    pub fn begin_expansion(&self, heuristic: &mut dyn Heuristic) {
+    pub(crate) fn begin_expansion(&self, heuristic: &mut dyn Heuristic) {
         heuristic.begin_expansion(&self.parent);
     }
 
@@ -221,7 +221,7 @@ impl<'t> Space<'t> {
     }
 
     /// Copies state `id` into `self.parent` and lists its applicable operators.
-    pub fn load_and_expand(&mut self, id: StateId) {
+    pub(crate) fn load_and_expand(&mut self, id: StateId) {
         self.parent.copy_from_slice(self.registry.get(id));
         self.applicable.clear();
         self.generator
@@ -235,7 +235,7 @@ impl<'t> Space<'t> {
     }
 
     /// Builds in `self.child` the successor of `self.parent` by `op`.
-    pub fn build_child(&mut self, op: OpId) {
+    pub(crate) fn build_child(&mut self, op: OpId) {
         apply(
             &self.task.operators[op as usize],
             &self.parent,
@@ -258,14 +258,14 @@ impl<'t> Space<'t> {
     }
 
     /// Estimated bytes held by the search.
-    pub fn memory_bytes(&self) -> usize {
+    pub(crate) fn memory_bytes(&self) -> usize {
         self.registry.memory_bytes()
             + self.nodes.capacity() * std::mem::size_of::<Node>()
             + self.extra_bytes
     }
 
     /// Checks the limits every so often (cheap to call at every expansion).
-    pub fn limit_reached(&mut self) -> Option<Limit> {
+    pub(crate) fn limit_reached(&mut self) -> Option<Limit> {
         if self.countdown > 0 {
             self.countdown -= 1;
             return None;
@@ -292,7 +292,7 @@ impl<'t> Space<'t> {
     }
 
     /// The operators on the path from the initial state to `id`.
-    pub fn plan_to(&self, id: StateId) -> Vec<OpId> {
+    pub(crate) fn plan_to(&self, id: StateId) -> Vec<OpId> {
         let mut ops = Vec::new();
         let mut current = id;
         loop {
@@ -308,7 +308,7 @@ impl<'t> Space<'t> {
     }
 
     /// The plan outcome for reaching state `id`.
-    pub fn plan_outcome(&self, id: StateId) -> Outcome {
+    pub(crate) fn plan_outcome(&self, id: StateId) -> Outcome {
         let ops = self.plan_to(id);
         let cost = self.task.plan_cost(&ops);
         Outcome::Plan { ops, cost }

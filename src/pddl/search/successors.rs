@@ -5,7 +5,7 @@ use crate::pddl::task::{FactId, OpId, Operator, Task};
 /// Indexes every operator under its most selective precondition fact (the one that the
 /// fewest operators require), so a state only looks at operators whose key fact holds.
 #[derive(Debug, Clone)]
-pub struct SuccessorGenerator {
+pub(crate) struct SuccessorGenerator {
     by_fact_start: Vec<u32>,
     by_fact: Vec<OpId>,
     unconditional: Vec<OpId>,

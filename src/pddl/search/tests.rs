@@ -6,7 +6,7 @@ use std::collections::{BinaryHeap, HashMap};
 use proptest::prelude::*;
 
 use super::*;
-use crate::pddl::heuristic::{AdditiveHeuristic, Estimate};
+use crate::pddl::heuristic::{AdditiveHeuristic, Estimate, Heuristic};
 use crate::pddl::task::{ConditionalEffect, Fact, FactId, FactKind, Operator, State};
 
 fn fact(name: &str) -> Fact {

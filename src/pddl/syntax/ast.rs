@@ -256,7 +256,7 @@ impl Domain {
     }
 
     /// True when `name` is a derived predicate (the head of some rule).
-    pub fn is_derived(&self, name: &str) -> bool {
+    pub(crate) fn is_derived(&self, name: &str) -> bool {
         self.derived.iter().any(|r| r.head.name.text == name)
     }
 

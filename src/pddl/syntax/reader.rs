@@ -9,7 +9,7 @@ use super::source::{Diagnostic, SourceFile, Span};
 
 /// Deepest nesting accepted; real PDDL stays far below, and the limit keeps recursion
 /// in later passes bounded on hostile input.
-pub const MAX_DEPTH: usize = 200;
+pub(crate) const MAX_DEPTH: usize = 200;
 
 /// A symbol: a name, a `?variable`, a `:keyword`, a number or an operator like `-` or `=`.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -53,7 +53,7 @@ impl SExpr {
     }
 
     /// Where a "found ..." message points: the symbol, or a list's `(`.
-    pub fn head_span(&self) -> Span {
+    pub(crate) fn head_span(&self) -> Span {
         match self {
             SExpr::Symbol(s) => s.span,
             SExpr::List(l) => l.open,

@@ -15,7 +15,8 @@ mod numbers;
 #[cfg(test)]
 mod tests;
 
-pub use numbers::{duration_at, number, spell};
+pub(crate) use numbers::duration_at;
+pub use numbers::{number, spell};
 
 /// The kitchen's objects and the phrases that name them.
 #[derive(Debug, Clone)]

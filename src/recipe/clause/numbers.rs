@@ -4,7 +4,7 @@ use crate::recipe::lexicon::Lexicon;
 
 /// Reads a duration at `at` ("for three minutes", "about 30 seconds", "2-3 min",
 /// "half a minute", "a couple of minutes"): the state it spells and how many words.
-pub fn duration_at(words: &[&str], at: usize, lexicon: &Lexicon) -> Option<(String, usize)> {
+pub(crate) fn duration_at(words: &[&str], at: usize, lexicon: &Lexicon) -> Option<(String, usize)> {
     let _ = lexicon;
     let mut i = at;
     let word = |i: usize| words.get(i).copied();

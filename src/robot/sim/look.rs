@@ -13,7 +13,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 /// Frame sizes a look picks among, from a small webcam's to VGA.
-pub const FRAME_SIZES: [(u32, u32); 5] =
+pub(crate) const FRAME_SIZES: [(u32, u32); 5] =
     [(160, 120), (240, 180), (320, 240), (480, 360), (640, 480)];
 
 /// Smooth noise cells across a frame for the steam.
@@ -21,7 +21,7 @@ const HAZE_CELLS: usize = 6;
 
 /// One camera and kitchen look.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Look {
+pub(crate) struct Look {
     /// The seed the look was drawn from.
     pub seed: u64,
     /// Frame width and height.

@@ -32,11 +32,11 @@ use crate::pddl::ground::GroundAtom;
 /// fell behind, on a loaded machine or at a high `--speed`), the frames before it are
 /// never taken. Without this bound a driver that falls behind gets more frames to
 /// handle on its next poll, falls further behind, and memory grows without end.
-pub const CAMERA_BACKLOG: Duration = Duration::from_secs(10);
+pub(crate) const CAMERA_BACKLOG: Duration = Duration::from_secs(10);
 
 /// ROS stamp of the simulation's time zero (2023-11-14 22:13:20 UTC), so that frame
 /// stamps look like a robot's.
-pub const DEFAULT_EPOCH: Duration = Duration::from_secs(1_700_000_000);
+pub(crate) const DEFAULT_EPOCH: Duration = Duration::from_secs(1_700_000_000);
 
 /// Settings of a simulated kitchen.
 #[derive(Debug, Clone)]
@@ -174,7 +174,7 @@ impl SimKitchen {
     /// Starts the kitchen's clock at `t`, in the state it was built in: a kitchen made
     /// when a session has run for a while begins then, instead of living through (and
     /// filming) all the time before.
-    pub fn start_at(&mut self, t: Duration) {
+    pub(crate) fn start_at(&mut self, t: Duration) {
         if self.running.is_none() && self.physics.now < t {
             self.physics.now = t;
             self.next_frame = self.next_frame.max(t);
@@ -182,7 +182,7 @@ impl SimKitchen {
     }
 
     /// Injects a fault.
-    pub fn inject(&mut self, fault: Fault) {
+    pub(crate) fn inject(&mut self, fault: Fault) {
         self.faults.push(fault);
     }
 
@@ -197,7 +197,7 @@ impl SimKitchen {
     }
 
     /// Ground truth: every state change so far with its simulation time.
-    pub fn crossings(&self) -> &[Crossing] {
+    pub(crate) fn crossings(&self) -> &[Crossing] {
         self.physics.crossings()
     }
 

@@ -15,7 +15,7 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
 /// Kitchen air temperature (°C).
-pub const AMBIENT_C: f64 = 22.0;
+pub(crate) const AMBIENT_C: f64 = 22.0;
 /// Longest integration step; longer advances are split.
 const MAX_STEP_S: f64 = 0.05;
 
@@ -155,15 +155,15 @@ impl Change {
 }
 
 /// Melted fraction at which butter counts as melted.
-pub const BUTTER_MELTED: f64 = 0.9;
+pub(crate) const BUTTER_MELTED: f64 = 0.9;
 /// Water temperature of a rolling boil (°C).
-pub const WATER_BOILING_C: f64 = 99.5;
+pub(crate) const WATER_BOILING_C: f64 = 99.5;
 /// Set fraction at which the egg white counts as cooked (opaque).
-pub const EGG_WHITE_SET: f64 = 0.85;
+pub(crate) const EGG_WHITE_SET: f64 = 0.85;
 /// Blanching at which broccoli counts as boiled.
-pub const BROCCOLI_BLANCHED: f64 = 0.8;
+pub(crate) const BROCCOLI_BLANCHED: f64 = 0.8;
 /// Browning at which broccoli counts as sauteed.
-pub const BROCCOLI_SAUTEED: f64 = 0.5;
+pub(crate) const BROCCOLI_SAUTEED: f64 = 0.5;
 
 /// The physical state of one ingredient in a vessel.
 #[derive(Debug, Clone, PartialEq)]
@@ -196,7 +196,7 @@ pub struct VesselState {
 
 impl VesselState {
     /// The portion of the given food, if there is one.
-    pub fn portion(&self, food: Food) -> Option<&Portion> {
+    pub(crate) fn portion(&self, food: Food) -> Option<&Portion> {
         self.contents.iter().find(|p| p.food == food)
     }
 
@@ -207,7 +207,7 @@ impl VesselState {
 
 /// A threshold crossing: which change, in which vessel, when (simulation time).
 #[derive(Debug, Clone, PartialEq)]
-pub struct Crossing {
+pub(crate) struct Crossing {
     pub change: Change,
     pub vessel: VesselKind,
     pub ingredient: String,
@@ -309,13 +309,13 @@ impl Physics {
     /// Makes the present time zero and forgets the crossings so far, keeping every
     /// temperature and ingredient as it is: a scene prepared by running the physics
     /// then starts its own clock.
-    pub fn restart_clock(&mut self) {
+    pub(crate) fn restart_clock(&mut self) {
         self.now = Duration::ZERO;
         self.crossings.clear();
     }
 
     /// Every threshold crossing so far, in time order.
-    pub fn crossings(&self) -> &[Crossing] {
+    pub(crate) fn crossings(&self) -> &[Crossing] {
         &self.crossings
     }
 

@@ -67,7 +67,7 @@ pub struct Renderer {
 /// dark pan or steel pot: the worktop's colour times `worktop_tint` plus
 /// `worktop_lift`, the vessel's times `vessel_tint`.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Surfaces {
+pub(crate) struct Surfaces {
     pub worktop_tint: Rgb,
     pub worktop_lift: Rgb,
     pub vessel_tint: Rgb,
@@ -127,7 +127,7 @@ impl Renderer {
     }
 
     /// Repaints the worktop and the vessel in other colours.
-    pub fn set_surfaces(&mut self, surfaces: Surfaces) {
+    pub(crate) fn set_surfaces(&mut self, surfaces: Surfaces) {
         self.surfaces = surfaces;
         self.paint_background();
     }

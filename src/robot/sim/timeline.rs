@@ -21,12 +21,12 @@ use crate::session::labels::{Label, LabelSource};
 use crate::session::recording::{RecordingError, RecordingOptions, RecordingWriter};
 
 /// Name of the metadata record that describes a simulated timeline.
-pub const SIM_METADATA: &str = "souschef.sim";
+pub(crate) const SIM_METADATA: &str = "souschef.sim";
 /// JPEG quality of recorded frames.
 const JPEG_QUALITY: u8 = 90;
 
 /// Longest timeline (s); a change must happen before it.
-pub const MAX_DURATION_S: f64 = 1800.0;
+pub(crate) const MAX_DURATION_S: f64 = 1800.0;
 
 /// What to record.
 #[derive(Debug, Clone)]
@@ -73,7 +73,7 @@ pub enum TimelineError {
 }
 
 /// The PDDL state a change reaches, as its labels name it.
-pub fn label_state(change: Change) -> &'static str {
+pub(crate) fn label_state(change: Change) -> &'static str {
     match change {
         Change::ButterMelting => "melted-butter",
         Change::WaterBoiling => "boiled-water",

@@ -21,7 +21,7 @@ use std::str::FromStr;
 
 use serde::{Deserialize, Serialize};
 
-use super::journal::{self, Journal, JournalError, Replay};
+use super::journal;
 use super::labels::{LabelError, LabelSet};
 use super::recording::RecordingReader;
 
@@ -32,16 +32,16 @@ pub const JOURNAL_FILE: &str = "journal.jsonl";
 /// File name of the labels.
 pub const LABELS_FILE: &str = "labels.toml";
 /// File name of the current plan.
-pub const PLAN_FILE: &str = "plan.json";
+pub(crate) const PLAN_FILE: &str = "plan.json";
 /// Directory of the recordings.
-pub const RECORDINGS_DIR: &str = "recordings";
+pub(crate) const RECORDINGS_DIR: &str = "recordings";
 /// Directory of the probes.
 pub const PROBES_DIR: &str = "probes";
 /// Directory of the conversion cache.
 pub const LLM_DIR: &str = "llm";
 
 /// Conversion backends souschef knows.
-pub const BACKENDS: &[&str] = &["offline", "openai", "anthropic", "gemini"];
+pub(crate) const BACKENDS: &[&str] = &["offline", "openai", "anthropic", "gemini"];
 
 /// How the recipe is converted into cooking functions.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
@@ -69,7 +69,7 @@ fn default_backend() -> String {
 }
 
 /// Robot backends souschef knows.
-pub const ROBOT_BACKENDS: &[&str] = &["sim", "rosbridge"];
+pub(crate) const ROBOT_BACKENDS: &[&str] = &["sim", "rosbridge"];
 
 /// Which robot runs the approved actions: the simulated kitchen, or a real robot
 /// reached through its rosbridge server.
@@ -117,7 +117,7 @@ impl Default for CommandChannel {
 }
 
 /// True for an address the client can connect to (`ws://` or `wss://`).
-pub fn is_websocket_url(url: &str) -> bool {
+pub(crate) fn is_websocket_url(url: &str) -> bool {
     url.starts_with("ws://") || url.starts_with("wss://")
 }
 
@@ -380,7 +380,7 @@ impl Session {
 
     /// A directory without `session.toml` seen as a session with `config` (a scratch
     /// directory holding a recipe); nothing is written.
-    pub fn unconfigured(dir: impl AsRef<Path>, config: SessionConfig) -> Self {
+    pub(crate) fn unconfigured(dir: impl AsRef<Path>, config: SessionConfig) -> Self {
         Self {
             dir: dir.as_ref().to_path_buf(),
             config,
@@ -436,17 +436,17 @@ impl Session {
     }
 
     /// Path of the recipe.
-    pub fn recipe_path(&self) -> PathBuf {
+    pub(crate) fn recipe_path(&self) -> PathBuf {
         self.dir.join(&self.config.recipe)
     }
 
     /// Path of the cooking functions.
-    pub fn functions_path(&self) -> PathBuf {
+    pub(crate) fn functions_path(&self) -> PathBuf {
         self.dir.join(&self.config.functions)
     }
 
     /// Path of the current plan.
-    pub fn plan_path(&self) -> PathBuf {
+    pub(crate) fn plan_path(&self) -> PathBuf {
         self.dir.join(PLAN_FILE)
     }
 
@@ -461,12 +461,12 @@ impl Session {
     }
 
     /// Directory of the recordings.
-    pub fn recordings_dir(&self) -> PathBuf {
+    pub(crate) fn recordings_dir(&self) -> PathBuf {
         self.dir.join(RECORDINGS_DIR)
     }
 
     /// Directory of the probes.
-    pub fn probes_dir(&self) -> PathBuf {
+    pub(crate) fn probes_dir(&self) -> PathBuf {
         self.dir.join(PROBES_DIR)
     }
 
@@ -516,7 +516,7 @@ impl Session {
     }
 
     /// The name a label uses for a recording of this session (`recordings/NAME.mcap`).
-    pub fn recording_name(&self, recording: &Path) -> String {
+    pub(crate) fn recording_name(&self, recording: &Path) -> String {
         let file = recording
             .file_name()
             .map(|n| n.to_string_lossy().into_owned());
@@ -526,11 +526,6 @@ impl Session {
     /// The labels.
     pub fn labels(&self) -> Result<LabelSet, LabelError> {
         LabelSet::load(&self.labels_path())
-    }
-
-    /// Opens the journal for appending, replaying what it holds.
-    pub fn open_journal(&self) -> Result<(Journal, Replay), JournalError> {
-        Journal::open(self.journal_path())
     }
 
     /// Reports what is missing or inconsistent in the directory: everything that would
@@ -841,7 +836,7 @@ impl SessionConfig {
     }
 
     /// The configuration as TOML, with a comment on top.
-    pub fn to_toml(&self) -> String {
+    pub(crate) fn to_toml(&self) -> String {
         let body = toml::to_string(self).unwrap_or_default();
         format!(
             "# A souschef session. Paths are relative to this directory.\n\

@@ -11,18 +11,21 @@ mod reader;
 mod relabel;
 mod writer;
 
-pub use reader::{Frames, RecordingReader, TopicInfo};
+pub use reader::{Frames, RecordingReader};
+
+pub use reader::TopicInfo;
 pub use relabel::rewrite_labels;
-pub use writer::{ChunkCompression, RecordingOptions, RecordingWriter, partial_path};
+pub use writer::partial_path;
+pub use writer::{ChunkCompression, RecordingOptions, RecordingWriter};
 
 use std::path::PathBuf;
 
 /// Name of the metadata record that mirrors a recording's labels.
-pub const LABELS_METADATA: &str = "souschef.labels";
+pub(crate) const LABELS_METADATA: &str = "souschef.labels";
 /// Key of the labels (a JSON array) inside [`LABELS_METADATA`].
-pub const LABELS_KEY: &str = "labels";
+pub(crate) const LABELS_KEY: &str = "labels";
 /// Prefix of the `library` header field of recordings written by souschef.
-pub const LIBRARY_PREFIX: &str = "souschef";
+pub(crate) const LIBRARY_PREFIX: &str = "souschef";
 
 /// What can go wrong reading or writing a recording.
 #[derive(Debug, thiserror::Error)]
@@ -134,7 +137,7 @@ impl std::fmt::Display for RecordingWarning {
 }
 
 /// Converts seconds from a recording's start to an absolute log time in nanoseconds.
-pub fn log_time_at(start_ns: u64, seconds: f64) -> u64 {
+pub(crate) fn log_time_at(start_ns: u64, seconds: f64) -> u64 {
     let offset = (seconds.max(0.0) * 1e9).round();
     start_ns.saturating_add(offset as u64)
 }

@@ -73,7 +73,7 @@ pub const BUILTIN_DIM: usize = LIGHTNESS_DIM + TEXTURE_DIM + COLOUR_DIM + GRID_D
 /// ignore colour altogether (a vessel or a lamp of another colour), and all the global
 /// statistics, which ignore where in the crop things are (a shifted camera, food placed
 /// elsewhere). Validation on held-out timelines picks among these and the whole.
-pub fn feature_groups() -> Vec<std::ops::Range<usize>> {
+pub(crate) fn feature_groups() -> Vec<std::ops::Range<usize>> {
     vec![
         0..LIGHTNESS_DIM + TEXTURE_DIM,
         0..LIGHTNESS_DIM + TEXTURE_DIM + COLOUR_DIM,

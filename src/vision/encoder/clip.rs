@@ -40,7 +40,7 @@ impl Default for ClipOptions {
 
 /// The souschef config file: `SOUSCHEF_CONFIG`, else `souschef/config.toml` in the
 /// platform's config directory (`~/.config` on Linux).
-pub fn config_file() -> Option<PathBuf> {
+pub(crate) fn config_file() -> Option<PathBuf> {
     if let Some(p) = std::env::var_os("SOUSCHEF_CONFIG").filter(|p| !p.is_empty()) {
         return Some(PathBuf::from(p));
     }
@@ -48,7 +48,7 @@ pub fn config_file() -> Option<PathBuf> {
 }
 
 /// The library named by `onnxruntime = "PATH"` under `[vision]` in the config file.
-pub fn configured_library() -> Result<Option<PathBuf>, VisionError> {
+pub(crate) fn configured_library() -> Result<Option<PathBuf>, VisionError> {
     let Some(path) = config_file() else {
         return Ok(None);
     };
@@ -73,7 +73,7 @@ pub fn configured_library() -> Result<Option<PathBuf>, VisionError> {
 
 /// Finds ONNX Runtime's shared library: the explicit path, else `ORT_DYLIB_PATH`, else
 /// the config file's `[vision] onnxruntime`.
-pub fn runtime_library(explicit: Option<&Path>) -> Result<PathBuf, VisionError> {
+pub(crate) fn runtime_library(explicit: Option<&Path>) -> Result<PathBuf, VisionError> {
     if let Some(p) = explicit {
         return Ok(p.to_path_buf());
     }

@@ -6,12 +6,12 @@
 use super::{CropView, Encoder, VisionError};
 
 /// Number of values in a colour-statistics embedding.
-pub const COLOUR_STATS_DIM: usize = 10;
+pub(crate) const COLOUR_STATS_DIM: usize = 10;
 
 /// Mean and spread of each channel, mean brightness and saturation, the share of
 /// bright pixels, and mean gradient magnitude.
 #[derive(Debug, Default, Clone)]
-pub struct ColourStatsEncoder;
+pub(crate) struct ColourStatsEncoder;
 
 impl ColourStatsEncoder {
     /// The identity stored with its probes and cached embeddings.

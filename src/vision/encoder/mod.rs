@@ -14,7 +14,7 @@ use super::{CropView, VisionError};
 pub use crate::session::directory::EncoderSpec;
 pub use builtin::BuiltinEncoder;
 pub use clip::{ClipEncoder, ClipOptions};
-pub use colour_stats::ColourStatsEncoder;
+pub(crate) use colour_stats::ColourStatsEncoder;
 
 /// An image encoder: crops in, one embedding per crop out.
 pub trait Encoder: Send {
@@ -36,7 +36,7 @@ pub trait Encoder: Send {
 /// The feature groups of embeddings of the encoder named `identity` (index ranges
 /// of its `dim` values) that a probe may read on their own; empty when the encoder
 /// declares none (a CLIP embedding is one whole).
-pub fn feature_groups(identity: &str, dim: usize) -> Vec<std::ops::Range<usize>> {
+pub(crate) fn feature_groups(identity: &str, dim: usize) -> Vec<std::ops::Range<usize>> {
     if identity == BuiltinEncoder::IDENTITY && dim == builtin::BUILTIN_DIM {
         builtin::feature_groups()
     } else {
@@ -60,7 +60,7 @@ impl EncoderSpec {
 }
 
 /// Resolves `clip:NAME`: an existing file path, or a model registered by `model fetch`.
-pub fn resolve_model(name: &str) -> Result<PathBuf, VisionError> {
+pub(crate) fn resolve_model(name: &str) -> Result<PathBuf, VisionError> {
     let path = PathBuf::from(name);
     if path.is_file() {
         return Ok(path);

@@ -7,10 +7,10 @@
 use crate::vision::CropView;
 
 /// CLIP's per-channel mean (RGB).
-pub const CLIP_MEAN: [f32; 3] = [0.481_454_66, 0.457_827_5, 0.408_210_73];
+pub(crate) const CLIP_MEAN: [f32; 3] = [0.481_454_66, 0.457_827_5, 0.408_210_73];
 /// CLIP's per-channel standard deviation (RGB), with the digits CLIP publishes.
 #[allow(clippy::excessive_precision)]
-pub const CLIP_STD: [f32; 3] = [0.268_629_54, 0.261_302_58, 0.275_777_1];
+pub(crate) const CLIP_STD: [f32; 3] = [0.268_629_54, 0.261_302_58, 0.275_777_1];
 
 /// Fixed-point precision of the resampling coefficients (8-bit images).
 const PRECISION_BITS: u32 = 32 - 8 - 2;
@@ -76,7 +76,7 @@ fn clip8(acc: i64) -> u8 {
 
 /// Output size when the short side of `(w, h)` becomes `short` (the long side is
 /// truncated, as torchvision and Hugging Face compute it).
-pub fn resized_size(w: u32, h: u32, short: u32) -> (u32, u32) {
+pub(crate) fn resized_size(w: u32, h: u32, short: u32) -> (u32, u32) {
     if w <= h {
         (short, ((short as u64 * h as u64) / w as u64) as u32)
     } else {
@@ -85,7 +85,7 @@ pub fn resized_size(w: u32, h: u32, short: u32) -> (u32, u32) {
 }
 
 /// Offset of a centred crop of `crop` out of `size`, rounded half to even.
-pub fn centre_offset(size: u32, crop: u32) -> u32 {
+pub(crate) fn centre_offset(size: u32, crop: u32) -> u32 {
     let d = size.saturating_sub(crop);
     let half = d / 2;
     if d.is_multiple_of(2) || half.is_multiple_of(2) {
