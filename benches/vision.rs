@@ -3,7 +3,11 @@
 //! int8 through ort, Python onnxruntime's own time on the same model and threads, and
 //! probe training on 3600 cached embeddings. The ceiling line times ViT-B/32's
 //! matrix products alone, one operator at a time at Python onnxruntime's best speed:
-//! no runtime runs the whole model faster, whatever surrounds it. The models are
+//! no runtime runs the whole model faster, whatever surrounds it. Each line gives the
+//! ratios the recogniser is held to: end to end (JPEG decode, crop, resize and
+//! normalise, model, probe and detector) over the encoder alone as time, and for CLIP
+//! end to end over Python onnxruntime's model alone (the same .onnx file, intra-op
+//! threads and batch) as throughput. The models are
 //! generated into the target directory on first use (Python with `onnx` and numpy).
 //! Run once, niced: `nice cargo bench --bench vision`. `VISION_BENCH_THREADS` (default
 //! 2) sets the intra-op threads, `VISION_BENCH_FRAMES` (default 120) the CLIP frames.
@@ -97,12 +101,29 @@ fn ort_ms(enc: &mut ClipEncoder, batch: usize, runs: usize) -> f64 {
 }
 
 fn line(name: &str, r: &BenchReport) {
+    let per = |d: std::time::Duration| d.as_secs_f64() * 1e3 / r.frames.max(1) as f64;
+    let split = match r.model {
+        Some(model) => format!(
+            "decode {:.2} ms, preprocess {:.2} ms, model {:.2} ms per frame",
+            per(r.decode),
+            per(r.encode.saturating_sub(model)),
+            per(model)
+        ),
+        None => format!(
+            "decode {:.2} ms, encode {:.2} ms per frame",
+            per(r.decode),
+            per(r.encode)
+        ),
+    };
     println!(
-        "{name:<28} end to end {:>8.1} frames/s   encoder {:>8.1} frames/s   (decode {:.2} ms, encode {:.2} ms per frame)",
+        "{name:<28} end to end {:>8.1} frames/s   encoder {:>8.1} frames/s   ({split})",
         r.fps(),
         r.encoder_fps(),
-        r.decode.as_secs_f64() * 1e3 / r.frames as f64,
-        r.encode.as_secs_f64() * 1e3 / r.frames as f64
+    );
+    println!(
+        "{:<28} end to end / encoder alone = {:.2}x of the time (aim <= 1.5)",
+        "",
+        r.total.as_secs_f64() / r.encode.as_secs_f64().max(1e-12)
     );
 }
 
@@ -128,19 +149,36 @@ fn clip(kind: &str, jpegs: &[Vec<u8>], gaze: &GazingArea, threads: usize, frames
         }
     };
     let _ = bench::run(&mut enc, jpegs, Some(gaze), batch, batch);
-    match bench::run(&mut enc, jpegs, Some(gaze), frames, batch) {
-        Ok(r) => line(&format!("clip {kind} (batch {batch})"), &r),
-        Err(e) => eprintln!("note: {kind}: {e}"),
-    }
+    let report = match bench::run(&mut enc, jpegs, Some(gaze), frames, batch) {
+        Ok(r) => {
+            line(&format!("clip {kind} (batch {batch})"), &r);
+            Some(r)
+        }
+        Err(e) => {
+            eprintln!("note: {kind}: {e}");
+            None
+        }
+    };
     let runs = (frames / batch).max(2);
     let ours = ort_ms(&mut enc, batch, runs);
     let python = python_ms(&path, threads, batch, runs);
     match python {
-        Some(p) => println!(
-            "{:<28} model alone: ort {ours:.1} ms/image, Python onnxruntime {p:.1} ms/image ({:+.1}%)",
-            "",
-            (ours / p - 1.0) * 100.0
-        ),
+        Some(p) => {
+            println!(
+                "{:<28} model alone: ort {ours:.1} ms/image, Python onnxruntime {p:.1} ms/image ({:+.1}%)",
+                "",
+                (ours / p - 1.0) * 100.0
+            );
+            if let Some(r) = &report {
+                // Throughput ratio: JPEG bytes to decision against the bare model run of
+                // the same file, threads and batch in Python.
+                println!(
+                    "{:<28} end to end / Python model alone = {:.2}x (aim >= 0.90)",
+                    "",
+                    r.fps() * p / 1e3
+                );
+            }
+        }
         None => println!(
             "{:<28} model alone: ort {ours:.1} ms/image (Python onnxruntime unavailable)",
             ""
