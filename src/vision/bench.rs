@@ -7,9 +7,9 @@ use image::RgbImage;
 use rand::{Rng, SeedableRng};
 
 use super::detector::{Detector, DetectorConfig};
-use super::frame::decode_image;
+use super::frame::{AreaFrame, decode_for_area};
 use super::probe::{PROBE_FORMAT, ProbeMetrics};
-use super::{CropKind, CropView, Encoder, GazingArea, Probe, VisionError};
+use super::{CropKind, Encoder, GazingArea, Probe, VisionError};
 
 /// Timings of one benchmark run.
 #[derive(Debug, Clone)]
@@ -168,23 +168,22 @@ pub fn run(
     let (mut decode, mut encode, mut decide) = (Duration::ZERO, Duration::ZERO, Duration::ZERO);
     let start = Instant::now();
     let mut done = 0;
-    let mut images: Vec<RgbImage> = Vec::with_capacity(batch);
+    let need = encoder.crop_side_needed();
+    let mut images: Vec<AreaFrame> = Vec::with_capacity(batch);
     while done < frames {
         let n = batch.min(frames - done);
         images.clear();
         let t = Instant::now();
         for k in 0..n {
-            let bytes = &jpegs[(done + k) % jpegs.len()];
-            images.push(decode_image(bytes, "benchmark frame")?);
+            let index = (done + k) % jpegs.len();
+            let what = format!("benchmark frame {index}");
+            images.push(decode_for_area(&jpegs[index], &what, area, need)?);
         }
         decode += t.elapsed();
         let t = Instant::now();
         let views = images
             .iter()
-            .map(|img| match area {
-                Some(a) => a.view(img),
-                None => Ok(CropView::whole(img)),
-            })
+            .map(AreaFrame::view)
             .collect::<Result<Vec<_>, _>>()?;
         let embeddings = encoder.encode(&views)?;
         encode += t.elapsed();

@@ -136,6 +136,24 @@ impl GazingArea {
         id
     }
 
+    /// This area in a picture `factor` times smaller each way (`width x height`): the
+    /// rectangle rounded outwards to whole pixels of the smaller picture and clipped to
+    /// it, the mask's vertices scaled.
+    pub fn scaled(&self, factor: u32, width: u32, height: u32) -> GazingArea {
+        let f = factor.max(1);
+        let [x0, y0, x1, y1] = self.rect;
+        let (x1, y1) = (x1.div_ceil(f).min(width), y1.div_ceil(f).min(height));
+        GazingArea {
+            kind: self.kind,
+            rect: [x0 / f, y0 / f, x1, y1],
+            mask: self.mask.as_ref().map(|m| {
+                m.iter()
+                    .map(|[x, y]| [x / f as f32, y / f as f32])
+                    .collect()
+            }),
+        }
+    }
+
     /// Borrows the part of `image` inside this area, clipped to the image; an area that
     /// lies wholly outside the image is an error.
     pub fn view<'a>(&'a self, image: &'a RgbImage) -> Result<CropView<'a>, VisionError> {
@@ -326,6 +344,27 @@ mod tests {
         assert!(outside.view(&img).is_err());
         assert!(GazingArea::parse_rect(CropKind::Content, "5,5,5,9").is_err());
         assert!(GazingArea::parse_rect(CropKind::Content, "1,2,3").is_err());
+    }
+
+    #[test]
+    fn a_scaled_area_rounds_outwards_and_scales_its_mask() {
+        let area = GazingArea {
+            kind: CropKind::Entire,
+            rect: [185, 150, 455, 330],
+            mask: Some(vec![[200.0, 160.0], [440.0, 160.0], [320.0, 320.0]]),
+        };
+        let half = area.scaled(2, 320, 240);
+        assert_eq!(half.rect, [92, 75, 228, 165]);
+        assert_eq!(
+            half.mask.as_deref(),
+            Some(&[[100.0, 80.0], [220.0, 80.0], [160.0, 160.0]][..])
+        );
+        let eighth = area.scaled(8, 80, 60);
+        assert_eq!(eighth.rect, [23, 18, 57, 42]);
+        // Clipped to the smaller picture.
+        let edge = GazingArea::rect(CropKind::Content, [600, 400, 650, 500]).unwrap();
+        assert_eq!(edge.scaled(8, 80, 60).rect, [75, 50, 80, 60]);
+        assert_eq!(area.scaled(1, 640, 480), area);
     }
 
     #[test]

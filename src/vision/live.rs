@@ -8,6 +8,7 @@
 //! [`trained_probes`] lists, for a session, which (ingredient, state) pairs it can
 //! recognise.
 
+use std::borrow::Cow;
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -16,6 +17,7 @@ use image::RgbImage;
 
 use super::detector::{DecisionRule, Detection, Detector, DetectorConfig};
 use super::encoder::{ClipOptions, Encoder, EncoderSpec};
+use super::frame::decode_for_area;
 use super::{Frame, GazingArea, Probe, VisionError};
 use crate::recipe::function::Kind;
 use crate::recipe::sequence::analyse_sequence;
@@ -308,7 +310,8 @@ impl LiveRecogniser {
 
     /// Recognises one picture taken at `time` seconds.
     pub fn push_image(&mut self, time: f64, image: &RgbImage) -> Result<Reading, VisionError> {
-        let readings = self.recognise(&[(time, image)], Instant::now())?;
+        let area = self.area.clone();
+        let readings = self.recognise(&[(time, image, &area)], Instant::now())?;
         only_reading(readings)
     }
 
@@ -321,22 +324,29 @@ impl LiveRecogniser {
 
     /// Recognises camera frames that arrived together, oldest first, encoding them in
     /// batches of the encoder's size: a backlog is worked off faster than frame by
-    /// frame. Each frame's reading is as if it had been pushed alone.
+    /// frame. Each frame's reading is as if it had been pushed alone. A JPEG whose
+    /// gazing area is large enough for the encoder at a reduced size is decoded at that
+    /// size (see [`super::frame::decode_for_area`]).
     pub fn push_cameras(&mut self, frames: &[&CameraFrame]) -> Result<Vec<Reading>, VisionError> {
         let started = Instant::now();
-        let mut decoded: Vec<std::borrow::Cow<'_, RgbImage>> = Vec::with_capacity(frames.len());
+        let need = self.encoder.crop_side_needed();
+        let mut decoded: Vec<(Cow<'_, RgbImage>, GazingArea)> = Vec::with_capacity(frames.len());
         for frame in frames {
             decoded.push(match &frame.image {
-                FrameImage::Rgb(image) => std::borrow::Cow::Borrowed(image),
-                FrameImage::Jpeg(bytes) | FrameImage::Png(bytes) => std::borrow::Cow::Owned(
-                    super::frame::decode_image(bytes, &format!("{} frame", frame.view))?,
-                ),
+                FrameImage::Rgb(image) => (Cow::Borrowed(image), self.area.clone()),
+                FrameImage::Jpeg(bytes) | FrameImage::Png(bytes) => {
+                    let what =
+                        format!("{} frame at {:.3} s", frame.view, frame.stamp.as_secs_f64());
+                    let d = decode_for_area(bytes, &what, Some(&self.area), need)?;
+                    let area = d.area.unwrap_or_else(|| self.area.clone());
+                    (Cow::Owned(d.image), area)
+                }
             });
         }
-        let pictures: Vec<(f64, &RgbImage)> = frames
+        let pictures: Vec<(f64, &RgbImage, &GazingArea)> = frames
             .iter()
             .zip(&decoded)
-            .map(|(frame, image)| (frame.stamp.as_secs_f64(), image.as_ref()))
+            .map(|(frame, (image, area))| (frame.stamp.as_secs_f64(), image.as_ref(), area))
             .collect();
         self.recognise(&pictures, started)
     }
@@ -350,13 +360,13 @@ impl LiveRecogniser {
     /// order; `started` is when the work on these pictures began (decoding counts).
     fn recognise(
         &mut self,
-        pictures: &[(f64, &RgbImage)],
+        pictures: &[(f64, &RgbImage, &GazingArea)],
         started: Instant,
     ) -> Result<Vec<Reading>, VisionError> {
         // Every time is checked before any frame reaches the detector, so a bad frame
         // leaves the recogniser as it was.
         let mut last = self.last_time;
-        for &(time, _) in pictures {
+        for &(time, _, _) in pictures {
             if !time.is_finite() {
                 return Err(VisionError::Input(format!(
                     "frame time {time} is not a number"
@@ -373,7 +383,7 @@ impl LiveRecogniser {
         }
         let views = pictures
             .iter()
-            .map(|(_, image)| self.area.view(image))
+            .map(|(_, image, area)| area.view(image))
             .collect::<Result<Vec<_>, _>>()?;
         let mut embeddings = Vec::with_capacity(views.len());
         for chunk in views.chunks(self.max_batch()) {
@@ -392,7 +402,7 @@ impl LiveRecogniser {
             .map(|e| self.probe.probability(e))
             .collect::<Result<Vec<_>, _>>()?;
         let mut readings = Vec::with_capacity(pictures.len());
-        for ((&(time, _), view), probability) in pictures.iter().zip(&views).zip(probabilities) {
+        for ((&(time, _, _), view), probability) in pictures.iter().zip(&views).zip(probabilities) {
             let detection = self.detector.push(time, probability);
             self.first_time.get_or_insert(time);
             self.last_time = Some(time);

@@ -120,6 +120,11 @@ impl Encoder for BuiltinEncoder {
     fn encode(&mut self, crops: &[CropView<'_>]) -> Result<Vec<Vec<f32>>, VisionError> {
         Ok(crops.iter().map(|c| self.embed(c)).collect())
     }
+    /// The working grid's side: a crop at least that large still fills it, each working
+    /// pixel the mean of the source pixels it covers.
+    fn crop_side_needed(&self) -> Option<u32> {
+        Some(WORK as u32)
+    }
 }
 
 /// sRGB byte to linear light.

@@ -317,6 +317,10 @@ impl Encoder for ClipEncoder {
     fn model_time(&self) -> Option<std::time::Duration> {
         Some(self.model_time)
     }
+    /// The model's input size: the crop's short side is resized to it.
+    fn crop_side_needed(&self) -> Option<u32> {
+        Some(self.width.min(self.height))
+    }
     fn encode(&mut self, crops: &[CropView<'_>]) -> Result<Vec<Vec<f32>>, VisionError> {
         let mut out = Vec::with_capacity(crops.len());
         for chunk in crops.chunks(self.max_batch) {

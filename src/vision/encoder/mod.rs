@@ -26,6 +26,12 @@ pub trait Encoder: Send {
     fn max_batch(&self) -> usize;
     /// Embeds each crop; the result has one vector of `dim()` values per crop.
     fn encode(&mut self, crops: &[CropView<'_>]) -> Result<Vec<Vec<f32>>, VisionError>;
+    /// The shortest side, in pixels, a crop must keep for this encoder to see all it
+    /// uses of it: frames may be decoded at a reduced size as long as the gazing area's
+    /// crop keeps it. `None` (the default): always decode at full size.
+    fn crop_side_needed(&self) -> Option<u32> {
+        None
+    }
     /// Total time spent inside the model itself (not preprocessing) since the encoder
     /// was opened, for encoders that run one; `None` for the others.
     fn model_time(&self) -> Option<std::time::Duration> {
