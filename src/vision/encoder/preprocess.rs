@@ -69,7 +69,10 @@ fn coefficients(in_size: usize, out_size: usize, wanted: std::ops::Range<usize>)
         .collect()
 }
 
-fn clip8(acc: i64) -> u8 {
+/// The accumulated sample back to 8 bits. Accumulators are 32-bit as in the imaging
+/// library: the weights sum to `1 << PRECISION_BITS` and their magnitudes to less
+/// than twice that, so 255 times them stays below `i32::MAX`.
+fn clip8(acc: i32) -> u8 {
     let v = acc >> PRECISION_BITS;
     v.clamp(0, 255) as u8
 }
@@ -132,7 +135,7 @@ pub fn resize_and_crop(crop: &CropView<'_>, out_w: u32, out_h: u32) -> Vec<u8> {
     };
     if rw != sw {
         let taps = coefficients(sw, rw, left..left + ow);
-        let half = 1i64 << (PRECISION_BITS - 1);
+        let half = 1i32 << (PRECISION_BITS - 1);
         for (r, y) in (row_first..row_last).enumerate() {
             let src = crop.row(y as u32);
             let masked = crop.is_masked();
@@ -146,7 +149,7 @@ pub fn resize_and_crop(crop: &CropView<'_>, out_w: u32, out_h: u32) -> Vec<u8> {
                         [src[x * 3], src[x * 3 + 1], src[x * 3 + 2]]
                     };
                     for c in 0..3 {
-                        acc[c] += px[c] as i64 * w as i64;
+                        acc[c] += px[c] as i32 * w;
                     }
                 }
                 let o = (r * ow + ox) * 3;
@@ -167,7 +170,7 @@ pub fn resize_and_crop(crop: &CropView<'_>, out_w: u32, out_h: u32) -> Vec<u8> {
     // Vertical pass.
     match vertical {
         Some(taps) => {
-            let half = 1i64 << (PRECISION_BITS - 1);
+            let half = 1i32 << (PRECISION_BITS - 1);
             let mut out = vec![0u8; ow * oh * 3];
             for (oy, tap) in taps.iter().enumerate() {
                 for ox in 0..ow {
@@ -176,7 +179,7 @@ pub fn resize_and_crop(crop: &CropView<'_>, out_w: u32, out_h: u32) -> Vec<u8> {
                         let r = tap.start + k - row_first;
                         let i = (r * ow + ox) * 3;
                         for c in 0..3 {
-                            acc[c] += temp[i + c] as i64 * w as i64;
+                            acc[c] += temp[i + c] as i32 * w;
                         }
                     }
                     let o = (oy * ow + ox) * 3;
