@@ -10,7 +10,8 @@
 //! threads and batch) as throughput. The models are
 //! generated into the target directory on first use (Python with `onnx` and numpy).
 //! Run once, niced: `nice cargo bench --bench vision`. `VISION_BENCH_THREADS` (default
-//! 2) sets the intra-op threads, `VISION_BENCH_FRAMES` (default 120) the CLIP frames.
+//! 2) sets the intra-op threads, `VISION_BENCH_FRAMES` (default 120) the CLIP frames,
+//! `VISION_BENCH_ROUNDS` (default 3) the alternating rounds of each CLIP measurement.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -149,19 +150,33 @@ fn clip(kind: &str, jpegs: &[Vec<u8>], gaze: &GazingArea, threads: usize, frames
         }
     };
     let _ = bench::run(&mut enc, jpegs, Some(gaze), batch, batch);
-    let report = match bench::run(&mut enc, jpegs, Some(gaze), frames, batch) {
-        Ok(r) => {
-            line(&format!("clip {kind} (batch {batch})"), &r);
-            Some(r)
-        }
-        Err(e) => {
-            eprintln!("note: {kind}: {e}");
-            None
-        }
-    };
+    // End to end, ort alone and Python alone take turns, `VISION_BENCH_ROUNDS` times,
+    // and each keeps its best round: load from other work on the machine then slows
+    // all three alike instead of whichever ran at the time.
+    let rounds = env_usize("VISION_BENCH_ROUNDS", 3).max(1);
     let runs = (frames / batch).max(2);
-    let ours = ort_ms(&mut enc, batch, runs);
-    let python = python_ms(&path, threads, batch, runs);
+    let mut report: Option<BenchReport> = None;
+    let (mut ours, mut python) = (f64::INFINITY, None::<f64>);
+    for _ in 0..rounds {
+        match bench::run(&mut enc, jpegs, Some(gaze), frames, batch) {
+            Ok(r) => {
+                if report.as_ref().is_none_or(|best| r.total < best.total) {
+                    report = Some(r);
+                }
+            }
+            Err(e) => {
+                eprintln!("note: {kind}: {e}");
+                return;
+            }
+        }
+        ours = ours.min(ort_ms(&mut enc, batch, runs));
+        if let Some(p) = python_ms(&path, threads, batch, runs) {
+            python = Some(python.map_or(p, |best: f64| best.min(p)));
+        }
+    }
+    if let Some(r) = &report {
+        line(&format!("clip {kind} (batch {batch}, best of {rounds})"), r);
+    }
     match python {
         Some(p) => {
             println!(
