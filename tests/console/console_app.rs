@@ -12,7 +12,7 @@ use souschef::app::state::{
 use souschef::app::update::{App, ShapeChecker, new_labelling_view, waiting_step};
 use souschef::app::{ManualClock, PlanMode};
 
-use crate::act;
+use crate::{act, butter_steps};
 
 fn app() -> (App, ManualClock) {
     let clock = ManualClock::new();
@@ -63,24 +63,7 @@ fn planned_app_saved(saved: &[&str]) -> App {
     app.update(Message::Report(Report::Planned(Ok(Planned {
         mode: PlanMode::Stepwise,
         from_step: 0,
-        steps: vec![
-            waiting_step(
-                "pour(butter, frying-pan)",
-                &[
-                    (act("(hold butter arm1 stove)"), true),
-                    (act("(pour butter frying-pan arm1 stove)"), false),
-                ],
-                &["(in butter frying-pan)"],
-            ),
-            waiting_step(
-                "heat(butter, melted-butter)",
-                &[
-                    (act("(turn-on-stove frying-pan arm1)"), true),
-                    (act("(heat butter frying-pan melted-butter)"), false),
-                ],
-                &["(heated butter melted-butter)"],
-            ),
-        ],
+        steps: butter_steps(),
         initial_state: vec![
             "(robot-at stove)".into(),
             "(at butter stove)".into(),

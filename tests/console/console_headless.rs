@@ -16,7 +16,7 @@ use souschef::app::{PlanMode, SystemClock};
 use souschef::headless::{HeadlessError, Script, run_script};
 use souschef::robot::GroundAction;
 
-use crate::act;
+use crate::{act, butter_steps};
 
 /// A kitchen whose robot applies a fixed effect per action after a short delay.
 #[derive(Default)]
@@ -44,24 +44,7 @@ impl Services for TestKitchen {
     }
 
     fn plan(&self, request: &PlanRequest) -> Result<Planned, String> {
-        let all = [
-            waiting_step(
-                "pour(butter, frying-pan)",
-                &[
-                    (act("(hold butter arm1 stove)"), true),
-                    (act("(pour butter frying-pan arm1 stove)"), false),
-                ],
-                &["(in butter frying-pan)"],
-            ),
-            waiting_step(
-                "heat(butter, melted-butter)",
-                &[
-                    (act("(turn-on-stove frying-pan arm1)"), true),
-                    (act("(heat butter frying-pan melted-butter)"), false),
-                ],
-                &["(heated butter melted-butter)"],
-            ),
-        ];
+        let all = butter_steps();
         *self.facts.lock().unwrap() = ["(robot-at stove)".to_string()].into();
         Ok(Planned {
             mode: request.mode,

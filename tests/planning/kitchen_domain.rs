@@ -2,24 +2,13 @@
 //! compiled whole-recipe task are accepted by souschef's PDDL front end.
 
 use std::collections::BTreeSet;
-use std::path::PathBuf;
 
 use souschef::pddl::{check, parse_domain, parse_problem};
 use souschef::recipe::bundled::{self, RECIPES, SCENE_NAMES};
 use souschef::recipe::compile::{compile_whole_recipe, problem_text};
 use souschef::recipe::{Atom, Literal, Scene, compile_goals, parse_sequence};
 
-fn functions_file(recipe: &str) -> PathBuf {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    let example = root
-        .join("prompts/examples")
-        .join(format!("{recipe}.functions"));
-    if example.exists() {
-        example
-    } else {
-        root.join("sessions").join(recipe).join("functions.txt")
-    }
-}
+use crate::functions_file;
 
 #[test]
 fn the_domain_declares_seventeen_actions_and_its_requirements() {

@@ -11,6 +11,8 @@ use souschef::recipe::bundled::{self, RECIPES, SCENE_NAMES};
 use souschef::recipe::compile::{Translated, compile_whole_recipe};
 use souschef::recipe::{Atom, Scene, compile_goals, parse_sequence};
 
+use crate::functions_file;
+
 fn fast_downward() -> Option<PathBuf> {
     let out = Command::new("python3")
         .args([
@@ -34,18 +36,6 @@ fn peer_or_skip() -> Option<PathBuf> {
         eprintln!("note: Fast Downward not installed; skipping the cross-check");
     }
     found
-}
-
-fn functions_file(recipe: &str) -> PathBuf {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    let example = root
-        .join("prompts/examples")
-        .join(format!("{recipe}.functions"));
-    if example.exists() {
-        example
-    } else {
-        root.join("sessions").join(recipe).join("functions.txt")
-    }
 }
 
 fn solve(fd: &Path, dir: &Path, domain: &str, problem: &str) -> Vec<(String, Vec<String>)> {

@@ -5,22 +5,11 @@
 //! are the ones the paper describes.
 
 use std::collections::BTreeSet;
-use std::path::PathBuf;
 
 use souschef::recipe::plan::{Kitchen, Mode, PlanConfig, PlanError, RecipePlan};
 use souschef::recipe::{Atom, Scene, StepGoal, bundled, compile_goals, parse_sequence};
 
-fn functions_file(recipe: &str) -> PathBuf {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    let example = root
-        .join("prompts/examples")
-        .join(format!("{recipe}.functions"));
-    if example.exists() {
-        example
-    } else {
-        root.join("sessions").join(recipe).join("functions.txt")
-    }
-}
+use crate::functions_file;
 
 fn setup(recipe: &str, scene_name: &str) -> (Scene, Vec<StepGoal>, BTreeSet<Atom>) {
     let text = std::fs::read_to_string(functions_file(recipe)).unwrap();

@@ -12,3 +12,17 @@ mod pddl_front_fixtures;
 mod pddl_front_fuzz;
 mod pddl_search_fast_downward;
 mod pddl_search_solve;
+
+/// The function sequence of a known recipe: a prompt example, or else a bundled
+/// session's.
+fn functions_file(recipe: &str) -> std::path::PathBuf {
+    let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let example = root
+        .join("prompts/examples")
+        .join(format!("{recipe}.functions"));
+    if example.exists() {
+        example
+    } else {
+        root.join("sessions").join(recipe).join("functions.txt")
+    }
+}
