@@ -82,7 +82,11 @@ impl Run {
         for (seq, text) in &self.confirmed {
             let applied = GroundAction::parse(text)
                 .ok_or_else(|| "it is not an action".to_string())
-                .and_then(|action| model.apply(&action, &mut facts));
+                .and_then(|action| {
+                    model
+                        .apply(&action, &mut facts)
+                        .map_err(|refused| refused.to_string())
+                });
             if let Err(e) = applied {
                 let why = format!(
                     "{} entry {seq}: the robot confirmed {text}, which does not follow from the \

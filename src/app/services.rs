@@ -573,7 +573,7 @@ impl Services for KitchenServices {
         let objects_changed = self.sim_objects_changed(&scene);
         let restart = request.start.is_none() || objects_changed || !self.has_sim_task();
         if restart {
-            let task = kitchen_task(&scene, &start)?;
+            let task = kitchen_task(&scene, &start).map_err(|e| e.to_string())?;
             self.set_sim_task(task, start_facts.clone());
         }
         Ok(Planned {
@@ -591,7 +591,7 @@ impl Services for KitchenServices {
         // After a crash no kitchen runs yet: the shutdown runs in one that starts from
         // the world it was planned from.
         if !self.has_sim_task() {
-            let task = kitchen_task(&scene, &start)?;
+            let task = kitchen_task(&scene, &start).map_err(|e| e.to_string())?;
             self.set_sim_task(task, start_facts);
         }
         let steps = [StepGoal {

@@ -11,11 +11,22 @@ use crate::robot::GroundAction;
 /// The true ground atoms, printed as `(predicate arg ...)`.
 pub(crate) type AtomSet = BTreeSet<String>;
 
+/// Why an action cannot change the world.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum WorldError {
+    /// The kitchen has no such action (name or arguments unknown to its task).
+    #[error("{action} is not an action of this kitchen")]
+    UnknownAction { action: GroundAction },
+    /// A precondition is false in the world as it is.
+    #[error("{action} cannot be carried out: {fact} does not hold")]
+    Unmet { action: GroundAction, fact: String },
+}
+
 /// How actions change the world: checks an action's preconditions and applies its
 /// effects to a set of atoms.
 pub trait ActionModel: Send {
     /// Applies `action` to `atoms`, or says why the robot could not carry it out.
-    fn apply(&self, action: &GroundAction, atoms: &mut AtomSet) -> Result<(), String>;
+    fn apply(&self, action: &GroundAction, atoms: &mut AtomSet) -> Result<(), WorldError>;
 }
 
 /// The action model of a grounded planning task: an action is the task operator with
@@ -85,17 +96,19 @@ impl TaskModel {
 }
 
 impl ActionModel for TaskModel {
-    fn apply(&self, action: &GroundAction, atoms: &mut AtomSet) -> Result<(), String> {
+    fn apply(&self, action: &GroundAction, atoms: &mut AtomSet) -> Result<(), WorldError> {
         let key = (action.name.clone(), action.args.clone());
         let Some(&index) = self.operators.get(&key) else {
-            return Err(format!("{action} is not an action of this kitchen"));
+            return Err(WorldError::UnknownAction {
+                action: action.clone(),
+            });
         };
         let op = &self.task.operators[index];
         if let Some(&missing) = op.precondition.iter().find(|&&f| !self.holds(f, atoms)) {
-            let fact = &self.task.facts[missing as usize];
-            return Err(format!(
-                "{action} cannot be carried out: {fact} does not hold"
-            ));
+            return Err(WorldError::Unmet {
+                action: action.clone(),
+                fact: self.task.facts[missing as usize].to_string(),
+            });
         }
         let fired: Vec<_> = op
             .conditional
@@ -204,11 +217,15 @@ pub(crate) mod tests {
         model.apply(&open, &mut atoms).unwrap();
         assert!(atoms.contains("(tap-open)"));
         let err = model.apply(&open, &mut atoms).unwrap_err();
-        assert!(err.contains("(not (tap-open))"), "{err}");
-        let unknown = model
-            .apply(&GroundAction::new("fly", &["arm1"]), &mut atoms)
-            .unwrap_err();
-        assert!(unknown.contains("not an action"), "{unknown}");
+        assert!(
+            matches!(&err, WorldError::Unmet { fact, .. } if fact == "(not (tap-open))"),
+            "{err}"
+        );
+        assert!(err.to_string().contains("does not hold"), "{err}");
+        let fly = GroundAction::new("fly", &["arm1"]);
+        let unknown = model.apply(&fly, &mut atoms).unwrap_err();
+        assert_eq!(unknown, WorldError::UnknownAction { action: fly });
+        assert!(unknown.to_string().contains("not an action"), "{unknown}");
         model
             .apply(&GroundAction::new("close-tap", &["arm1"]), &mut atoms)
             .unwrap();

@@ -44,7 +44,7 @@ pub use backend::RobotBackend;
 use journal::JournalHandle;
 pub use journal::SharedJournal;
 pub(crate) use kitchen::ground_kitchen;
-pub use kitchen::{KitchenTask, kitchen_task};
+pub use kitchen::{KitchenError, KitchenTask, kitchen_task};
 use recording::{OpenRecording, Tail};
 use watch::RecognisersOf;
 pub use watch::{NoRecognition, Recognition};

@@ -458,7 +458,10 @@ impl SimKitchen {
                 self.sync_physics();
                 self.emit(RobotEvent::Done { id });
             }
-            Err(reason) => self.emit(RobotEvent::Failed { id, reason }),
+            Err(refused) => self.emit(RobotEvent::Failed {
+                id,
+                reason: refused.to_string(),
+            }),
         }
     }
 
@@ -527,8 +530,11 @@ impl Robot for SimKitchen {
         let start = self.physics.now;
         // Check that the action can be carried out in the world as it is.
         let mut trial = self.atoms.clone();
-        if let Err(reason) = self.model.apply(action, &mut trial) {
-            self.emit(RobotEvent::Failed { id, reason });
+        if let Err(refused) = self.model.apply(action, &mut trial) {
+            self.emit(RobotEvent::Failed {
+                id,
+                reason: refused.to_string(),
+            });
             return Ok(());
         }
         let usual = base_duration(&action.name) * self.rng.random_range(0.85..1.15) * factor;
