@@ -5,8 +5,9 @@
 
 use std::path::{Path, PathBuf};
 
-use super::frame::{Frame, list_frame_dir};
+use super::frame::{Frame, decode_for_area, list_frame_dir};
 use super::{CropKind, GazingArea, VisionError};
+use crate::session::image::{CompressedFormat, EncodedImage};
 use crate::session::recording::RecordingReader;
 
 /// Metadata record in which the simulator describes a timeline.
@@ -206,20 +207,27 @@ impl Source {
         }
     }
 
-    /// Calls `each` with every decoded frame of `topic` in time order; times are seconds
-    /// from the recording's first message. A frame that cannot be read is an error that
-    /// names it.
+    /// Calls `each` with every decoded frame of `topic` in time order, with the gazing
+    /// area in the decoded frame's pixels; times are seconds from the recording's first
+    /// message. JPEG frames are decoded for `area` and an encoder needing crops of
+    /// `need` pixels as the live recogniser decodes them
+    /// ([`decode_for_area`]), so that a probe is trained on what it will see. A frame
+    /// that cannot be read is an error that names it.
     pub(crate) fn for_each_frame(
         &self,
         topic: &str,
-        each: &mut dyn FnMut(Frame) -> Result<(), VisionError>,
+        area: Option<&GazingArea>,
+        need: Option<u32>,
+        each: &mut dyn FnMut(Frame, Option<GazingArea>) -> Result<(), VisionError>,
     ) -> Result<(), VisionError> {
         match self {
             Source::Frames { dir } => {
                 for (time, path) in list_frame_dir(dir)? {
                     let bytes = std::fs::read(&path).map_err(|e| VisionError::io(&path, e))?;
-                    let image = super::frame::decode_image(&bytes, &path.display().to_string())?;
-                    each(Frame { time, image })?;
+                    let what = path.display().to_string();
+                    let decoded = decode_for_area(&bytes, &what, area, need)?;
+                    let image = decoded.image;
+                    each(Frame { time, image }, decoded.area)?;
                 }
                 Ok(())
             }
@@ -230,11 +238,22 @@ impl Source {
                     .map_err(|e| VisionError::Input(e.to_string()))?;
                 for (index, message) in frames.enumerate() {
                     let message = message.map_err(|e| VisionError::Input(e.to_string()))?;
+                    let time = message.log_time_ns.saturating_sub(start) as f64 / 1e9;
+                    if let EncodedImage::Compressed {
+                        format: CompressedFormat::Jpeg,
+                        data,
+                    } = &message.image
+                    {
+                        let what = format!("{} frame {index}", file.display());
+                        let decoded = decode_for_area(data, &what, area, need)?;
+                        let image = decoded.image;
+                        each(Frame { time, image }, decoded.area)?;
+                        continue;
+                    }
                     let image = message.decode().map_err(|e| {
                         VisionError::Input(format!("{} frame {index}: {e}", file.display()))
                     })?;
-                    let time = message.log_time_ns.saturating_sub(start) as f64 / 1e9;
-                    each(Frame { time, image })?;
+                    each(Frame { time, image }, area.cloned())?;
                 }
                 Ok(())
             }
