@@ -12,6 +12,7 @@ use std::collections::BTreeSet;
 use std::path::Path;
 
 use super::execution::{KITCHEN_START, ground_kitchen};
+use super::executor::NOT_SENT;
 use super::world::unsafe_conditions;
 use crate::robot::GroundAction;
 use crate::robot::world::{ActionModel, TaskModel};
@@ -179,6 +180,13 @@ pub fn resume_from_journal(path: &Path) -> Result<Option<Resumed>, String> {
                 }
             }
             Event::ActionFailed { .. } => {
+                if let Some(run) = run.as_mut() {
+                    run.in_flight = None;
+                }
+            }
+            // The robot refused the send before anything reached it (the link was down):
+            // the action is not running, and the executor sends it again later.
+            Event::Other { name, .. } if name == NOT_SENT => {
                 if let Some(run) = run.as_mut() {
                     run.in_flight = None;
                 }
@@ -398,6 +406,21 @@ mod tests {
         assert_eq!(resumed.in_flight.as_deref(), Some("(close-tap arm1)"));
         let doubt = resumed.doubt.expect("in flight");
         assert!(doubt.contains("may have done it"), "{doubt}");
+        assert!(resumed.facts.contains("(tap-open)"));
+    }
+
+    #[test]
+    fn an_action_the_robot_refused_unsent_is_not_in_flight() {
+        let mut events = to_sink_and_open_tap();
+        events.push(sent(2, "(close-tap arm1)"));
+        events.push(Event::Other {
+            name: NOT_SENT.into(),
+            payload: json!({"index": 2, "reason": "the robot is not connected"}),
+        });
+        let (path, _dir) = kitchen_journal(&events);
+        let resumed = resume_from_journal(&path).unwrap().expect("resumable");
+        assert_eq!(resumed.in_flight, None);
+        assert_eq!(resumed.doubt, None);
         assert!(resumed.facts.contains("(tap-open)"));
     }
 

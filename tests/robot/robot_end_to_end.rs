@@ -14,6 +14,7 @@ use crate::bundled_session::session_copy;
 use souschef::app::App;
 use souschef::app::clock::{Clock, ScaledClock};
 use souschef::app::execution::TRUE_CHANGE_EVENT;
+use souschef::app::executor::NOT_SENT;
 use souschef::app::recognition::SessionRecognition;
 use souschef::app::services::{KitchenServices, ServiceOptions, SessionSetup};
 use souschef::app::state::ActionStatus;
@@ -89,14 +90,21 @@ fn the_butter_session_cooks_headless_detecting_its_changes_across_a_disconnect()
         })
         .collect();
     let journal = replay(&dir.join("journal.jsonl")).unwrap();
-    let sent: Vec<(u64, String)> = journal
-        .entries
-        .iter()
-        .filter_map(|e| match &e.event {
-            Event::ActionSent { index, action } => Some((*index, action.clone())),
-            _ => None,
-        })
-        .collect();
+    // A send is journaled before the robot gets it, so that a crash cannot hide an
+    // action the robot may be running. When the link drops between the executor's
+    // last news of it and the send, the robot refuses the action unsent, a
+    // `not-sent` note follows, and the same action is sent again once the robot is
+    // back: that first entry reached no robot.
+    let mut sent: Vec<(u64, String)> = Vec::new();
+    for entry in &journal.entries {
+        match &entry.event {
+            Event::ActionSent { index, action } => sent.push((*index, action.clone())),
+            Event::Other { name, .. } if name == NOT_SENT => {
+                assert!(sent.pop().is_some(), "a not-sent note follows a send");
+            }
+            _ => {}
+        }
+    }
     let confirmed: Vec<(u64, String)> = journal
         .entries
         .iter()

@@ -16,6 +16,7 @@ use crate::bundled_session::session_copy;
 use base64::Engine;
 use futures::{SinkExt, StreamExt};
 use serde_json::{Value, json};
+use souschef::app::executor::NOT_SENT;
 use souschef::session::journal::{Event, replay};
 use tokio::net::TcpListener;
 use tokio_tungstenite::tungstenite::Message;
@@ -171,7 +172,7 @@ async fn the_butter_session_runs_on_a_rosbridge_robot_with_every_action_sent_onc
             Event::ActionSent { index, action } => sent.push((*index, action.clone())),
             // A send the client refused (the link was not up yet) reached no robot; the
             // executor sends the same action again once it is.
-            Event::Other { name, payload } if name == "executor.not-sent" => {
+            Event::Other { name, payload } if name == NOT_SENT => {
                 let refused = payload["index"].as_u64();
                 assert_eq!(sent.last().map(|(i, _)| Some(*i)), Some(refused));
                 sent.pop();

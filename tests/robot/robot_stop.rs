@@ -18,6 +18,7 @@ use souschef::app::effect::{Message, Report};
 use souschef::app::execution::{
     ExecutionPort, ExecutionSetup, NoRecognition, RobotBackend, SharedJournal, kitchen_task,
 };
+use souschef::app::executor::NOT_SENT;
 use souschef::app::resume::resume_from_journal;
 use souschef::app::runtime::channel;
 use souschef::recipe::{Atom, Scene};
@@ -130,7 +131,7 @@ fn check_journal(
         }
         // A send the client refused (its link was not up yet) reached no robot; the
         // executor sends the same action again once it is.
-        if matches!(&entry.event, Event::Other { name, .. } if name == "executor.not-sent") {
+        if matches!(&entry.event, Event::Other { name, .. } if name == NOT_SENT) {
             sent.pop();
         }
     }

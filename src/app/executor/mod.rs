@@ -41,6 +41,9 @@ pub struct PlannedAction {
     pub filled_in: bool,
 }
 
+/// The journal note that the robot refused a send before anything reached it.
+pub const NOT_SENT: &str = "executor.not-sent";
+
 /// Where the journal goes. [`Journal`] is the real one; tests may keep events in memory.
 pub trait JournalSink {
     /// Writes `event` durably before returning.
@@ -659,7 +662,10 @@ impl Executor {
             return Ok(Vec::new());
         }
         // Nothing reached the robot: wait for it and send the same action again.
-        self.note("not-sent", json!({"index": index, "reason": reason}))?;
+        self.record(Event::Other {
+            name: NOT_SENT.into(),
+            payload: json!({"index": self.first_index + index as u64, "reason": reason}),
+        })?;
         self.connected = false;
         self.phase = Phase::WaitingForRobot { index };
         Ok(vec![Output::Unwatch { id }])
