@@ -22,17 +22,14 @@ pub mod validate;
 use std::path::Path;
 
 pub use check::check;
-pub use ground::{Achiever, StateError, Unreachable};
 pub use ground::{
-    GroundAtom, GroundError, GroundedTask, explain_unreachable, ground, ground_within,
+    Achiever, GroundAtom, GroundError, GroundedTask, StateError, Unreachable, explain_unreachable,
+    ground, ground_within,
 };
-pub use limits::Budget;
-pub use limits::Exceeded;
+pub use limits::{Budget, Exceeded};
 pub use plan::{PlanStep, format_plan, parse_plan};
-pub use syntax::Diagnostic;
-pub use syntax::{Diagnostics, Domain, Problem, parse_domain, parse_problem};
-pub use validate::ValidPlan;
-pub use validate::{Reason, ValidationFailure, validate};
+pub use syntax::{Diagnostic, Diagnostics, Domain, Problem, parse_domain, parse_problem};
+pub use validate::{Reason, ValidPlan, ValidationFailure, validate};
 
 /// Why a domain/problem pair could not be loaded.
 #[derive(Debug, thiserror::Error)]

@@ -21,13 +21,11 @@ pub mod vocabulary;
 use std::fmt;
 
 pub use function::{CookingFunction, Kind};
-pub use goals::StepKind;
-pub use goals::{Literal, StepGoal, compile_goals};
+pub use goals::{Literal, StepGoal, StepKind, compile_goals};
 pub use scene::{Atom, Scene};
-pub use sequence::parse_sequence;
 pub use sequence::{
     FunctionCall, FunctionSequence, SequenceError, SequenceProblem, SequenceReport,
-    analyse_sequence,
+    analyse_sequence, parse_sequence,
 };
 
 /// A position in a text: line and column, both counted from 1 (columns in characters).

@@ -20,8 +20,8 @@ pub mod recording;
 pub mod ros2;
 pub mod scaffold;
 
-pub use directory::{Finding, SceneRef, Session, SessionConfig, Severity, ViewConfig};
+pub use directory::{
+    Finding, SceneRef, Session, SessionConfig, SessionError, Severity, ViewConfig,
+};
 
-pub use directory::SessionError;
-pub use loader::LoadedSession;
-pub use loader::{LoadError, ProbeReader, ProbeStatus, SessionScene};
+pub use loader::{LoadError, LoadedSession, ProbeReader, ProbeStatus, SessionScene};

@@ -25,13 +25,11 @@ pub mod source;
 pub mod training;
 
 pub use dataset::{LabelledTimeline, TrainingSet};
-pub use detector::Detector;
-pub use detector::{DecisionRule, Detection, DetectorConfig};
+pub use detector::{DecisionRule, Detection, Detector, DetectorConfig};
 pub use encoder::{Encoder, EncoderSpec};
 pub use frame::Frame;
 pub use gaze::{CropKind, CropView, GazingArea};
-pub use live::{LiveOptions, LiveRecogniser, trained_probes};
-pub use live::{ProbeIndex, Reading, TrainedProbe};
+pub use live::{LiveOptions, LiveRecogniser, ProbeIndex, Reading, TrainedProbe, trained_probes};
 pub use probe::{Probe, ProbeOptions};
 
 use std::path::PathBuf;

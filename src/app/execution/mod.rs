@@ -47,8 +47,7 @@ pub(crate) use kitchen::ground_kitchen;
 pub use kitchen::{KitchenError, KitchenTask, kitchen_task};
 use recording::{OpenRecording, Tail};
 use watch::RecognisersOf;
-pub use watch::{NoRecognition, Recognition};
-pub use watch::{Reading, Watch};
+pub use watch::{NoRecognition, Reading, Recognition, Watch};
 
 /// How often the driver polls the robot when nothing else wakes it: often enough that
 /// a kitchen run ten times faster than real time still renders 10 frames a second.

@@ -9,5 +9,4 @@ pub mod source;
 
 pub use ast::*;
 pub use parser::{SUPPORTED_REQUIREMENTS, parse_domain, parse_problem};
-pub use source::Diagnostics;
-pub use source::{Diagnostic, SourceFile, Span};
+pub use source::{Diagnostic, Diagnostics, SourceFile, Span};

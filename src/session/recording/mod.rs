@@ -11,12 +11,10 @@ mod reader;
 mod relabel;
 mod writer;
 
-pub use reader::{Frames, RecordingReader};
+pub use reader::{Frames, RecordingReader, TopicInfo};
 
-pub use reader::TopicInfo;
 pub use relabel::rewrite_labels;
-pub use writer::partial_path;
-pub use writer::{ChunkCompression, RecordingOptions, RecordingWriter};
+pub use writer::{ChunkCompression, RecordingOptions, RecordingWriter, partial_path};
 
 use std::path::PathBuf;
 
