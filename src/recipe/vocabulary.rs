@@ -182,8 +182,8 @@ impl Vocabulary {
     pub fn kitchen() -> &'static Vocabulary {
         static KITCHEN: OnceLock<Vocabulary> = OnceLock::new();
         KITCHEN.get_or_init(|| {
-            // The bundled domain is checked by the tests; should it ever fail to
-            // parse, every action is taken as one the robot ends, the safe default.
+            // The bundled domain is embedded at build time and the tests below read it,
+            // so the empty vocabulary is never what a build ships.
             crate::pddl::parse_domain(super::bundled::DOMAIN, "pddl/kitchen/domain.pddl")
                 .map(|d| Vocabulary::of_domain(&d))
                 .unwrap_or_default()
