@@ -2,7 +2,6 @@
 //! whole recipe, from parsed inputs (domain parsed once, as the console does).
 
 use std::collections::BTreeSet;
-use std::path::PathBuf;
 use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -10,17 +9,9 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use souschef::recipe::plan::{Kitchen, PlanConfig};
 use souschef::recipe::{Atom, Scene, bundled, compile_goals, parse_sequence};
 
-fn functions_file(recipe: &str) -> PathBuf {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    let example = root
-        .join("prompts/examples")
-        .join(format!("{recipe}.functions"));
-    if example.exists() {
-        example
-    } else {
-        root.join("sessions").join(recipe).join("functions.txt")
-    }
-}
+#[path = "../tests/recipe_files/mod.rs"]
+mod recipe_files;
+use recipe_files::functions_file;
 
 fn planning(c: &mut Criterion) {
     let kitchen = Kitchen::bundled().expect("the bundled domain parses");
