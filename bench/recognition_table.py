@@ -11,6 +11,12 @@ Probes train on DATA's timelines 1-3 (each alone for the 1-timeline rows, averag
 the three) and are evaluated on DATA/held-out/ (looks no training timeline has) and,
 with --other, on the independent renderer's timelines, which nothing is ever tuned on.
 A change never declared counts as the time from the truth to the timeline's end.
+
+    bench/other_renderer.py --out CAM --per-state 6 --seed 410 --camera 41   (per camera)
+    bench/recognition_table.py --within CAM [CAM ...]
+
+trains, within each camera, on its timelines 1-3 and evaluates on the rest, and pools
+the errors of all cameras per row ("declared early" counts false alarms).
 """
 
 import argparse
@@ -46,8 +52,9 @@ def other_timelines(other):
     return rows
 
 
-def errors(bin_, probe, recordings, gaze=None, ends=None):
-    """|difference| per recording; a miss costs the time to the recording's end."""
+def errors(bin_, probe, recordings, gaze=None, ends=None, signed=False):
+    """|difference| (or, with `signed`, declared - true) per recording; a miss costs the
+    time to the recording's end."""
     out = []
     for i, rec in enumerate(recordings):
         cmd = [bin_, "eval", "recognize", "--probe", probe, "--json", rec]
@@ -58,44 +65,54 @@ def errors(bin_, probe, recordings, gaze=None, ends=None):
                 end = ends[i] if ends else 2 * row["annotation_s"]
                 out.append(abs(end - row["annotation_s"]))
             else:
-                out.append(abs(row["difference_s"]))
+                d = row["difference_s"]
+                out.append(d if signed else abs(d))
     return out
 
 
 def within(bin_, args):
-    """The issue's protocol on one foreign camera: train on 1 or 3 of its timelines,
-    evaluate on the others."""
-    rows = other_timelines(args.within)
+    """The issue's protocol on foreign cameras: within each suite (one camera), train on
+    1 or 3 of its timelines and evaluate on the others; the errors of every suite are
+    pooled per row."""
+    suites = [other_timelines(d) for d in args.within]
     work = tempfile.mkdtemp(prefix="recognition-within-")
-    print("| state | encoder | gazing area | training timelines | mean abs difference (s) | max (s) |")
-    print("|---|---|---|---|---|---|")
+    print("| state | encoder | gazing area | training timelines | evaluations | mean abs difference (s) | max (s) | declared early |")
+    print("|---|---|---|---|---|---|---|---|")
     for short, _, label in STATES:
-        mine = [r for r in rows if r[0] == short]
-        if short not in args.states.split(",") or len(mine) < 2:
+        if short not in args.states.split(","):
             continue
-        train, test = mine[:3], mine[3:]
         for encoder in args.encoders.split(","):
             for crop in ("content", "entire"):
-                gaze = mine[0][3][crop]
                 for n in (1, 3):
-                    sets = [[t] for t in train] if n == 1 else [train]
-                    err = []
-                    for k, recs in enumerate(sets):
-                        probe = os.path.join(work, f"{short}-{encoder}-{crop}-{n}-{k}.json")
-                        run([bin_, "train", "--state", label, "--encoder", encoder, "--crop", crop,
-                             "--gaze", gaze, "--recordings", *[f"{d}@{c}" for _, d, c, _, _ in recs],
-                             "--out", probe])
-                        err += errors(bin_, probe, [f"{d}@{c}" for _, d, c, _, _ in test],
-                                      gaze=[gaze] * len(test), ends=[e for *_, e in test])
-                    print(f"| {short} | {encoder} | {crop} | {n} | {sum(err) / len(err):.2f} | {max(err):.2f} |",
-                          flush=True)
+                    err, early = [], 0
+                    for s, rows in enumerate(suites):
+                        mine = [r for r in rows if r[0] == short]
+                        if len(mine) < 4:
+                            continue
+                        train, test = mine[:3], mine[3:]
+                        gaze = mine[0][3][crop]
+                        sets = [[t] for t in train] if n == 1 else [train]
+                        for k, recs in enumerate(sets):
+                            probe = os.path.join(work, f"{short}-{encoder}-{crop}-{n}-{s}-{k}.json")
+                            run([bin_, "train", "--state", label, "--encoder", encoder, "--crop", crop,
+                                 "--gaze", gaze, "--recordings", *[f"{d}@{c}" for _, d, c, _, _ in recs],
+                                 "--out", probe])
+                            signed = errors(bin_, probe, [f"{d}@{c}" for _, d, c, _, _ in test],
+                                            gaze=[gaze] * len(test), ends=[e for *_, e in test],
+                                            signed=True)
+                            early += sum(1 for e in signed if e < 0)
+                            err += [abs(e) for e in signed]
+                    if err:
+                        print(f"| {short} | {encoder} | {crop} | {n} | {len(err)} | {sum(err) / len(err):.2f} "
+                              f"| {max(err):.2f} | {early} |", flush=True)
 
 
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--data", help="a sim dataset with held-out looks")
     ap.add_argument("--other")
-    ap.add_argument("--within", help="an other_renderer.py --camera suite: train on its timelines 1-3, evaluate on the rest")
+    ap.add_argument("--within", nargs="+", metavar="DIR",
+                    help="other_renderer.py --camera suites: in each, train on timelines 1-3 and evaluate on the rest")
     ap.add_argument("--souschef", default="target/release/souschef")
     ap.add_argument("--encoders", default="builtin,colour-stats")
     ap.add_argument("--states", default="butter,water,egg")
