@@ -1,11 +1,13 @@
 //! What flows in and out of [`App::update`](super::App::update): messages in (commands,
 //! typed text, reports of background work, ticks) and effects out (slow work for the
 //! runtime to start). Reports carry plain view data, so the core modules' types stay
-//! behind the runtime that calls them.
+//! behind the runtime that calls them; a failure carries the service's typed error,
+//! which the update renders as text where it shows it.
 
 use serde::Serialize;
 
 use super::command::{Command, PlanMode};
+use super::services::Failure;
 use super::state::{Connection, LabellingView, Picture, PlanStep, TextEdit};
 use crate::robot::GroundAction;
 
@@ -140,10 +142,10 @@ pub struct Planned {
 /// Background results and robot events.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Report {
-    Converted(Result<Converted, String>),
-    Planned(Result<Planned, String>),
+    Converted(Result<Converted, Failure>),
+    Planned(Result<Planned, Failure>),
     /// The safe-shutdown plan, to run as one step.
-    SafeShutdownPlanned(Result<PlanStep, String>),
+    SafeShutdownPlanned(Result<PlanStep, Failure>),
     ActionStarted {
         step: usize,
         action: usize,
@@ -198,16 +200,16 @@ pub enum Report {
     ChangeDetected {
         t: f64,
     },
-    RecordingOpened(Result<LabellingView, String>),
+    RecordingOpened(Result<LabellingView, Failure>),
     /// The recording's frame at `at` seconds, decoded for the labelling desk.
     Frame {
         at: f64,
         picture: Picture,
     },
     /// A label was written (or removed) on disk.
-    LabelWritten(Result<String, String>),
-    Saved(Result<String, String>),
-    Retrained(Result<String, String>),
+    LabelWritten(Result<String, Failure>),
+    Saved(Result<String, Failure>),
+    Retrained(Result<String, Failure>),
     /// A note for the log.
     Log {
         error: bool,

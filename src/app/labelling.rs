@@ -9,12 +9,59 @@ use chrono::Utc;
 use image::imageops::FilterType;
 
 use super::state::{LabellingView, Picture, TimelineLabel, next_picture_generation};
-use crate::session::labels::{Label, LabelSet, LabelSource};
-use crate::session::recording::RecordingReader;
+use crate::session::image::ImageError;
+use crate::session::labels::{InvalidLabel, Label, LabelError, LabelSet, LabelSource};
+use crate::session::recording::{RecordingError, RecordingReader};
 
 /// The widest frame handed to the screen; larger camera frames are scaled down off the
 /// UI thread.
 const MAX_FRAME_WIDTH: u32 = 640;
+
+/// Why the labelling desk could not open a recording, show a frame or write a label.
+#[derive(Debug, thiserror::Error)]
+pub enum DeskError {
+    /// No file of that name in the session or its recordings directory.
+    #[error("no recording `{name}` in {}", .dir.display())]
+    NoSuchRecording {
+        /// The name asked for.
+        name: String,
+        /// The recordings directory.
+        dir: PathBuf,
+    },
+    /// The recordings directory holds no recording.
+    #[error("no recordings in {} yet", .dir.display())]
+    NoRecordings {
+        /// The recordings directory.
+        dir: PathBuf,
+    },
+    /// The recording cannot be read.
+    #[error(transparent)]
+    Recording(#[from] RecordingError),
+    /// The recording has no camera images to label.
+    #[error("{} has no camera topic", .path.display())]
+    NoCameraTopic {
+        /// The recording.
+        path: PathBuf,
+    },
+    /// `labels.toml` could not be read or written.
+    #[error(transparent)]
+    Labels(#[from] LabelError),
+    /// The label has an impossible value.
+    #[error(transparent)]
+    Invalid(#[from] InvalidLabel),
+    /// A frame could not be decoded.
+    #[error(transparent)]
+    Image(#[from] ImageError),
+    /// A request for frames or labels came before any recording was opened.
+    #[error("no recording is open")]
+    NothingOpen,
+    /// The open recording's camera topic has no frames.
+    #[error("the recording has no frames")]
+    NoFrames,
+    /// An earlier request panicked while it held the open recording.
+    #[error("the desk is poisoned")]
+    Poisoned,
+}
 
 struct OpenRecording {
     reader: RecordingReader,
@@ -63,7 +110,7 @@ impl LabellingDesk {
             .join(crate::session::directory::LABELS_FILE)
     }
 
-    fn resolve(&self, name: Option<&str>) -> Result<PathBuf, String> {
+    fn resolve(&self, name: Option<&str>) -> Result<PathBuf, DeskError> {
         let recordings = self
             .session_dir
             .join(crate::session::directory::RECORDINGS_DIR);
@@ -75,14 +122,16 @@ impl LabellingDesk {
                     recordings.join(name),
                     recordings.join(format!("{name}.mcap")),
                 ];
-                candidates
-                    .into_iter()
-                    .find(|p| p.is_file())
-                    .ok_or_else(|| format!("no recording `{name}` in {}", recordings.display()))
+                candidates.into_iter().find(|p| p.is_file()).ok_or_else(|| {
+                    DeskError::NoSuchRecording {
+                        name: name.to_string(),
+                        dir: recordings.clone(),
+                    }
+                })
             }
             None => recordings_in(&recordings)
                 .pop()
-                .ok_or_else(|| format!("no recordings in {} yet", recordings.display())),
+                .ok_or(DeskError::NoRecordings { dir: recordings }),
         }
     }
 
@@ -93,24 +142,22 @@ impl LabellingDesk {
             .into_owned()
     }
 
-    fn load_labels(&self) -> Result<LabelSet, String> {
+    fn load_labels(&self) -> Result<LabelSet, DeskError> {
         let path = self.labels_path();
         if path.exists() {
-            LabelSet::load(&path).map_err(|e| e.to_string())
+            Ok(LabelSet::load(&path)?)
         } else {
             Ok(LabelSet::default())
         }
     }
 
     /// Opens a recording (`None`: the newest in `recordings/`) for labelling.
-    pub fn open(&self, name: Option<&str>) -> Result<LabellingView, String> {
+    pub fn open(&self, name: Option<&str>) -> Result<LabellingView, DeskError> {
         let path = self.resolve(name)?;
-        let reader = RecordingReader::open(&path).map_err(|e| e.to_string())?;
-        let topic = reader
-            .topics()
-            .into_iter()
-            .find(|t| t.is_image)
-            .ok_or_else(|| format!("{} has no camera topic", path.display()))?;
+        let reader = RecordingReader::open(&path)?;
+        let Some(topic) = reader.topics().into_iter().find(|t| t.is_image) else {
+            return Err(DeskError::NoCameraTopic { path });
+        };
         let start_ns = topic.start_ns.unwrap_or(0);
         let end_ns = topic.end_ns.unwrap_or(start_ns);
         let duration = (end_ns.saturating_sub(start_ns)) as f64 / 1e9;
@@ -157,10 +204,7 @@ impl LabellingDesk {
             frame: None,
             frame_at: None,
         };
-        let mut open = self
-            .open
-            .lock()
-            .map_err(|_| "the desk is poisoned".to_string())?;
+        let mut open = self.open.lock().map_err(|_| DeskError::Poisoned)?;
         *open = Some(OpenRecording {
             reader,
             name: label_name,
@@ -171,19 +215,15 @@ impl LabellingDesk {
     }
 
     /// The frame shown at `at` seconds into the open recording.
-    pub fn frame(&self, at: f64) -> Result<Picture, String> {
-        let open = self
-            .open
-            .lock()
-            .map_err(|_| "the desk is poisoned".to_string())?;
-        let recording = open.as_ref().ok_or("no recording is open")?;
+    pub fn frame(&self, at: f64) -> Result<Picture, DeskError> {
+        let open = self.open.lock().map_err(|_| DeskError::Poisoned)?;
+        let recording = open.as_ref().ok_or(DeskError::NothingOpen)?;
         let at_ns = recording.start_ns + (at.max(0.0) * 1e9) as u64;
         let message = recording
             .reader
-            .frame_at(&recording.topic, at_ns)
-            .map_err(|e| e.to_string())?
-            .ok_or("the recording has no frames")?;
-        let mut rgb = message.decode().map_err(|e| e.to_string())?;
+            .frame_at(&recording.topic, at_ns)?
+            .ok_or(DeskError::NoFrames)?;
+        let mut rgb = message.decode()?;
         if rgb.width() > MAX_FRAME_WIDTH {
             let height = rgb.height() * MAX_FRAME_WIDTH / rgb.width();
             rgb =
@@ -199,12 +239,9 @@ impl LabellingDesk {
 
     /// Writes (or removes) the label of `state` at `at` seconds of the open recording in
     /// `labels.toml`, durably, before returning.
-    pub fn write_label(&self, state: &str, at: f64, present: bool) -> Result<String, String> {
-        let open = self
-            .open
-            .lock()
-            .map_err(|_| "the desk is poisoned".to_string())?;
-        let recording = open.as_ref().ok_or("no recording is open")?;
+    pub fn write_label(&self, state: &str, at: f64, present: bool) -> Result<String, DeskError> {
+        let open = self.open.lock().map_err(|_| DeskError::Poisoned)?;
+        let recording = open.as_ref().ok_or(DeskError::NothingOpen)?;
         let mut labels = self.load_labels()?;
         let path = self.labels_path();
         let text = if present {
@@ -217,15 +254,13 @@ impl LabellingDesk {
                 source: LabelSource::Operator,
                 created_at: Utc::now(),
             };
-            labels
-                .add(label)
-                .map_err(|(field, reason)| format!("label.{field}: {reason}"))?;
+            labels.add(label)?;
             format!("labelled {state} at {at:.2} s in {}", path.display())
         } else {
             labels.remove(&recording.name, state, Some(&recording.topic));
             format!("removed the {state} label from {}", path.display())
         };
-        labels.save(&path).map_err(|e| e.to_string())?;
+        labels.save(&path)?;
         Ok(text)
     }
 }

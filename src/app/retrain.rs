@@ -20,7 +20,7 @@ use crate::vision::{CropKind, DetectorConfig};
 
 /// Why a probe could not be retrained, in words for the operator.
 #[derive(Debug, thiserror::Error)]
-pub(crate) enum RetrainError {
+pub enum RetrainError {
     /// The session directory or its configuration cannot be read.
     #[error("the session cannot be opened: {0}")]
     Session(String),

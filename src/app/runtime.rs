@@ -11,6 +11,7 @@ use tokio::sync::mpsc::{UnboundedReceiver, UnboundedSender, unbounded_channel};
 use super::effect::{
     Converted, Effect, Event, Message, PlanRequest, Planned, Report, SavedSession,
 };
+use super::services::{Failure, ServiceError};
 use super::state::{LabellingView, Picture, PlanStep};
 use crate::robot::GroundAction;
 
@@ -43,11 +44,11 @@ pub fn channel() -> (Reporter, UnboundedReceiver<Message>) {
 /// quickly and report progress through the reporter.
 pub trait Services: Send + Sync + 'static {
     /// Converts a recipe into a function sequence.
-    fn convert(&self, recipe: &str) -> Result<Converted, String>;
+    fn convert(&self, recipe: &str) -> Result<Converted, ServiceError>;
     /// Plans the request.
-    fn plan(&self, request: &PlanRequest) -> Result<Planned, String>;
+    fn plan(&self, request: &PlanRequest) -> Result<Planned, ServiceError>;
     /// Plans the actions that make the kitchen safe from these facts.
-    fn plan_safe_shutdown(&self, start: &[String]) -> Result<PlanStep, String>;
+    fn plan_safe_shutdown(&self, start: &[String]) -> Result<PlanStep, ServiceError>;
     /// Starts an approved action; reports started, done or failed.
     fn execute(&self, step: usize, action: usize, ground: &GroundAction, reports: Reporter);
     /// Stops the robot now; reports `Stopped`.
@@ -55,19 +56,19 @@ pub trait Services: Send + Sync + 'static {
     /// The operator confirmed the awaited food state of the running action.
     fn confirm_change(&self, step: usize, action: usize, reports: Reporter);
     /// Labels a state change now in the current recording.
-    fn mark_change(&self, at: f64) -> Result<String, String>;
+    fn mark_change(&self, at: f64) -> Result<String, ServiceError>;
     /// Retrains a probe from its labelled recordings.
-    fn retrain(&self, state: &str) -> Result<String, String>;
+    fn retrain(&self, state: &str) -> Result<String, ServiceError>;
     /// Saves the sequence, the planning mode and an edited world state, durably.
-    fn save(&self, saved: &SavedSession) -> Result<String, String>;
+    fn save(&self, saved: &SavedSession) -> Result<String, ServiceError>;
     /// Opens a recording for labelling (`None`: the latest).
-    fn open_recording(&self, name: Option<&str>) -> Result<LabellingView, String>;
+    fn open_recording(&self, name: Option<&str>) -> Result<LabellingView, ServiceError>;
     /// Decodes the open recording's frame at a time.
-    fn load_frame(&self, at: f64) -> Result<Picture, String>;
+    fn load_frame(&self, at: f64) -> Result<Picture, ServiceError>;
     /// Writes or removes a label of the open recording, durably.
-    fn write_label(&self, state: &str, at: f64, present: bool) -> Result<String, String>;
+    fn write_label(&self, state: &str, at: f64, present: bool) -> Result<String, ServiceError>;
     /// Appends an event to the session journal.
-    fn journal(&self, event: &Event) -> Result<(), String>;
+    fn journal(&self, event: &Event) -> Result<(), ServiceError>;
 }
 
 /// Carries out effects against a [`Services`] implementation.
@@ -145,11 +146,17 @@ impl Runtime {
     pub fn run(&self, effect: Effect) -> bool {
         match effect {
             Effect::Convert { recipe } => {
-                self.blocking(move |s| Report::Converted(s.convert(&recipe)));
+                self.blocking(move |s| {
+                    Report::Converted(s.convert(&recipe).map_err(Failure::from))
+                });
             }
-            Effect::Plan(request) => self.blocking(move |s| Report::Planned(s.plan(&request))),
+            Effect::Plan(request) => {
+                self.blocking(move |s| Report::Planned(s.plan(&request).map_err(Failure::from)));
+            }
             Effect::PlanSafeShutdown { start } => {
-                self.blocking(move |s| Report::SafeShutdownPlanned(s.plan_safe_shutdown(&start)));
+                self.blocking(move |s| {
+                    Report::SafeShutdownPlanned(s.plan_safe_shutdown(&start).map_err(Failure::from))
+                });
             }
             Effect::Execute {
                 step,
@@ -165,16 +172,22 @@ impl Runtime {
                     .confirm_change(step, action, self.reporter.clone());
             }
             Effect::MarkChange { at } => {
-                self.blocking(move |s| Report::LabelWritten(s.mark_change(at)));
+                self.blocking(move |s| {
+                    Report::LabelWritten(s.mark_change(at).map_err(Failure::from))
+                });
             }
             Effect::Retrain { state } => {
-                self.blocking(move |s| Report::Retrained(s.retrain(&state)));
+                self.blocking(move |s| Report::Retrained(s.retrain(&state).map_err(Failure::from)));
             }
             Effect::Save(saved) => {
-                self.blocking(move |s| Report::Saved(s.save(&saved)));
+                self.blocking(move |s| Report::Saved(s.save(&saved).map_err(Failure::from)));
             }
             Effect::OpenRecording { name } => {
-                self.blocking(move |s| Report::RecordingOpened(s.open_recording(name.as_deref())));
+                self.blocking(move |s| {
+                    Report::RecordingOpened(
+                        s.open_recording(name.as_deref()).map_err(Failure::from),
+                    )
+                });
             }
             Effect::LoadFrame { at } => {
                 // Latest wins: a frame asked for before a newer request is dropped.
@@ -193,13 +206,15 @@ impl Runtime {
                         Ok(_) => {}
                         Err(error) => reporter.report(Report::Log {
                             error: true,
-                            text: error,
+                            text: error.to_string(),
                         }),
                     }
                 });
             }
             Effect::WriteLabel { state, at, present } => {
-                self.blocking(move |s| Report::LabelWritten(s.write_label(&state, at, present)));
+                self.blocking(move |s| {
+                    Report::LabelWritten(s.write_label(&state, at, present).map_err(Failure::from))
+                });
             }
             Effect::Record(event) => {
                 let event = match &self.journal {

@@ -10,19 +10,25 @@ use super::clock::{Clock, SystemClock};
 use super::command::PlanMode;
 use super::effect::{Converted, Event, PlanRequest, Planned, Report, SavedSession};
 use super::execution::{
-    ExecutionPort, ExecutionSetup, KitchenTask, NoRecognition, Recognition, RobotBackend,
-    SharedJournal, kitchen_task,
+    ExecutionPort, ExecutionSetup, KitchenError, KitchenTask, MarkError, NoRecognition,
+    Recognition, RobotBackend, SharedJournal, kitchen_task,
 };
-use super::labelling::LabellingDesk;
+use super::executor::JournalWriteError;
+use super::labelling::{DeskError, LabellingDesk};
 use super::resume::{Resumed, resume_from_journal};
+use super::retrain::RetrainError;
 use super::runtime::{Reporter, Services};
+use super::saved::SavedError;
 use super::state::{ActionStatus, PlanAction};
 use super::state::{LabellingView, Picture, PlanStep, ProbeEntry, RecipeView, SessionView};
 use super::update::{CallChecker, ShapeChecker};
+use crate::llm::LlmError;
 use crate::llm::config::LlmSection;
 use crate::llm::conversion::{Converter, Overrides};
+use crate::recipe::explain::Explanation;
 use crate::recipe::goals::end_condition;
 use crate::recipe::plan::{Kitchen, PlanConfig, PlanError, PlannedStep};
+use crate::recipe::sequence::SequenceError;
 use crate::recipe::{self, Scene};
 use crate::recipe::{Atom, StepGoal, StepKind};
 use crate::robot::GroundAction;
@@ -30,16 +36,113 @@ use crate::robot::sim::{Fault, SimConfig};
 use crate::session::journal::Event as JournalEvent;
 use crate::session::{LoadError, LoadedSession, Session, SessionConfig, SessionError};
 
-/// What could not be done, for the operator.
+/// What a service could not do, for the operator: each variant says which job failed on
+/// what (the session, the fact, the file) and keeps the lower layer's error as its
+/// source; the update and the log render it as text where they show it.
 #[derive(Debug, thiserror::Error)]
 pub enum ServiceError {
-    #[error("cannot read {path}: {message}")]
-    Read { path: PathBuf, message: String },
-    #[error("{0}")]
-    Scene(String),
     /// The session directory cannot be opened as its `session.toml` describes it.
     #[error(transparent)]
     Load(#[from] LoadError),
+    /// The converter could not be set up, or its backend failed.
+    #[error(transparent)]
+    Convert(#[from] LlmError),
+    /// The conversion found no cooking function; `problems` are what was wrong with the
+    /// replies.
+    #[error("no cooking function found: {}", .problems.join("; "))]
+    NoFunctions { problems: Vec<String> },
+    /// Planning needs the session's kitchen scene.
+    #[error("the session `{session}` has no scene: add scene.pddl to its directory")]
+    NoScene { session: String },
+    /// The sequence to plan does not read; each error has its line and column.
+    #[error("{}", sequence_errors(.errors))]
+    Sequence { errors: Vec<SequenceError> },
+    /// A fact of the state to plan from is not of the form `(pred arg ...)`.
+    #[error("`{fact}` is not a ground fact")]
+    NotAFact { fact: String },
+    /// The bundled kitchen domain does not load (shared: it is parsed once per process).
+    #[error(transparent)]
+    Domain(Arc<PlanError>),
+    /// The planner failed for a reason other than a step without a plan.
+    #[error(transparent)]
+    Plan(#[from] PlanError),
+    /// The simulated kitchen's task cannot be built from the scene and the start.
+    #[error(transparent)]
+    Kitchen(#[from] KitchenError),
+    /// No plan makes the kitchen safe from the given state.
+    #[error("{explanation}")]
+    NoSafeShutdown { explanation: Explanation },
+    /// The planner answered with no step at all.
+    #[error("the planner returned no step")]
+    NoStep,
+    /// An earlier request panicked while it held the robot link.
+    #[error("the robot link is poisoned")]
+    RobotLinkPoisoned,
+    /// An action came before any plan gave the simulated kitchen a task.
+    #[error("the simulated kitchen starts with the first plan: plan first")]
+    KitchenNotStarted,
+    /// The simulated kitchen's driver is gone.
+    #[error("the simulated kitchen is not running")]
+    KitchenNotRunning,
+    /// A state change could not be marked in the recording being made.
+    #[error(transparent)]
+    Mark(#[from] MarkError),
+    /// A probe could not be retrained.
+    #[error(transparent)]
+    Retrain(#[from] RetrainError),
+    /// The sequence or the console's settings could not be saved.
+    #[error("cannot save: {0}")]
+    Save(#[source] SavedError),
+    /// The labelling desk could not open a recording, load a frame or write a label.
+    #[error(transparent)]
+    Labelling(#[from] DeskError),
+    /// An event could not be appended to the session journal.
+    #[error(transparent)]
+    Journal(#[from] JournalWriteError),
+}
+
+fn sequence_errors(errors: &[SequenceError]) -> String {
+    let lines: Vec<String> = errors.iter().map(ToString::to_string).collect();
+    lines.join("; ")
+}
+
+/// A service's error as a [`Report`] carries it back to the update. Reports are `Clone`
+/// and `PartialEq` (messages are queued and compared in tests), while the errors of the
+/// lower layers are neither (`io::Error` above all); sharing the one error keeps its
+/// variant and its sources, which copying it into text would lose. Two failures are
+/// equal when they are the same error.
+#[derive(Debug, Clone)]
+pub struct Failure(Arc<ServiceError>);
+
+impl Failure {
+    /// The error, to match on.
+    pub fn error(&self) -> &ServiceError {
+        &self.0
+    }
+}
+
+impl From<ServiceError> for Failure {
+    fn from(error: ServiceError) -> Self {
+        Failure(Arc::new(error))
+    }
+}
+
+impl PartialEq for Failure {
+    fn eq(&self, other: &Self) -> bool {
+        Arc::ptr_eq(&self.0, &other.0)
+    }
+}
+
+impl std::fmt::Display for Failure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.0.fmt(f)
+    }
+}
+
+impl std::error::Error for Failure {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        self.0.source()
+    }
 }
 
 /// A session as the console opens it: its directory, recipe and scene.
@@ -157,7 +260,8 @@ impl CallChecker for SceneChecker {
     }
 
     fn check_fact(&self, fact: &str, calls: &[String]) -> Result<(), String> {
-        let atom = parse_atoms(&[fact.to_string()])?
+        let atom = parse_atoms(&[fact.to_string()])
+            .map_err(|e| e.to_string())?
             .into_iter()
             .next()
             .ok_or_else(|| format!("`{fact}` is not a fact"))?;
@@ -165,24 +269,30 @@ impl CallChecker for SceneChecker {
         let text: String = calls.iter().map(|c| format!("{c}\n")).collect();
         let report = recipe::analyse_sequence(&text, "sequence", Some(&self.scene));
         let scene = report.sequence.extend_scene(&self.scene);
-        kitchen()?.check_fact(&scene, &atom)
+        kitchen()
+            .map_err(|e| e.to_string())?
+            .check_fact(&scene, &atom)
     }
 }
 
 /// The kitchen domain, parsed once.
-fn kitchen() -> Result<&'static Kitchen, String> {
-    static KITCHEN: OnceLock<Result<Kitchen, String>> = OnceLock::new();
+fn kitchen() -> Result<&'static Kitchen, ServiceError> {
+    static KITCHEN: OnceLock<Result<Kitchen, Arc<PlanError>>> = OnceLock::new();
     KITCHEN
-        .get_or_init(|| Kitchen::bundled().map_err(|e| e.to_string()))
+        .get_or_init(|| Kitchen::bundled().map_err(Arc::new))
         .as_ref()
-        .map_err(Clone::clone)
+        .map_err(|error| ServiceError::Domain(Arc::clone(error)))
 }
 
 /// Reads facts in the form `(pred arg ...)`.
-fn parse_atoms(facts: &[String]) -> Result<BTreeSet<Atom>, String> {
+fn parse_atoms(facts: &[String]) -> Result<BTreeSet<Atom>, ServiceError> {
     facts
         .iter()
-        .map(|fact| Atom::parse(fact).ok_or_else(|| format!("`{fact}` is not a ground fact")))
+        .map(|fact| {
+            Atom::parse(fact).ok_or_else(|| ServiceError::NotAFact {
+                fact: fact.to_string(),
+            })
+        })
         .collect()
 }
 
@@ -427,13 +537,13 @@ impl KitchenServices {
         }
     }
 
-    fn scene(&self) -> Result<&Scene, String> {
-        self.setup.scene.as_ref().ok_or_else(|| {
-            format!(
-                "the session `{}` has no scene: add scene.pddl to its directory",
-                self.setup.name
-            )
-        })
+    fn scene(&self) -> Result<&Scene, ServiceError> {
+        self.setup
+            .scene
+            .as_ref()
+            .ok_or_else(|| ServiceError::NoScene {
+                session: self.setup.name.clone(),
+            })
     }
 
     /// Plans `steps[from..]` from `start`; a step without a plan comes back as a step
@@ -445,7 +555,7 @@ impl KitchenServices {
         from: usize,
         start: &BTreeSet<Atom>,
         mode: PlanMode,
-    ) -> Result<Vec<PlanStep>, String> {
+    ) -> Result<Vec<PlanStep>, ServiceError> {
         let kitchen = kitchen()?;
         let config = PlanConfig::default();
         let run = |steps: &[StepGoal]| match mode {
@@ -474,7 +584,7 @@ impl KitchenServices {
                 });
                 Ok(planned)
             }
-            Err(other) => Err(other.to_string()),
+            Err(other) => Err(other.into()),
         }
     }
 
@@ -483,11 +593,11 @@ impl KitchenServices {
         &self,
         reports: &Reporter,
         use_port: impl FnOnce(&ExecutionPort) -> R,
-    ) -> Result<R, String> {
+    ) -> Result<R, ServiceError> {
         let mut sim = self
             .sim
             .lock()
-            .map_err(|_| "the robot link is poisoned".to_string())?;
+            .map_err(|_| ServiceError::RobotLinkPoisoned)?;
         if sim.port.is_none() {
             sim.port = Some(ExecutionPort::spawn(
                 self.execution_setup(),
@@ -496,7 +606,7 @@ impl KitchenServices {
         }
         if sim.started != sim.version {
             let Some((task, atoms)) = sim.task.clone() else {
-                return Err("the simulated kitchen starts with the first plan: plan first".into());
+                return Err(ServiceError::KitchenNotStarted);
             };
             if let Some(port) = &sim.port {
                 port.start(task, atoms);
@@ -505,13 +615,13 @@ impl KitchenServices {
         }
         match &sim.port {
             Some(port) => Ok(use_port(port)),
-            None => Err("the simulated kitchen is not running".into()),
+            None => Err(ServiceError::KitchenNotRunning),
         }
     }
 }
 
 impl Services for KitchenServices {
-    fn convert(&self, recipe: &str) -> Result<Converted, String> {
+    fn convert(&self, recipe: &str) -> Result<Converted, ServiceError> {
         // A session directory with its session.toml converts with the backend it (or
         // the configuration file) names; a bare directory with the offline converter.
         let converter = if self
@@ -523,15 +633,13 @@ impl Services for KitchenServices {
             Converter::for_session_dir(&self.setup.dir)
         } else {
             Converter::from_config(&LlmSection::default(), "defaults", &Overrides::default())
-        }
-        .map_err(|e| e.to_string())?
+        }?
         .with_scene(self.setup.scene.clone());
-        let conversion = converter.convert(recipe).map_err(|e| e.to_string())?;
+        let conversion = converter.convert(recipe)?;
         if conversion.calls.is_empty() {
-            return Err(format!(
-                "no cooking function found: {}",
-                conversion.errors().join("; ")
-            ));
+            return Err(ServiceError::NoFunctions {
+                problems: conversion.errors().to_vec(),
+            });
         }
         let mut warnings = conversion.warnings.clone();
         if !conversion.ok {
@@ -546,13 +654,11 @@ impl Services for KitchenServices {
         })
     }
 
-    fn plan(&self, request: &PlanRequest) -> Result<Planned, String> {
+    fn plan(&self, request: &PlanRequest) -> Result<Planned, ServiceError> {
         let base = self.scene()?;
         let text: String = request.calls.iter().map(|c| format!("{c}\n")).collect();
-        let sequence = recipe::parse_sequence(&text, "sequence", Some(base)).map_err(|errors| {
-            let lines: Vec<String> = errors.iter().map(ToString::to_string).collect();
-            lines.join("; ")
-        })?;
+        let sequence = recipe::parse_sequence(&text, "sequence", Some(base))
+            .map_err(|errors| ServiceError::Sequence { errors })?;
         let scene = sequence.extend_scene(base);
         let steps = recipe::compile_goals(&sequence);
         let (from, start) = match &request.start {
@@ -573,7 +679,7 @@ impl Services for KitchenServices {
         let objects_changed = self.sim_objects_changed(&scene);
         let restart = request.start.is_none() || objects_changed || !self.has_sim_task();
         if restart {
-            let task = kitchen_task(&scene, &start).map_err(|e| e.to_string())?;
+            let task = kitchen_task(&scene, &start)?;
             self.set_sim_task(task, start_facts.clone());
         }
         Ok(Planned {
@@ -584,14 +690,14 @@ impl Services for KitchenServices {
         })
     }
 
-    fn plan_safe_shutdown(&self, start: &[String]) -> Result<PlanStep, String> {
+    fn plan_safe_shutdown(&self, start: &[String]) -> Result<PlanStep, ServiceError> {
         let scene = self.scene()?.clone();
         let start_facts: BTreeSet<String> = start.iter().cloned().collect();
         let start = parse_atoms(start)?;
         // After a crash no kitchen runs yet: the shutdown runs in one that starts from
         // the world it was planned from.
         if !self.has_sim_task() {
-            let task = kitchen_task(&scene, &start).map_err(|e| e.to_string())?;
+            let task = kitchen_task(&scene, &start)?;
             self.set_sim_task(task, start_facts);
         }
         let steps = [StepGoal {
@@ -599,11 +705,19 @@ impl Services for KitchenServices {
             function_goal: Vec::new(),
             condition: end_condition(),
         }];
-        let mut planned = self.plan_steps(&scene, &steps, 0, &start, PlanMode::Stepwise)?;
-        let mut step = planned.pop().ok_or("the planner returned no step")?;
-        if let Some(explanation) = step.explanation {
-            return Err(explanation);
-        }
+        let plan = kitchen()?
+            .plan_stepwise(&scene, &steps, 0, &start, &PlanConfig::default())
+            .map_err(|error| match error {
+                PlanError::NoPlan { explanation, .. } => {
+                    ServiceError::NoSafeShutdown { explanation }
+                }
+                other => other.into(),
+            })?;
+        let mut step = plan
+            .steps
+            .last()
+            .map(plan_step_view)
+            .ok_or(ServiceError::NoStep)?;
         step.function = "safe shutdown: burners off, tap closed, hands free".to_string();
         Ok(step)
     }
@@ -612,11 +726,11 @@ impl Services for KitchenServices {
         let sent = self.with_sim(&reports, |port| {
             port.execute(step, action, ground, false, &reports)
         });
-        if let Err(reason) = sent {
+        if let Err(error) = sent {
             reports.report(Report::ActionFailed {
                 step,
                 action,
-                reason,
+                reason: error.to_string(),
             });
         }
     }
@@ -636,27 +750,27 @@ impl Services for KitchenServices {
     }
 
     fn confirm_change(&self, _step: usize, _action: usize, reports: Reporter) {
-        if let Err(text) = self.with_sim(&reports, |port| port.confirm()) {
-            reports.report(Report::Log { error: true, text });
+        if let Err(error) = self.with_sim(&reports, |port| port.confirm()) {
+            reports.report(Report::Log {
+                error: true,
+                text: error.to_string(),
+            });
         }
     }
 
-    fn mark_change(&self, at: f64) -> Result<String, String> {
+    fn mark_change(&self, at: f64) -> Result<String, ServiceError> {
         let sim = self
             .sim
             .lock()
-            .map_err(|_| "the robot link is poisoned".to_string())?;
+            .map_err(|_| ServiceError::RobotLinkPoisoned)?;
         match &sim.port {
-            Some(port) => port.mark(at),
-            None => {
-                Err("no recording to label: marks label the recording of a watched step".into())
-            }
+            Some(port) => Ok(port.mark(at)?),
+            None => Err(MarkError::NoRecording.into()),
         }
     }
 
-    fn retrain(&self, state: &str) -> Result<String, String> {
-        let retrained = super::retrain::retrain_probe(&self.setup.dir, state, true)
-            .map_err(|e| super::retrain::error_chain(&e))?;
+    fn retrain(&self, state: &str) -> Result<String, ServiceError> {
+        let retrained = super::retrain::retrain_probe(&self.setup.dir, state, true)?;
         let mut text = retrained.summary();
         match self.options.recognition.reload() {
             Ok(()) => text.push_str("; recognition uses it from the next frame"),
@@ -665,30 +779,30 @@ impl Services for KitchenServices {
         Ok(text)
     }
 
-    fn save(&self, saved: &SavedSession) -> Result<String, String> {
+    fn save(&self, saved: &SavedSession) -> Result<String, ServiceError> {
         super::saved::save(&self.setup.dir, &self.setup.functions, saved)
-            .map_err(|e| format!("cannot save: {e}"))
+            .map_err(ServiceError::Save)
     }
 
-    fn open_recording(&self, name: Option<&str>) -> Result<LabellingView, String> {
-        self.desk.open(name)
+    fn open_recording(&self, name: Option<&str>) -> Result<LabellingView, ServiceError> {
+        Ok(self.desk.open(name)?)
     }
 
-    fn load_frame(&self, at: f64) -> Result<Picture, String> {
-        self.desk.frame(at)
+    fn load_frame(&self, at: f64) -> Result<Picture, ServiceError> {
+        Ok(self.desk.frame(at)?)
     }
 
-    fn write_label(&self, state: &str, at: f64, present: bool) -> Result<String, String> {
-        self.desk.write_label(state, at, present)
+    fn write_label(&self, state: &str, at: f64, present: bool) -> Result<String, ServiceError> {
+        Ok(self.desk.write_label(state, at, present)?)
     }
 
-    fn journal(&self, event: &Event) -> Result<(), String> {
+    fn journal(&self, event: &Event) -> Result<(), ServiceError> {
         // The console's events keep their own names; the session journal stores them as
         // area events so that a replay shows exactly what the console did.
-        self.journal.append(JournalEvent::Other {
+        Ok(self.journal.append(JournalEvent::Other {
             name: event.event.clone(),
             payload: serde_json::json!({ "t": event.t, "detail": event.detail }),
-        })
+        })?)
     }
 }
 
@@ -845,6 +959,42 @@ mod tests {
         );
         let err = SessionSetup::load(&session, Some("nowhere")).unwrap_err();
         assert!(err.to_string().starts_with("--scene nowhere:"), "{err}");
+    }
+
+    #[test]
+    fn a_failed_save_names_the_file_and_keeps_why_the_disk_refused() {
+        let mut setup = SessionSetup::open(&bundled_session(), "person-set").unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        setup.dir = dir.path().to_path_buf();
+        // A directory where the sequence file goes: the write cannot replace it.
+        std::fs::create_dir(dir.path().join("functions.txt")).unwrap();
+        let services = KitchenServices::new(setup);
+        let error = services.save(&SavedSession::default()).unwrap_err();
+        let ServiceError::Save(SavedError::Io { path, source }) = &error else {
+            panic!("not a failed write: {error:?}");
+        };
+        assert_eq!(path, &dir.path().join("functions.txt"));
+        assert_eq!(source.kind(), std::io::ErrorKind::IsADirectory);
+        assert!(error.to_string().starts_with("cannot save: "), "{error}");
+        assert!(error.to_string().contains("functions.txt"), "{error}");
+    }
+
+    #[test]
+    fn a_plan_from_a_state_with_a_malformed_fact_names_the_fact() {
+        let setup = SessionSetup::open(&bundled_session(), "person-set").unwrap();
+        let services = KitchenServices::new(setup);
+        let error = services
+            .plan(&PlanRequest {
+                calls: vec!["pour(butter, frying-pan)".into()],
+                mode: PlanMode::Stepwise,
+                from_step: 0,
+                start: Some(vec!["(robot-at stove)".into(), "robot at stove".into()]),
+            })
+            .unwrap_err();
+        assert!(
+            matches!(&error, ServiceError::NotAFact { fact } if fact == "robot at stove"),
+            "{error:?}"
+        );
     }
 
     #[test]

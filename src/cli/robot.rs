@@ -269,9 +269,9 @@ fn write_dataset_part(args: &DatasetArgs, part: &DatasetPart) -> anyhow::Result<
                 label.state,
                 label.at_s
             );
-            labels
-                .add(label)
-                .map_err(|(field, reason)| anyhow::anyhow!("label of {name}: {field}: {reason}"))?;
+            labels.add(label).map_err(|invalid| {
+                anyhow::anyhow!("label of {name}: {}: {}", invalid.field, invalid.reason)
+            })?;
         }
     }
     let labels_path = part.dir.join(souschef::session::directory::LABELS_FILE);

@@ -159,9 +159,13 @@ pub fn label_recording(request: &LabelRequest<'_>) -> Result<LabelOutcome, Label
     let mut set = LabelSet::load(&labels_file)?;
     let replaced = set
         .add(label.clone())
-        .map_err(|(field, reason)| LabellingError::Invalid {
-            field: if field == "state" { "--state" } else { "--at" },
-            reason,
+        .map_err(|invalid| LabellingError::Invalid {
+            field: if invalid.field == "state" {
+                "--state"
+            } else {
+                "--at"
+            },
+            reason: invalid.reason,
         })?;
     set.save(&labels_file)?;
     let written_by_souschef = reader.written_by_souschef();

@@ -51,6 +51,25 @@ pub struct Label {
     pub created_at: DateTime<Utc>,
 }
 
+/// A label whose field holds an impossible value, refused before it reaches a file.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("label.{field}: {reason}")]
+pub struct InvalidLabel {
+    /// Field name, as in `labels.toml`.
+    pub field: &'static str,
+    /// What is wrong with its value.
+    pub reason: String,
+}
+
+impl InvalidLabel {
+    fn new(field: &'static str, reason: impl Into<String>) -> Self {
+        InvalidLabel {
+            field,
+            reason: reason.into(),
+        }
+    }
+}
+
 /// A problem with a labels file.
 #[derive(Debug, thiserror::Error)]
 pub enum LabelError {
@@ -120,7 +139,7 @@ impl LabelSet {
             message: err.to_string().trim_end().to_string(),
         })?;
         for (index, label) in file.labels.iter().enumerate() {
-            validate(label).map_err(|(field, reason)| LabelError::Field {
+            validate(label).map_err(|InvalidLabel { field, reason }| LabelError::Field {
                 path: path.to_path_buf(),
                 index,
                 field,
@@ -157,7 +176,7 @@ impl LabelSet {
 
     /// Adds a label, replacing the one for the same recording, topic and state, which is
     /// returned. Refuses impossible values, naming the field.
-    pub fn add(&mut self, label: Label) -> Result<Option<Label>, (&'static str, String)> {
+    pub fn add(&mut self, label: Label) -> Result<Option<Label>, InvalidLabel> {
         validate(&label)?;
         let existing = self.labels.iter().position(|l| {
             l.recording == label.recording && l.topic == label.topic && l.state == label.state
@@ -207,18 +226,21 @@ impl LabelSet {
     }
 }
 
-fn validate(label: &Label) -> Result<(), (&'static str, String)> {
+fn validate(label: &Label) -> Result<(), InvalidLabel> {
     if label.recording.trim().is_empty() {
-        return Err(("recording", "must name a recording".into()));
+        return Err(InvalidLabel::new("recording", "must name a recording"));
     }
     if label.topic.trim().is_empty() {
-        return Err(("topic", "must name a topic".into()));
+        return Err(InvalidLabel::new("topic", "must name a topic"));
     }
     if label.state.trim().is_empty() || label.state.chars().any(char::is_whitespace) {
-        return Err(("state", format!("`{}` is not a state name", label.state)));
+        return Err(InvalidLabel::new(
+            "state",
+            format!("`{}` is not a state name", label.state),
+        ));
     }
     if !label.at_s.is_finite() || label.at_s < 0.0 {
-        return Err((
+        return Err(InvalidLabel::new(
             "at_s",
             format!("{} is not a time from the start", label.at_s),
         ));
@@ -280,7 +302,10 @@ mod tests {
     #[test]
     fn bad_values_name_the_field() {
         let mut set = LabelSet::default();
-        assert_eq!(set.add(label("melted-butter", -1.0)).unwrap_err().0, "at_s");
+        assert_eq!(
+            set.add(label("melted-butter", -1.0)).unwrap_err().field,
+            "at_s"
+        );
         let text = "[[label]]\nrecording = \"a.mcap\"\ntopic = \"/c\"\nstate = \"x y\"\nat_s = 1.0\n\
                     stamp_ns = 1\nsource = \"operator\"\ncreated_at = \"2026-01-02T03:04:05Z\"\n";
         let err = LabelSet::parse(text, Path::new("labels.toml")).unwrap_err();

@@ -5,12 +5,16 @@ use std::sync::Arc;
 
 use souschef::app::command::Pane;
 use souschef::app::effect::{Converted, Effect, Message, Planned, Report};
+use souschef::app::labelling::DeskError;
+use souschef::app::saved::SavedError;
+use souschef::app::services::ServiceError;
 use souschef::app::state::{
     ActionStatus, AppState, ExecMode, Level, LineInput, Overlay, PlanAction, PlanStep,
     PromptPurpose, Question, RecipeView, Screen, StepStatus, TextEdit, WorkStatus,
 };
 use souschef::app::update::{App, ShapeChecker, new_labelling_view, waiting_step};
 use souschef::app::{ManualClock, PlanMode};
+use souschef::session::labels::LabelError;
 
 use crate::{act, butter_steps};
 
@@ -128,9 +132,12 @@ fn approve_sends_one_action_at_a_time_and_marks_it_running() {
 fn the_robots_progress_does_not_hide_an_error() {
     let mut app = planned_app();
     run(&mut app, "approve");
-    app.update(Message::Report(Report::LabelWritten(Err(
-        "labels.json: disk full".into(),
-    ))));
+    let full = std::io::Error::new(std::io::ErrorKind::StorageFull, "disk full");
+    let unwritten = ServiceError::Labelling(DeskError::Labels(LabelError::Io {
+        path: "labels.json".into(),
+        source: full,
+    }));
+    app.update(Message::Report(Report::LabelWritten(Err(unwritten.into()))));
     done(&mut app, 0, 0, &[]);
     let (level, text) = app.state().message.clone().unwrap();
     assert_eq!(
@@ -524,9 +531,12 @@ fn save_carries_the_sequence_mode_and_edited_world_and_quit_asks_until_saved() {
         .expect("the edited world state is saved");
     assert!(world.contains(&"(at egg stove)".to_string()), "{world:?}");
     // A failed save leaves the session unsaved.
-    app.update(Message::Report(Report::Saved(Err(
-        "cannot save: disk full".into(),
-    ))));
+    let full = std::io::Error::new(std::io::ErrorKind::StorageFull, "disk full");
+    let unsaved = ServiceError::Save(SavedError::Io {
+        path: "functions.txt".into(),
+        source: full,
+    });
+    app.update(Message::Report(Report::Saved(Err(unsaved.into()))));
     assert!(without_records(run(&mut app, "quit")).is_empty());
 }
 

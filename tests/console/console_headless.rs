@@ -10,6 +10,7 @@ use std::time::Duration;
 
 use souschef::app::effect::{Converted, Event, PlanRequest, Planned, Report, SavedSession};
 use souschef::app::runtime::{Reporter, Services};
+use souschef::app::services::ServiceError;
 use souschef::app::state::{AppState, LabellingView, Picture, PlanStep, RecipeView};
 use souschef::app::update::{App, ShapeChecker, new_labelling_view, waiting_step};
 use souschef::app::{PlanMode, SystemClock};
@@ -27,9 +28,11 @@ struct TestKitchen {
 }
 
 impl Services for TestKitchen {
-    fn convert(&self, recipe: &str) -> Result<Converted, String> {
+    fn convert(&self, recipe: &str) -> Result<Converted, ServiceError> {
         if !recipe.contains("butter") {
-            return Err("nothing to convert".into());
+            return Err(ServiceError::NoFunctions {
+                problems: vec!["nothing to convert".into()],
+            });
         }
         Ok(Converted {
             backend: "test".into(),
@@ -43,7 +46,7 @@ impl Services for TestKitchen {
         })
     }
 
-    fn plan(&self, request: &PlanRequest) -> Result<Planned, String> {
+    fn plan(&self, request: &PlanRequest) -> Result<Planned, ServiceError> {
         let all = butter_steps();
         *self.facts.lock().unwrap() = ["(robot-at stove)".to_string()].into();
         Ok(Planned {
@@ -54,7 +57,7 @@ impl Services for TestKitchen {
         })
     }
 
-    fn plan_safe_shutdown(&self, _start: &[String]) -> Result<PlanStep, String> {
+    fn plan_safe_shutdown(&self, _start: &[String]) -> Result<PlanStep, ServiceError> {
         Ok(waiting_step(
             "end",
             &[(act("(turn-off-stove middle frying-pan arm1)"), true)],
@@ -95,19 +98,19 @@ impl Services for TestKitchen {
 
     fn confirm_change(&self, _step: usize, _action: usize, _reports: Reporter) {}
 
-    fn mark_change(&self, at: f64) -> Result<String, String> {
+    fn mark_change(&self, at: f64) -> Result<String, ServiceError> {
         Ok(format!("marked at {at}"))
     }
 
-    fn retrain(&self, state: &str) -> Result<String, String> {
+    fn retrain(&self, state: &str) -> Result<String, ServiceError> {
         Ok(format!("retrained {state}"))
     }
 
-    fn save(&self, saved: &SavedSession) -> Result<String, String> {
+    fn save(&self, saved: &SavedSession) -> Result<String, ServiceError> {
         Ok(format!("saved {} functions", saved.calls.len()))
     }
 
-    fn open_recording(&self, name: Option<&str>) -> Result<LabellingView, String> {
+    fn open_recording(&self, name: Option<&str>) -> Result<LabellingView, ServiceError> {
         Ok(new_labelling_view(
             name.unwrap_or("latest.mcap"),
             20.0,
@@ -116,7 +119,7 @@ impl Services for TestKitchen {
         ))
     }
 
-    fn load_frame(&self, _at: f64) -> Result<Picture, String> {
+    fn load_frame(&self, _at: f64) -> Result<Picture, ServiceError> {
         Ok(Picture {
             width: 2,
             height: 2,
@@ -125,7 +128,7 @@ impl Services for TestKitchen {
         })
     }
 
-    fn write_label(&self, state: &str, at: f64, present: bool) -> Result<String, String> {
+    fn write_label(&self, state: &str, at: f64, present: bool) -> Result<String, ServiceError> {
         self.labels
             .lock()
             .unwrap()
@@ -133,7 +136,7 @@ impl Services for TestKitchen {
         Ok(format!("label {state} at {at}"))
     }
 
-    fn journal(&self, event: &Event) -> Result<(), String> {
+    fn journal(&self, event: &Event) -> Result<(), ServiceError> {
         self.journal.lock().unwrap().push(event.event.clone());
         Ok(())
     }

@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 
-use crate::app::executor::JournalSink;
+use crate::app::executor::{JournalSink, JournalWriteError};
 use crate::session::journal::{Event, Journal};
 
 /// The session journal, shared by the console's events and the executor's
@@ -28,23 +28,29 @@ impl SharedJournal {
     }
 
     /// Appends `event` and returns once it is on disk.
-    pub fn append(&self, event: Event) -> Result<(), String> {
+    pub fn append(&self, event: Event) -> Result<(), JournalWriteError> {
         let mut journal = self
             .journal
             .lock()
-            .map_err(|_| "the journal is unusable after an earlier failure".to_string())?;
-        if journal.is_none() {
-            let (opened, _replay) = Journal::open(&self.path)
-                .map_err(|e| format!("cannot open {}: {e}", self.path.display()))?;
-            *journal = Some(opened);
-        }
-        match journal.as_mut() {
-            Some(journal) => journal
-                .append(event)
-                .map(|_| ())
-                .map_err(|e| format!("cannot append to {}: {e}", self.path.display())),
-            None => Err(format!("cannot open {}", self.path.display())),
-        }
+            .map_err(|_| JournalWriteError::Poisoned)?;
+        let journal = match journal.as_mut() {
+            Some(journal) => journal,
+            None => {
+                let (opened, _replay) =
+                    Journal::open(&self.path).map_err(|source| JournalWriteError::Open {
+                        path: self.path.clone(),
+                        source,
+                    })?;
+                journal.insert(opened)
+            }
+        };
+        journal
+            .append(event)
+            .map(|_| ())
+            .map_err(|source| JournalWriteError::Append {
+                path: self.path.clone(),
+                source,
+            })
     }
 }
 
@@ -52,7 +58,7 @@ impl SharedJournal {
 pub(super) struct JournalHandle(pub(super) Arc<SharedJournal>);
 
 impl JournalSink for JournalHandle {
-    fn record(&mut self, event: Event) -> Result<(), String> {
+    fn record(&mut self, event: Event) -> Result<(), JournalWriteError> {
         self.0.append(event)
     }
 }

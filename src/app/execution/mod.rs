@@ -45,6 +45,7 @@ use journal::JournalHandle;
 pub use journal::SharedJournal;
 pub(crate) use kitchen::ground_kitchen;
 pub use kitchen::{KitchenError, KitchenTask, kitchen_task};
+pub use recording::MarkError;
 use recording::{OpenRecording, Tail};
 use watch::RecognisersOf;
 pub use watch::{NoRecognition, Reading, Recognition, Watch};
@@ -109,7 +110,7 @@ enum Order {
     },
     Mark {
         at: f64,
-        reply: Sender<Result<String, String>>,
+        reply: Sender<Result<String, MarkError>>,
     },
 }
 
@@ -203,14 +204,14 @@ impl ExecutionPort {
 
     /// Labels a state change at clock time `at` in the recording being made; returns
     /// once the label is on disk.
-    pub fn mark(&self, at: f64) -> Result<String, String> {
+    pub fn mark(&self, at: f64) -> Result<String, MarkError> {
         let (reply, answer) = channel();
         self.orders
             .send(Order::Mark { at, reply })
-            .map_err(|_| "the robot driver is not running".to_string())?;
+            .map_err(|_| MarkError::DriverGone)?;
         answer
             .recv_timeout(Duration::from_secs(10))
-            .map_err(|_| "the robot driver did not answer".to_string())?
+            .map_err(|_| MarkError::DriverSilent)?
     }
 }
 
@@ -392,8 +393,11 @@ impl Driver {
                 "problem": problem,
             }),
         };
-        if let Err(text) = self.setup.journal.append(start) {
-            self.report(Report::Log { error: true, text });
+        if let Err(error) = self.setup.journal.append(start) {
+            self.report(Report::Log {
+                error: true,
+                text: error.to_string(),
+            });
         }
         self.report(Report::Connection(connection));
     }

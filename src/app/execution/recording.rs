@@ -3,18 +3,45 @@
 use chrono::Utc;
 
 use crate::app::effect::Report;
+use crate::app::executor::JournalWriteError;
 use crate::robot::sim::CAMERA_BACKLOG;
 use crate::robot::{CameraFrame, FrameImage, Robot};
 use crate::robot::{TrueChange, ViewInfo};
 use crate::session::image::CompressedFormat;
 use crate::session::journal::Event;
-use crate::session::labels::{Label, LabelSet, LabelSource};
+use crate::session::labels::{InvalidLabel, Label, LabelError, LabelSet, LabelSource};
 use crate::session::recording::{RecordingOptions, RecordingWriter};
 
 use super::{
     Driver, LEFT_ALONE_HORIZON, RECORDING_TAIL_MAX_S, RECORDING_TAIL_S, TRUE_CHANGE_EVENT,
     clock_now,
 };
+
+/// Why a state change could not be labelled in a recording of the session.
+#[derive(Debug, thiserror::Error)]
+pub enum MarkError {
+    /// No step was watched, so there is no recording to put the mark in.
+    #[error("no recording to label: marks label the recording of a watched step")]
+    NoRecording,
+    /// The recording has started but holds no frame to time the mark by.
+    #[error("the recording has no frame yet: mark again in a moment")]
+    NoFrameYet,
+    /// `labels.toml` could not be read or written.
+    #[error(transparent)]
+    Labels(#[from] LabelError),
+    /// The label has an impossible value (a state name with a space, say).
+    #[error(transparent)]
+    Invalid(#[from] InvalidLabel),
+    /// The simulator's true change could not be journalled before it is labelled.
+    #[error(transparent)]
+    Journal(#[from] JournalWriteError),
+    /// The thread that drives the robot and films its views has ended.
+    #[error("the robot driver is not running")]
+    DriverGone,
+    /// The driver thread did not answer in time.
+    #[error("the robot driver did not answer")]
+    DriverSilent,
+}
 
 /// The recording made while a probe watches a view.
 #[derive(Debug, Clone, PartialEq)]
@@ -188,7 +215,10 @@ impl Driver {
             Ok(true) => {}
             // The change is still to come: its truth is journalled once it happens.
             Ok(false) => self.awaiting_truth.push(open.clone()),
-            Err(text) => self.report(Report::Log { error: true, text }),
+            Err(error) => self.report(Report::Log {
+                error: true,
+                text: error.to_string(),
+            }),
         }
         if let Ok(labels) = LabelSet::load(&labels_path) {
             let mine: Vec<Label> = labels
@@ -228,7 +258,7 @@ impl Driver {
         labels_path: &std::path::Path,
         changes: &[TrueChange],
         left_alone: bool,
-    ) -> Result<bool, String> {
+    ) -> Result<bool, MarkError> {
         let (Some(_), Some((_, start_ns))) = (self.runner.as_ref(), open.start) else {
             return Ok(true);
         };
@@ -251,7 +281,7 @@ impl Driver {
         if !recorded {
             return Ok(true);
         }
-        let mut labels = LabelSet::load(labels_path).map_err(|e| e.to_string())?;
+        let mut labels = LabelSet::load(labels_path)?;
         if labels
             .for_recording(&open.name)
             .iter()
@@ -259,18 +289,16 @@ impl Driver {
         {
             return Ok(true);
         }
-        labels
-            .add(Label {
-                recording: open.name.clone(),
-                topic: open.topic.clone(),
-                state: open.state.clone(),
-                at_s: (stamp_ns - start_ns) as f64 / 1e9,
-                stamp_ns,
-                source: LabelSource::Simulator,
-                created_at: Utc::now(),
-            })
-            .map_err(|(field, reason)| format!("label.{field}: {reason}"))?;
-        labels.save(labels_path).map_err(|e| e.to_string())?;
+        labels.add(Label {
+            recording: open.name.clone(),
+            topic: open.topic.clone(),
+            state: open.state.clone(),
+            at_s: (stamp_ns - start_ns) as f64 / 1e9,
+            stamp_ns,
+            source: LabelSource::Simulator,
+            created_at: Utc::now(),
+        })?;
+        labels.save(labels_path)?;
         Ok(true)
     }
 
@@ -324,7 +352,10 @@ impl Driver {
             match self.label_true_change(&open, &labels_path, changes, left_alone) {
                 Ok(true) => {}
                 Ok(false) => self.awaiting_truth.push(open),
-                Err(text) => self.report(Report::Log { error: true, text }),
+                Err(error) => self.report(Report::Log {
+                    error: true,
+                    text: error.to_string(),
+                }),
             }
         }
     }
@@ -394,17 +425,15 @@ impl Driver {
         true
     }
 
-    pub(super) fn mark(&self, at: f64) -> Result<String, String> {
+    pub(super) fn mark(&self, at: f64) -> Result<String, MarkError> {
         let open = self
             .watching
             .as_ref()
             .and_then(|w| w.recording.as_ref().map(|(_, open)| open))
             .or(self.tail.as_ref().map(|t| &t.open))
             .or(self.last_recording.as_ref())
-            .ok_or("no recording to label: marks label the recording of a watched step")?;
-        let (start_t, start_ns) = open
-            .start
-            .ok_or("the recording has no frame yet: mark again in a moment")?;
+            .ok_or(MarkError::NoRecording)?;
+        let (start_t, start_ns) = open.start.ok_or(MarkError::NoFrameYet)?;
         // The operator sees the latest frame: when recognition lags the clock, the
         // change is at that frame, not later.
         let latest_s = open.end_ns.saturating_sub(start_ns) as f64 / 1e9;
@@ -413,19 +442,17 @@ impl Driver {
             .setup
             .session_dir
             .join(crate::session::directory::LABELS_FILE);
-        let mut labels = LabelSet::load(&labels_path).map_err(|e| e.to_string())?;
-        labels
-            .add(Label {
-                recording: open.name.clone(),
-                topic: open.topic.clone(),
-                state: open.state.clone(),
-                at_s,
-                stamp_ns: start_ns + (at_s * 1e9) as u64,
-                source: LabelSource::Operator,
-                created_at: Utc::now(),
-            })
-            .map_err(|(field, reason)| format!("label.{field}: {reason}"))?;
-        labels.save(&labels_path).map_err(|e| e.to_string())?;
+        let mut labels = LabelSet::load(&labels_path)?;
+        labels.add(Label {
+            recording: open.name.clone(),
+            topic: open.topic.clone(),
+            state: open.state.clone(),
+            at_s,
+            stamp_ns: start_ns + (at_s * 1e9) as u64,
+            source: LabelSource::Operator,
+            created_at: Utc::now(),
+        })?;
+        labels.save(&labels_path)?;
         Ok(format!(
             "labelled {} at {at_s:.1} s in {}",
             open.state, open.name

@@ -572,7 +572,7 @@ fn a_visual_wait_without_a_recogniser_asks_the_operator_and_marks_need_a_recordi
     let (target, reason) = asked.expect("the operator is asked");
     assert_eq!(target, "melt");
     assert!(reason.contains("no recogniser"), "{reason}");
-    assert!(port.mark(1.0).unwrap_err().contains("no recording"));
+    assert!(matches!(port.mark(1.0), Err(MarkError::NoRecording)));
     port.confirm();
     assert!((0..4).any(|_| matches!(
         next_report(&mut inbox),

@@ -15,13 +15,14 @@
 //! no recogniser exists for it. The world state advances only by the effects of
 //! actions the robot confirmed. [`Runner`] wires an executor to a [`Robot`] and a clock.
 
+use std::path::PathBuf;
 use std::time::Duration;
 
 use serde_json::json;
 
 use crate::robot::world::{ActionModel, AtomSet};
 use crate::robot::{ActionId, GroundAction, RobotEvent};
-use crate::session::journal::{Event, Journal};
+use crate::session::journal::{Event, Journal, JournalError};
 
 mod ending;
 mod runner;
@@ -44,22 +45,51 @@ pub struct PlannedAction {
 /// The journal note that the robot refused a send before anything reached it.
 pub const NOT_SENT: &str = "executor.not-sent";
 
+/// Why an event could not be written to the journal; each names the journal's file.
+#[derive(Debug, thiserror::Error)]
+pub enum JournalWriteError {
+    /// An earlier writer panicked while it held the journal.
+    #[error("the journal is unusable after an earlier failure")]
+    Poisoned,
+    /// The journal file could not be opened (or created).
+    #[error("cannot open {path}: {source}")]
+    Open {
+        /// The journal file.
+        path: PathBuf,
+        /// Why it could not be opened.
+        #[source]
+        source: JournalError,
+    },
+    /// The event could not be appended, or not synced to disk.
+    #[error("cannot append to {path}: {source}")]
+    Append {
+        /// The journal file.
+        path: PathBuf,
+        /// Why the append failed.
+        #[source]
+        source: JournalError,
+    },
+}
+
 /// Where the journal goes. [`Journal`] is the real one; tests may keep events in memory.
 pub trait JournalSink {
     /// Writes `event` durably before returning.
-    fn record(&mut self, event: Event) -> Result<(), String>;
+    fn record(&mut self, event: Event) -> Result<(), JournalWriteError>;
 }
 
 impl JournalSink for Journal {
-    fn record(&mut self, event: Event) -> Result<(), String> {
+    fn record(&mut self, event: Event) -> Result<(), JournalWriteError> {
         self.append(event)
             .map(|_| ())
-            .map_err(|err| err.to_string())
+            .map_err(|source| JournalWriteError::Append {
+                path: self.path().to_path_buf(),
+                source,
+            })
     }
 }
 
 impl JournalSink for Vec<Event> {
-    fn record(&mut self, event: Event) -> Result<(), String> {
+    fn record(&mut self, event: Event) -> Result<(), JournalWriteError> {
         self.push(event);
         Ok(())
     }
@@ -182,7 +212,7 @@ pub enum Phase {
 #[derive(Debug, thiserror::Error)]
 pub enum ExecutorError {
     #[error("cannot write the journal, so execution halts: {0}")]
-    Journal(String),
+    Journal(#[source] JournalWriteError),
 }
 
 /// The executor.

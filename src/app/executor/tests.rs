@@ -11,7 +11,7 @@ use crate::robot::world::tests::task_from;
 struct Shared(Arc<Mutex<Vec<Event>>>);
 
 impl JournalSink for Shared {
-    fn record(&mut self, event: Event) -> Result<(), String> {
+    fn record(&mut self, event: Event) -> Result<(), JournalWriteError> {
         self.0.lock().unwrap().push(event);
         Ok(())
     }
@@ -20,8 +20,15 @@ impl JournalSink for Shared {
 struct Broken;
 
 impl JournalSink for Broken {
-    fn record(&mut self, _event: Event) -> Result<(), String> {
-        Err("disk full".into())
+    fn record(&mut self, _event: Event) -> Result<(), JournalWriteError> {
+        let path = PathBuf::from("journal.jsonl");
+        Err(JournalWriteError::Append {
+            path: path.clone(),
+            source: JournalError::Io {
+                path,
+                source: std::io::Error::from(std::io::ErrorKind::StorageFull),
+            },
+        })
     }
 }
 
@@ -487,6 +494,15 @@ fn a_journal_that_cannot_be_written_halts_before_anything_is_sent() {
         Box::new(Broken),
     );
     let err = executor.handle(Duration::ZERO, Input::Start).unwrap_err();
-    assert!(err.to_string().contains("disk full"));
+    assert!(err.to_string().contains("journal.jsonl"), "{err}");
+    // The halt keeps why the disk refused, for whoever decides what to do about it.
+    let ExecutorError::Journal(JournalWriteError::Append {
+        source: JournalError::Io { source, .. },
+        ..
+    }) = &err
+    else {
+        panic!("not an append failure: {err:?}");
+    };
+    assert_eq!(source.kind(), std::io::ErrorKind::StorageFull);
     assert_eq!(*executor.phase(), Phase::Ready);
 }

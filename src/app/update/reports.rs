@@ -7,12 +7,12 @@ impl App {
         match report {
             Report::Converted(Ok(converted)) => self.converted(converted, out),
             Report::Converted(Err(error)) => {
-                self.state.conversion.status = WorkStatus::Failed(error.clone());
+                self.state.conversion.status = WorkStatus::Failed(error.to_string());
                 self.log(Level::Error, format!("conversion failed: {error}"));
             }
             Report::Planned(Ok(planned)) => self.planned(planned, out),
             Report::Planned(Err(error)) => {
-                self.state.plan.status = WorkStatus::Failed(error.clone());
+                self.state.plan.status = WorkStatus::Failed(error.to_string());
                 self.log(Level::Error, format!("planning failed: {error}"));
             }
             Report::SafeShutdownPlanned(Ok(step)) => {
@@ -214,14 +214,17 @@ impl App {
                 self.state.recognition.retraining = None;
                 self.say(text);
             }
-            Report::LabelWritten(Err(error)) => self.log(Level::Error, error),
+            Report::LabelWritten(Err(error)) => self.log(Level::Error, error.to_string()),
             Report::Saved(Err(error)) => {
                 self.saving = None;
-                self.log(Level::Error, error);
+                self.log(Level::Error, error.to_string());
             }
             Report::Retrained(Err(error)) => {
                 self.state.recognition.retraining = None;
-                self.log(Level::Error, format!("retrain: {error}"));
+                // A training failure's causes (the file, the encoder) are what the
+                // operator acts on, so the whole chain is shown.
+                let text = crate::app::retrain::error_chain(&error);
+                self.log(Level::Error, format!("retrain: {text}"));
             }
             Report::Log { error, text } => {
                 self.log(if error { Level::Error } else { Level::Info }, text);

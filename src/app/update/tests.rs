@@ -6,7 +6,16 @@ use std::sync::Arc;
 use super::*;
 use crate::app::ManualClock;
 use crate::app::command::PlanMode;
+use crate::app::services::{Failure, ServiceError};
 use crate::app::state::{Detail, LogEntry, RecipeView, TimelineLabel};
+
+/// A failed conversion or plan, for tests where why it failed does not matter.
+fn no_scene() -> Failure {
+    ServiceError::NoScene {
+        session: "r".into(),
+    }
+    .into()
+}
 
 /// A ground action written in PDDL form.
 fn act(text: &str) -> GroundAction {
@@ -189,7 +198,7 @@ fn converting_again_asks_before_it_replaces_edits_and_undo_brings_them_back() {
         matches!(&effects[..], [Effect::Convert { .. }]),
         "{effects:?}"
     );
-    app.update(Message::Report(Report::Converted(Err("offline".into()))));
+    app.update(Message::Report(Report::Converted(Err(no_scene()))));
     run(&mut app, "delete-step");
     let effects = without_records(run(&mut app, "convert"));
     assert!(effects.is_empty(), "{effects:?}");
@@ -234,7 +243,7 @@ fn planning_from_step_one_after_actions_ran_asks_first() {
         matches!(&effects[..], [Effect::Plan(r)] if r.start.is_some()),
         "{effects:?}"
     );
-    app.update(Message::Report(Report::Planned(Err("test".into()))));
+    app.update(Message::Report(Report::Planned(Err(no_scene()))));
     run(&mut app, "plan");
     let effects = without_records(run(&mut app, "yes"));
     assert!(
