@@ -18,24 +18,49 @@ pub(crate) struct FoxgloveImage {
     pub data: Vec<u8>,
 }
 
+/// Why a message is not a `foxglove.CompressedImage` souschef can read; byte positions
+/// count from the start of the (sub)message being read.
+#[derive(Debug, thiserror::Error)]
+pub(crate) enum FoxgloveError {
+    #[error("protobuf varint cut short at byte {at}")]
+    VarintCutShort { at: usize },
+    #[error("protobuf varint too long at byte {at}")]
+    VarintTooLong { at: usize },
+    #[error("protobuf field {number} cut short")]
+    FieldCutShort { number: u64 },
+    #[error("protobuf field {number} runs past the message")]
+    FieldPastEnd { number: u64 },
+    #[error("protobuf wire type {wire} is not supported")]
+    WireType { wire: u64 },
+    #[error("{field} is not UTF-8")]
+    NotUtf8 { field: &'static str },
+    #[error("timestamp out of range")]
+    TimestampOutOfRange,
+    /// The JSON form does not parse, or lacks `data`.
+    #[error(transparent)]
+    Json(#[from] serde_json::Error),
+    #[error("data is not base64: {0}")]
+    Base64(#[source] base64::DecodeError),
+}
+
 /// Reads one protobuf varint.
-fn varint(bytes: &[u8], pos: &mut usize) -> Result<u64, String> {
+fn varint(bytes: &[u8], pos: &mut usize) -> Result<u64, FoxgloveError> {
     let mut value = 0u64;
     for shift in (0..64).step_by(7) {
         let byte = *bytes
             .get(*pos)
-            .ok_or_else(|| format!("protobuf varint cut short at byte {pos}"))?;
+            .ok_or(FoxgloveError::VarintCutShort { at: *pos })?;
         *pos += 1;
         value |= u64::from(byte & 0x7f) << shift;
         if byte & 0x80 == 0 {
             return Ok(value);
         }
     }
-    Err(format!("protobuf varint too long at byte {pos}"))
+    Err(FoxgloveError::VarintTooLong { at: *pos })
 }
 
 /// Splits a protobuf message into (field number, wire type, varint value or bytes).
-fn fields(bytes: &[u8]) -> Result<Vec<(u64, Field<'_>)>, String> {
+fn fields(bytes: &[u8]) -> Result<Vec<(u64, Field<'_>)>, FoxgloveError> {
     let mut out = Vec::new();
     let mut pos = 0;
     while pos < bytes.len() {
@@ -47,21 +72,22 @@ fn fields(bytes: &[u8]) -> Result<Vec<(u64, Field<'_>)>, String> {
                 let len = if wire == 1 { 8 } else { 4 };
                 pos += len;
                 if pos > bytes.len() {
-                    return Err(format!("protobuf field {number} cut short"));
+                    return Err(FoxgloveError::FieldCutShort { number });
                 }
                 Field::Fixed
             }
             2 => {
-                let len = usize::try_from(varint(bytes, &mut pos)?).map_err(|e| e.to_string())?;
-                let end = pos
-                    .checked_add(len)
+                // A length beyond usize runs past any message in memory too.
+                let end = usize::try_from(varint(bytes, &mut pos)?)
+                    .ok()
+                    .and_then(|len| pos.checked_add(len))
                     .filter(|&end| end <= bytes.len())
-                    .ok_or_else(|| format!("protobuf field {number} runs past the message"))?;
+                    .ok_or(FoxgloveError::FieldPastEnd { number })?;
                 let slice = &bytes[pos..end];
                 pos = end;
                 Field::Bytes(slice)
             }
-            other => return Err(format!("protobuf wire type {other} is not supported")),
+            wire => return Err(FoxgloveError::WireType { wire }),
         };
         out.push((number, field));
     }
@@ -75,15 +101,15 @@ enum Field<'a> {
 }
 
 /// Decodes a protobuf `foxglove.CompressedImage`.
-pub(crate) fn decode_protobuf(bytes: &[u8]) -> Result<FoxgloveImage, String> {
+pub(crate) fn decode_protobuf(bytes: &[u8]) -> Result<FoxgloveImage, FoxgloveError> {
     let mut image = FoxgloveImage {
         stamp_ns: 0,
         frame_id: String::new(),
         format: String::new(),
         data: Vec::new(),
     };
-    let text = |b: &[u8], name: &str| {
-        String::from_utf8(b.to_vec()).map_err(|_| format!("{name} is not UTF-8"))
+    let text = |b: &[u8], field: &'static str| {
+        String::from_utf8(b.to_vec()).map_err(|_| FoxgloveError::NotUtf8 { field })
     };
     for (number, field) in fields(bytes)? {
         match (number, field) {
@@ -99,7 +125,7 @@ pub(crate) fn decode_protobuf(bytes: &[u8]) -> Result<FoxgloveImage, String> {
                 image.stamp_ns = seconds
                     .checked_mul(1_000_000_000)
                     .and_then(|s| s.checked_add(nanos))
-                    .ok_or("timestamp out of range")?;
+                    .ok_or(FoxgloveError::TimestampOutOfRange)?;
             }
             (2, Field::Bytes(data)) => image.data = data.to_vec(),
             (3, Field::Bytes(format)) => image.format = text(format, "format")?,
@@ -129,17 +155,17 @@ struct JsonImage {
 }
 
 /// Decodes a JSON `foxglove.CompressedImage`.
-pub(crate) fn decode_json(bytes: &[u8]) -> Result<FoxgloveImage, String> {
-    let image: JsonImage = serde_json::from_slice(bytes).map_err(|e| e.to_string())?;
+pub(crate) fn decode_json(bytes: &[u8]) -> Result<FoxgloveImage, FoxgloveError> {
+    let image: JsonImage = serde_json::from_slice(bytes)?;
     let data = base64::engine::general_purpose::STANDARD
         .decode(image.data.as_bytes())
-        .map_err(|e| format!("data is not base64: {e}"))?;
+        .map_err(FoxgloveError::Base64)?;
     let stamp_ns = image
         .timestamp
         .map_or(Some(0), |t| {
             t.sec.checked_mul(1_000_000_000)?.checked_add(t.nsec)
         })
-        .ok_or("timestamp out of range")?;
+        .ok_or(FoxgloveError::TimestampOutOfRange)?;
     Ok(FoxgloveImage {
         stamp_ns,
         frame_id: image.frame_id,
@@ -196,7 +222,15 @@ mod tests {
         assert_eq!(image.frame_id, "cam");
         assert_eq!(image.format, "jpeg");
         assert_eq!(image.data, vec![0xff, 0xd8, 0xff, 1]);
-        assert!(decode_protobuf(&bytes[..bytes.len() - 12]).is_err());
+        // Cut inside the picture's bytes: the error names their field.
+        assert!(
+            matches!(
+                decode_protobuf(&bytes[..bytes.len() - 12]),
+                Err(FoxgloveError::FieldPastEnd { number: 2 })
+            ),
+            "{:?}",
+            decode_protobuf(&bytes[..bytes.len() - 12])
+        );
     }
 
     #[test]
@@ -206,6 +240,7 @@ mod tests {
         assert_eq!(image.stamp_ns, 3_000_000_004);
         assert_eq!(image.data, vec![0x89, b'P', b'N', b'G']);
         let err = decode_json(br#"{"data":"***"}"#).unwrap_err();
-        assert!(err.contains("base64"), "{err}");
+        assert!(matches!(err, FoxgloveError::Base64(_)), "{err}");
+        assert!(err.to_string().contains("base64"), "{err}");
     }
 }

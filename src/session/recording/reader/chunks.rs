@@ -21,6 +21,17 @@ pub(crate) struct RawCopy<'a> {
     pub data: &'a [u8],
 }
 
+/// Why a chunk record's messages cannot be read out.
+#[derive(Debug, thiserror::Error)]
+pub(super) enum ChunkError {
+    /// The record is of another kind.
+    #[error("not a chunk")]
+    NotAChunk,
+    /// The mcap library refused the chunk: a bad CRC, bad compression, a record cut short.
+    #[error(transparent)]
+    Mcap(#[from] mcap::McapError),
+}
+
 /// The records found in one chunk.
 pub(super) struct ChunkContents {
     pub(super) messages: Vec<RawMessage>,
@@ -29,20 +40,21 @@ pub(super) struct ChunkContents {
 }
 
 /// Decompresses a chunk record body and collects its records, checking its CRC.
-pub(super) fn read_chunk(body: &[u8]) -> Result<ChunkContents, String> {
+pub(super) fn read_chunk(body: &[u8]) -> Result<ChunkContents, ChunkError> {
     read_chunk_records(body, true)
 }
 
 /// Like [`read_chunk`], without the CRC check: to salvage records from a damaged chunk.
-pub(super) fn read_chunk_unchecked(body: &[u8]) -> Result<ChunkContents, String> {
+pub(super) fn read_chunk_unchecked(body: &[u8]) -> Result<ChunkContents, ChunkError> {
     read_chunk_records(body, false)
 }
 
-pub(super) fn read_chunk_records(body: &[u8], check_crc: bool) -> Result<ChunkContents, String> {
-    let (mut header, data) = match mcap::parse_record(OP_CHUNK, body) {
-        Ok(Record::Chunk { header, data }) => (header, data),
-        Ok(_) => return Err("not a chunk".into()),
-        Err(err) => return Err(err.to_string()),
+pub(super) fn read_chunk_records(
+    body: &[u8],
+    check_crc: bool,
+) -> Result<ChunkContents, ChunkError> {
+    let Record::Chunk { mut header, data } = mcap::parse_record(OP_CHUNK, body)? else {
+        return Err(ChunkError::NotAChunk);
     };
     let mut contents = ChunkContents {
         messages: Vec::new(),
@@ -53,9 +65,9 @@ pub(super) fn read_chunk_records(body: &[u8], check_crc: bool) -> Result<ChunkCo
         // A zero CRC means "not computed" to the chunk reader.
         header.uncompressed_crc = 0;
     }
-    let records = mcap::read::ChunkReader::new(header, &data).map_err(|e| e.to_string())?;
+    let records = mcap::read::ChunkReader::new(header, &data)?;
     for record in records {
-        match record.map_err(|e| e.to_string())? {
+        match record? {
             Record::Message { header, data } => contents.messages.push(RawMessage {
                 channel_id: header.channel_id,
                 sequence: header.sequence,

@@ -512,7 +512,7 @@ impl RecordingReader {
                 } else {
                     foxglove::decode_json(&message.data)
                 }
-                .map_err(bad)?;
+                .map_err(|e| bad(e.to_string()))?;
                 let format = CompressedFormat::detect(&decoded.format, &decoded.data)
                     .ok_or_else(|| bad(format!("unsupported image format `{}`", decoded.format)))?;
                 return Ok(ImageMessage {
@@ -590,7 +590,7 @@ impl RecordingReader {
                 "expected a chunk record, found opcode {op:#04x}"
             )));
         }
-        let mut parsed = read_chunk(&body).map_err(chunk_error)?;
+        let mut parsed = read_chunk(&body).map_err(|e| chunk_error(e.to_string()))?;
         parsed.messages.sort_by_key(|m| m.log_time);
         let messages = Arc::new(parsed.messages);
         if let Ok(mut cache) = self.cache.lock() {
