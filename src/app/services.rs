@@ -27,7 +27,7 @@ use crate::llm::config::LlmSection;
 use crate::llm::conversion::{Converter, Overrides};
 use crate::recipe::explain::Explanation;
 use crate::recipe::goals::end_condition;
-use crate::recipe::plan::{Kitchen, PlanConfig, PlanError, PlannedStep};
+use crate::recipe::plan::{FactError, Kitchen, PlanConfig, PlanError, PlannedStep};
 use crate::recipe::sequence::SequenceError;
 use crate::recipe::{self, Scene};
 use crate::recipe::{Atom, StepGoal, StepKind};
@@ -60,6 +60,9 @@ pub enum ServiceError {
     /// A fact of the state to plan from is not of the form `(pred arg ...)`.
     #[error("`{fact}` is not a ground fact")]
     NotAFact { fact: String },
+    /// A fact the operator typed cannot hold in the session's kitchen.
+    #[error(transparent)]
+    Fact(#[from] FactError),
     /// The bundled kitchen domain does not load (shared: it is parsed once per process).
     #[error(transparent)]
     Domain(Arc<PlanError>),
@@ -259,19 +262,15 @@ impl CallChecker for SceneChecker {
         results
     }
 
-    fn check_fact(&self, fact: &str, calls: &[String]) -> Result<(), String> {
-        let atom = parse_atoms(&[fact.to_string()])
-            .map_err(|e| e.to_string())?
-            .into_iter()
-            .next()
-            .ok_or_else(|| format!("`{fact}` is not a fact"))?;
+    fn check_fact(&self, fact: &str, calls: &[String]) -> Result<(), ServiceError> {
+        let atom = Atom::parse(fact).ok_or_else(|| ServiceError::NotAFact {
+            fact: fact.to_string(),
+        })?;
         // Mixtures and target states the recipe names are objects of its kitchen too.
         let text: String = calls.iter().map(|c| format!("{c}\n")).collect();
         let report = recipe::analyse_sequence(&text, "sequence", Some(&self.scene));
         let scene = report.sequence.extend_scene(&self.scene);
-        kitchen()
-            .map_err(|e| e.to_string())?
-            .check_fact(&scene, &atom)
+        Ok(kitchen()?.check_fact(&scene, &atom)?)
     }
 }
 
@@ -1097,6 +1096,21 @@ mod tests {
         assert!(planned.steps[0].explanation.is_none());
         let why = planned.steps[1].explanation.as_deref().unwrap();
         assert!(why.contains("unreachable") || !why.is_empty(), "{why}");
+    }
+
+    #[test]
+    fn a_fact_about_an_object_the_kitchen_lacks_names_it() {
+        let setup = SessionSetup::open(&bundled_session(), "person-set").unwrap();
+        let error = setup
+            .checker()
+            .check_fact("(at toaster stove)", &[])
+            .unwrap_err();
+        let ServiceError::Fact(FactError::UnknownObject { object, known }) = &error else {
+            panic!("not an unknown object: {error:?}");
+        };
+        assert_eq!(object, "toaster");
+        assert!(known.iter().any(|k| k == "frying-pan"), "{known:?}");
+        assert!(error.to_string().contains("no object `toaster`"), "{error}");
     }
 
     #[test]

@@ -126,7 +126,7 @@ impl App {
     }
 
     /// Why the kitchen cannot have `fact`, as the checker of the scene sees it.
-    fn check_fact(&self, fact: &str) -> Result<(), String> {
+    fn check_fact(&self, fact: &str) -> Result<(), ServiceError> {
         let calls: Vec<String> = self.state.sequence.iter().map(|s| s.call.clone()).collect();
         self.checker.check_fact(fact, &calls)
     }

@@ -10,6 +10,7 @@ use super::command::{Command, Pane};
 use super::effect::{
     Converted, Effect, Event, Message, PlanRequest, Planned, Report, SavedSession,
 };
+use super::services::ServiceError;
 use super::state::{
     ActionStatus, AppState, Attempt, ExecMode, LabellingView, Level, LineInput, LogEntry, Overlay,
     PlanStep, ProbeEntry, PromptPurpose, Question, SavedBaseline, Screen, SequenceStep, TextEdit,
@@ -40,7 +41,7 @@ pub trait CallChecker: Send + Sync {
 
     /// Why `fact` (canonical `(pred arg ...)`) cannot be a fact of the kitchen the calls
     /// cook in; nothing when it can, or when no kitchen is known.
-    fn check_fact(&self, _fact: &str, _calls: &[String]) -> Result<(), String> {
+    fn check_fact(&self, _fact: &str, _calls: &[String]) -> Result<(), ServiceError> {
         Ok(())
     }
 }

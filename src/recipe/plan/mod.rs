@@ -182,6 +182,54 @@ pub enum PlanError {
     },
 }
 
+/// Why an atom cannot be a fact of a scene's kitchen; each names the offending
+/// predicate or argument and what the kitchen has instead.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum FactError {
+    /// The domain has no such predicate.
+    #[error("the kitchen domain has no predicate `{predicate}` (it has {})", .known.join(", "))]
+    UnknownPredicate {
+        predicate: String,
+        /// The domain's predicates.
+        known: Vec<String>,
+    },
+    /// The predicate takes another number of arguments.
+    #[error(
+        "`{predicate}` takes {} argument{} ({}), not {given}",
+        .wanted.len(),
+        if .wanted.len() == 1 { "" } else { "s" },
+        .wanted.join(" ")
+    )]
+    Arity {
+        predicate: String,
+        /// The predicate's parameters, `?name - type` each.
+        wanted: Vec<String>,
+        given: usize,
+    },
+    /// An argument is no object of the scene.
+    #[error("the kitchen has no object `{object}` (it has {})", .known.join(", "))]
+    UnknownObject {
+        object: String,
+        /// The scene's objects, sorted.
+        known: Vec<String>,
+    },
+    /// An argument is an object of the wrong type for its place.
+    #[error(
+        "`{object}` is a {kind}, but `{predicate}` wants a {wanted_type} there ({})",
+        .wanted.join(" ")
+    )]
+    WrongType {
+        object: String,
+        /// The object's kind.
+        kind: String,
+        predicate: String,
+        /// The type the predicate wants in the argument's place.
+        wanted_type: String,
+        /// The predicate's parameters, `?name - type` each.
+        wanted: Vec<String>,
+    },
+}
+
 /// The kitchen domain, parsed once, with which recipes are planned.
 #[derive(Debug, Clone)]
 pub struct Kitchen {
@@ -229,15 +277,13 @@ impl Kitchen {
     /// have, the wrong number of arguments, or an argument that is no object of the scene
     /// or not of the type the predicate wants. An operator's edit of the world is checked
     /// with it, so that a fact no step could use is refused where it is typed.
-    pub fn check_fact(&self, scene: &Scene, atom: &Atom) -> Result<(), String> {
+    pub fn check_fact(&self, scene: &Scene, atom: &Atom) -> Result<(), FactError> {
         let predicates = &self.domain.predicates;
         let Some(signature) = predicates.iter().find(|p| p.name.text == atom.predicate) else {
-            let known: Vec<&str> = predicates.iter().map(|p| p.name.text.as_str()).collect();
-            return Err(format!(
-                "the kitchen domain has no predicate `{}` (it has {})",
-                atom.predicate,
-                known.join(", ")
-            ));
+            return Err(FactError::UnknownPredicate {
+                predicate: atom.predicate.clone(),
+                known: predicates.iter().map(|p| p.name.text.clone()).collect(),
+            });
         };
         let wanted: Vec<String> = signature
             .params
@@ -245,33 +291,31 @@ impl Kitchen {
             .map(|p| format!("{} - {}", p.name.text, param_type(&p.types)))
             .collect();
         if signature.params.len() != atom.args.len() {
-            return Err(format!(
-                "`{}` takes {} argument{} ({}), not {}",
-                atom.predicate,
-                signature.params.len(),
-                if signature.params.len() == 1 { "" } else { "s" },
-                wanted.join(" "),
-                atom.args.len()
-            ));
+            return Err(FactError::Arity {
+                predicate: atom.predicate.clone(),
+                wanted,
+                given: atom.args.len(),
+            });
         }
         for (arg, param) in atom.args.iter().zip(&signature.params) {
             let Some(kind) = scene.kind_of(arg) else {
-                let mut names: Vec<&str> = scene.all_names().collect();
-                names.sort_unstable();
-                return Err(format!(
-                    "the kitchen has no object `{arg}` (it has {})",
-                    names.join(", ")
-                ));
+                let mut known: Vec<String> = scene.all_names().map(str::to_string).collect();
+                known.sort_unstable();
+                return Err(FactError::UnknownObject {
+                    object: arg.clone(),
+                    known,
+                });
             };
             let ty = param_type(&param.types);
             let fits = ty == "object" || Kind::from_name(ty).is_some_and(|k| kind.is_a(k));
             if !fits {
-                return Err(format!(
-                    "`{arg}` is a {}, but `{}` wants a {ty} there ({})",
-                    kind.name(),
-                    atom.predicate,
-                    wanted.join(" ")
-                ));
+                return Err(FactError::WrongType {
+                    object: arg.clone(),
+                    kind: kind.name().to_string(),
+                    predicate: atom.predicate.clone(),
+                    wanted_type: ty.to_string(),
+                    wanted,
+                });
             }
         }
         Ok(())
