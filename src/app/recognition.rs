@@ -8,10 +8,11 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, RwLock};
 use std::time::Duration;
 
-use super::execution::{Reading, Recognition, Watch};
+use super::execution::{Reading, Recognition, RecognitionError, Watch};
 use super::executor::Recognisers;
 use crate::robot::{CameraFrame, ViewInfo};
 use crate::session::Session;
+use crate::vision::VisionError;
 use crate::vision::live::{LiveOptions, LiveRecogniser, ProbeIndex, trained_probes};
 
 /// The session and its probes as last read from disk.
@@ -43,8 +44,8 @@ pub struct SessionRecognition {
 
 impl SessionRecognition {
     /// The trained probes named by `dir/session.toml`.
-    pub fn open(dir: &std::path::Path) -> Result<Self, String> {
-        let session = Session::open(dir).map_err(|e| e.to_string())?;
+    pub fn open(dir: &std::path::Path) -> Result<Self, RecognitionError> {
+        let session = Session::open(dir)?;
         let index = trained_probes(&session);
         Ok(SessionRecognition {
             shared: Arc::new(Shared {
@@ -88,7 +89,7 @@ impl Recognisers for SessionRecognition {
 }
 
 impl Recognition for SessionRecognition {
-    fn watch(&self, probe: &str, view: &ViewInfo) -> Result<Box<dyn Watch>, String> {
+    fn watch(&self, probe: &str, view: &ViewInfo) -> Result<Box<dyn Watch>, RecognitionError> {
         let generation = self.shared.generation.load(Ordering::SeqCst);
         let live = open_live(&self.shared, probe, &view.vessel)?;
         Ok(Box::new(LiveWatch {
@@ -100,9 +101,9 @@ impl Recognition for SessionRecognition {
         }))
     }
 
-    fn reload(&self) -> Result<(), String> {
+    fn reload(&self) -> Result<(), RecognitionError> {
         let dir = self.shared.read().session.dir().to_path_buf();
-        let session = Session::open(&dir).map_err(|e| e.to_string())?;
+        let session = Session::open(&dir)?;
         let index = trained_probes(&session);
         {
             let mut loaded = self
@@ -117,10 +118,9 @@ impl Recognition for SessionRecognition {
     }
 }
 
-fn open_live(shared: &Shared, probe: &str, vessel: &str) -> Result<LiveRecogniser, String> {
+fn open_live(shared: &Shared, probe: &str, vessel: &str) -> Result<LiveRecogniser, VisionError> {
     let loaded = shared.read();
     LiveRecogniser::open(&loaded.session, probe, Some(vessel), &shared.options)
-        .map_err(|e| e.to_string())
 }
 
 /// A live recogniser seen as the driver's watch; after a reload it goes on with the
@@ -136,14 +136,14 @@ struct LiveWatch {
 impl LiveWatch {
     /// Switches to the probes read by the latest reload, if any. A probe that cannot
     /// be opened leaves the running one in place.
-    fn follow_reload(&mut self) -> Result<(), String> {
+    fn follow_reload(&mut self) -> Result<(), RecognitionError> {
         let now = self.shared.generation.load(Ordering::SeqCst);
         if now == self.generation {
             return Ok(());
         }
         self.generation = now;
         self.live = open_live(&self.shared, &self.probe, &self.vessel)
-            .map_err(|e| format!("the retrained probe cannot watch, keeping the old one: {e}"))?;
+            .map_err(RecognitionError::Retrained)?;
         Ok(())
     }
 }
@@ -157,9 +157,9 @@ impl Watch for LiveWatch {
         self.live.config().threshold
     }
 
-    fn push_batch(&mut self, frames: &[&CameraFrame]) -> Result<Vec<Reading>, String> {
+    fn push_batch(&mut self, frames: &[&CameraFrame]) -> Result<Vec<Reading>, RecognitionError> {
         self.follow_reload()?;
-        let readings = self.live.push_cameras(frames).map_err(|e| e.to_string())?;
+        let readings = self.live.push_cameras(frames)?;
         Ok(readings
             .into_iter()
             .map(|reading| Reading {

@@ -22,19 +22,22 @@ use super::terminal::FRAME;
 use crate::app::clock::{Clock, ScaledClock};
 use crate::app::command::{Command, Pane};
 use crate::app::effect::{Message, Report};
-use crate::app::execution::Recognition;
+use crate::app::execution::{Recognition, RecognitionError};
 use crate::app::recognition::SessionRecognition;
 use crate::app::runtime::{Runtime, channel};
-use crate::app::services::{KitchenServices, ServiceOptions, SessionSetup};
+use crate::app::services::{KitchenServices, ServiceError, ServiceOptions, SessionSetup};
 use crate::app::state::WorkStatus;
 use crate::app::update::App;
 
 /// Why the benchmark could not run.
 #[derive(Debug, thiserror::Error)]
 pub enum BenchError {
-    /// The session cannot be opened or has no recogniser.
+    /// The session cannot be opened.
     #[error("session: {0}")]
-    Session(String),
+    Session(#[from] ServiceError),
+    /// The session's recognisers cannot be read.
+    #[error("session: {0}")]
+    Recognition(#[from] RecognitionError),
     /// The kitchen did not get to the watched step in time.
     #[error("{0}")]
     Kitchen(String),
@@ -173,9 +176,8 @@ fn key(code: KeyCode) -> Event {
 
 /// Cooks the session up to its first watched step, then scrolls while it is watched.
 pub fn run(options: &BenchOptions, ui: &mut Ui) -> Result<BenchReport, BenchError> {
-    let setup = SessionSetup::open(&options.session, "person-set")
-        .map_err(|e| BenchError::Session(e.to_string()))?;
-    let recognition = SessionRecognition::open(&options.session).map_err(BenchError::Session)?;
+    let setup = SessionSetup::open(&options.session, "person-set")?;
+    let recognition = SessionRecognition::open(&options.session)?;
     let clock: Arc<dyn Clock> = Arc::new(ScaledClock::new(options.speed));
     let mut service_options = ServiceOptions {
         clock: clock.clone(),
@@ -221,7 +223,11 @@ pub fn run(options: &BenchOptions, ui: &mut Ui) -> Result<BenchReport, BenchErro
     h.until("the recogniser to watch", slow, |a| {
         a.state().recognition.target.is_some() && !a.state().recognition.samples.is_empty()
     })?;
-    let target = h.app.state().recognition.target.clone().unwrap_or_default();
+    let target = h.app.state().recognition
+        .target
+        .as_ref()
+        .map(ToString::to_string)
+        .unwrap_or_default();
     h.command(Command::Focus(Pane::World));
 
     let size = Rect::new(0, 0, options.width, options.height);

@@ -48,7 +48,7 @@ pub use kitchen::{KitchenError, KitchenTask, kitchen_task};
 pub use recording::MarkError;
 use recording::{OpenRecording, Tail};
 use watch::RecognisersOf;
-pub use watch::{NoRecognition, Reading, Recognition, Watch};
+pub use watch::{NoRecognition, Reading, Recognition, RecognitionError, Watch};
 
 /// How often the driver polls the robot when nothing else wakes it: often enough that
 /// a kitchen run ten times faster than real time still renders 10 frames a second.

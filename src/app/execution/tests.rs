@@ -13,6 +13,7 @@ use crate::robot::{CameraFrame, ViewInfo};
 use crate::session::directory::{RobotConfig, ViewConfig};
 use crate::session::journal::replay;
 use crate::session::labels::{LabelSet, LabelSource};
+use crate::vision::VisionError;
 
 fn bundled_scene() -> (Scene, BTreeSet<Atom>) {
     let text = crate::recipe::bundled::scene_text("butter-sunny-side-up", "person-set").unwrap();
@@ -83,7 +84,7 @@ impl Recognisers for OneProbe {
 }
 
 impl Recognition for OneProbe {
-    fn watch(&self, _probe: &str, _view: &ViewInfo) -> Result<Box<dyn Watch>, String> {
+    fn watch(&self, _probe: &str, _view: &ViewInfo) -> Result<Box<dyn Watch>, RecognitionError> {
         Ok((self.0)())
     }
 }
@@ -133,7 +134,7 @@ impl Watch for SlowWatch {
     fn threshold(&self) -> f64 {
         0.5
     }
-    fn push_batch(&mut self, frames: &[&CameraFrame]) -> Result<Vec<Reading>, String> {
+    fn push_batch(&mut self, frames: &[&CameraFrame]) -> Result<Vec<Reading>, RecognitionError> {
         std::thread::sleep(Duration::from_millis(60));
         let mut batches = self.batches.lock().unwrap();
         batches.push(frames.len());
@@ -172,13 +173,15 @@ impl Watch for FlakyWatch {
     fn threshold(&self) -> f64 {
         0.5
     }
-    fn push_batch(&mut self, frames: &[&CameraFrame]) -> Result<Vec<Reading>, String> {
+    fn push_batch(&mut self, frames: &[&CameraFrame]) -> Result<Vec<Reading>, RecognitionError> {
         // Slow batches, so that frames pile up between polls.
         if frames.len() > 1 {
             std::thread::sleep(Duration::from_millis(60));
         }
         if let Some(bad) = frames.iter().find(|f| unreadable(f)) {
-            return Err(format!("frame at {:?} cannot be decoded", bad.stamp));
+            return Err(
+                VisionError::Input(format!("frame at {:?} cannot be decoded", bad.stamp)).into(),
+            );
         }
         let mut read = self.read.lock().unwrap();
         Ok(frames
@@ -308,7 +311,7 @@ impl Watch for EarlyWatch {
     fn threshold(&self) -> f64 {
         0.5
     }
-    fn push_batch(&mut self, frames: &[&CameraFrame]) -> Result<Vec<Reading>, String> {
+    fn push_batch(&mut self, frames: &[&CameraFrame]) -> Result<Vec<Reading>, RecognitionError> {
         std::thread::sleep(Duration::from_millis(30));
         Ok(frames
             .iter()

@@ -10,6 +10,8 @@ use crate::app::executor::{Input, Phase, Recognisers};
 use crate::app::screen_feed::ScreenFeed;
 use crate::robot::{ActionId, ViewInfo};
 use crate::robot::{CameraFrame, Robot};
+use crate::session::SessionError;
+use crate::vision::VisionError;
 
 use super::{Driver, Watching, clock_now};
 
@@ -24,6 +26,24 @@ pub struct Reading {
     pub crop: Option<RgbImage>,
 }
 
+/// Why the session's recognisers cannot watch a view, read their probes again, or
+/// recognise frames.
+#[derive(Debug, thiserror::Error)]
+pub enum RecognitionError {
+    /// The session directory cannot be read (again).
+    #[error(transparent)]
+    Session(#[from] SessionError),
+    /// The probe cannot be opened, or frames cannot be recognised.
+    #[error(transparent)]
+    Vision(#[from] VisionError),
+    /// The session names no recogniser of that name.
+    #[error("no recogniser named {probe}")]
+    NoProbe { probe: String },
+    /// A retrained probe cannot watch; the running watch keeps its old probe.
+    #[error("the retrained probe cannot watch, keeping the old one: {0}")]
+    Retrained(#[source] VisionError),
+}
+
 /// A trained recogniser watching one vessel view.
 pub trait Watch: Send {
     /// The encoder in use, as the screen names it.
@@ -32,7 +52,7 @@ pub trait Watch: Send {
     fn threshold(&self) -> f64;
     /// Recognises frames of the watched view that arrived together, oldest first:
     /// one reading each, in order. On an error the watch is as it was before.
-    fn push_batch(&mut self, frames: &[&CameraFrame]) -> Result<Vec<Reading>, String>;
+    fn push_batch(&mut self, frames: &[&CameraFrame]) -> Result<Vec<Reading>, RecognitionError>;
     /// Frames the encoder takes in one run.
     fn max_batch(&self) -> usize;
     /// Frames a second it has recognised, from the time its work took; `None` before
@@ -62,11 +82,11 @@ pub(super) fn frames_to_recognise(arrived: usize, rate: Option<f64>, batch: usiz
 /// view for one of them.
 pub trait Recognition: Recognisers + Send + Sync {
     /// Starts watching `view` with `probe`.
-    fn watch(&self, probe: &str, view: &ViewInfo) -> Result<Box<dyn Watch>, String>;
+    fn watch(&self, probe: &str, view: &ViewInfo) -> Result<Box<dyn Watch>, RecognitionError>;
 
     /// The session's probes changed on disk (one was retrained): read them again, and
     /// let running watches go on with the new probe.
-    fn reload(&self) -> Result<(), String> {
+    fn reload(&self) -> Result<(), RecognitionError> {
         Ok(())
     }
 }
@@ -81,8 +101,10 @@ impl Recognisers for NoRecognition {
 }
 
 impl Recognition for NoRecognition {
-    fn watch(&self, probe: &str, _view: &ViewInfo) -> Result<Box<dyn Watch>, String> {
-        Err(format!("no recogniser named {probe}"))
+    fn watch(&self, probe: &str, _view: &ViewInfo) -> Result<Box<dyn Watch>, RecognitionError> {
+        Err(RecognitionError::NoProbe {
+            probe: probe.to_string(),
+        })
     }
 }
 
@@ -108,14 +130,14 @@ impl Driver {
             .as_ref()
             .and_then(|r| r.robot.views().into_iter().find(|v| v.vessel == vessel))
         else {
-            return self.cannot_watch(&state, format!("no camera films {vessel}"));
+            return self.cannot_watch(&state, &format!("no camera films {vessel}"));
         };
         let watch = match self.setup.recognition.watch(probe, &view) {
             Ok(watch) => watch,
-            Err(reason) => return self.cannot_watch(&state, reason),
+            Err(reason) => return self.cannot_watch(&state, &reason),
         };
         self.report(Report::Watching {
-            target: action.to_string(),
+            target: action.clone(),
             encoder: watch.encoder(),
             probe: Some(probe.to_string()),
             threshold: watch.threshold(),
@@ -135,7 +157,7 @@ impl Driver {
     }
 
     /// The probe cannot run: the operator decides, told plainly why.
-    pub(super) fn cannot_watch(&mut self, state: &str, reason: String) {
+    pub(super) fn cannot_watch(&mut self, state: &str, reason: &dyn std::fmt::Display) {
         self.show_by_eye();
         self.report(Report::NeedsConfirmation {
             target: state.to_string(),
@@ -199,13 +221,19 @@ impl Driver {
                                 }
                             }
                         }
-                        Err(text) => self.reports.report(Report::Log { error: true, text }),
+                        Err(e) => self.reports.report(Report::Log {
+                            error: true,
+                            text: e.to_string(),
+                        }),
                     }
                 }
                 read
             }
-            Err(text) => {
-                self.reports.report(Report::Log { error: true, text });
+            Err(e) => {
+                self.reports.report(Report::Log {
+                    error: true,
+                    text: e.to_string(),
+                });
                 return;
             }
         };
