@@ -172,9 +172,9 @@ pub enum Report {
         target: String,
         reason: String,
     },
-    /// The recogniser started watching a step.
+    /// The recogniser started watching the running action.
     Watching {
-        target: String,
+        target: GroundAction,
         encoder: String,
         probe: Option<String>,
         threshold: f64,

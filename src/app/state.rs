@@ -457,8 +457,8 @@ pub struct Picture {
 /// The recognition pane's data.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct RecognitionView {
-    /// The step being watched, e.g. `heat(butter, melted-butter)`.
-    pub target: Option<String>,
+    /// The action being watched, e.g. `(heat butter frying-pan melted-butter)`.
+    pub target: Option<GroundAction>,
     pub encoder: String,
     pub probe: Option<String>,
     pub threshold: f64,
@@ -479,8 +479,8 @@ pub struct RecognitionView {
     pub timer: Option<TimerView>,
     /// The state whose probe is being retrained, while it is.
     pub retraining: Option<String>,
-    /// The target watched before, once its step is done.
-    pub last_target: Option<String>,
+    /// The action watched before, once its step is done.
+    pub last_target: Option<GroundAction>,
 }
 
 impl RecognitionView {

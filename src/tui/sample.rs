@@ -150,7 +150,7 @@ pub fn sample_state() -> AppState {
     .collect();
     state.world.before.insert("(at spatula kitchen)".into());
     let r = &mut state.recognition;
-    r.target = Some("heat(butter, melt)".into());
+    r.target = GroundAction::parse("(heat butter frying-pan melt)");
     r.encoder = "builtin".into();
     r.probe = Some("melt".into());
     r.threshold = 0.5;

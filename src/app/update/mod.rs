@@ -30,7 +30,7 @@ mod timeline;
 mod undo;
 
 pub(crate) use editing::normalize_fact;
-pub use probes::{awaited_food_state, probe_key, watched_state};
+pub use probes::{awaited_food_state, probe_key};
 pub use timeline::new_labelling_view;
 
 /// Checks the function sequence as the operator edits it (live validation).

@@ -37,7 +37,7 @@ impl App {
                 .map_err(|e| format!("the state being labelled: {e}"));
         }
         let r = &self.state.recognition;
-        if let Some((ingredient, state)) = r.target.as_deref().and_then(awaited_food_state) {
+        if let Some((ingredient, state)) = r.target.as_ref().and_then(action_food_state) {
             return probe_key(probes, Some(&ingredient), &state)
                 .map(|key| (key, "the watched step".to_string()));
         }
@@ -67,7 +67,7 @@ impl App {
                 .map(|key| (key, format!("step {}", index + 1)))
                 .map_err(|e| format!("step {} `{call}`: {e}", index + 1));
         }
-        if let Some((ingredient, state)) = r.last_target.as_deref().and_then(awaited_food_state) {
+        if let Some((ingredient, state)) = r.last_target.as_ref().and_then(action_food_state) {
             return probe_key(probes, Some(&ingredient), &state)
                 .map(|key| (key, "the step watched last".to_string()));
         }
@@ -79,10 +79,11 @@ impl App {
     }
 }
 
-/// The food state a watched target waits for: a ground action `(heat butter
-/// frying-pan melt)` or a function call `heat(butter, melt)`.
-pub fn watched_state(target: &str) -> Option<String> {
-    awaited_food_state(target).map(|(_, state)| state)
+/// The (ingredient, state) a ground action waits on; none for actions the robot ends
+/// by itself.
+fn action_food_state(action: &crate::robot::GroundAction) -> Option<(String, String)> {
+    let state = action.target_state()?.to_string();
+    Some((action.ingredient()?.to_string(), state))
 }
 
 /// The (ingredient, state) a step or action waits on: of a ground action `(heat butter
@@ -91,9 +92,7 @@ pub fn watched_state(target: &str) -> Option<String> {
 pub fn awaited_food_state(text: &str) -> Option<(String, String)> {
     let text = text.trim();
     if text.starts_with('(') {
-        let action = crate::robot::GroundAction::parse(text)?;
-        let state = action.target_state()?.to_string();
-        return Some((action.ingredient()?.to_string(), state));
+        return action_food_state(&crate::robot::GroundAction::parse(text)?);
     }
     let report = crate::recipe::sequence::analyse_sequence(text, "step", None);
     let [call] = &report.sequence.calls[..] else {

@@ -518,7 +518,7 @@ fn world_edits_the_kitchen_cannot_have_are_refused_where_they_are_typed() {
 fn the_chart_marks_the_reading_that_declared_the_change() {
     let mut app = converted_app();
     app.update(Message::Report(Report::Watching {
-        target: "(heat butter frying-pan melt)".into(),
+        target: act("(heat butter frying-pan melt)"),
         encoder: "builtin".into(),
         probe: Some("melt".into()),
         threshold: 0.5,
@@ -537,7 +537,7 @@ fn the_chart_marks_the_reading_that_declared_the_change() {
     assert_eq!(r.camera_fps, 10.0);
     // A new watch starts a new curve with no mark.
     app.update(Message::Report(Report::Watching {
-        target: "(cook egg frying-pan cooked-egg)".into(),
+        target: act("(cook egg frying-pan cooked-egg)"),
         encoder: "builtin".into(),
         probe: Some("cooked-egg".into()),
         threshold: 0.5,

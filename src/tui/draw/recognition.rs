@@ -60,7 +60,7 @@ pub(super) fn draw_recognition(frame: &mut Frame, state: &AppState, ui: &mut Ui,
     let probe = r.probe.clone().unwrap_or_else(|| "no probe".to_string());
     let latest = r.samples.back().map(|&(_, p)| p);
     let mut header = vec![
-        Span::styled(target.clone(), t.title),
+        Span::styled(target.to_string(), t.title),
         Span::styled(format!("  {} / {probe}", r.encoder), t.dim),
     ];
     if let Some(p) = latest {
