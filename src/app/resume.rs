@@ -9,14 +9,14 @@
 //! kitchen left with a burner on reopens as it was.
 
 use std::collections::BTreeSet;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use super::execution::{KITCHEN_START, ground_kitchen};
 use super::executor::NOT_SENT;
 use super::world::unsafe_conditions;
 use crate::robot::GroundAction;
 use crate::robot::world::{ActionModel, TaskModel};
-use crate::session::journal::Event;
+use crate::session::journal::{Event, JournalError};
 
 /// The console's journal event written when it exits for good (see [`QUIT_EVENT`]).
 pub(crate) const QUIT_EVENT: &str = "quit";
@@ -109,14 +109,37 @@ fn facts_of(value: &serde_json::Value) -> Option<BTreeSet<String>> {
     })
 }
 
+/// Why a journal cannot say where execution stands.
+#[derive(Debug, thiserror::Error)]
+pub enum ResumeError {
+    /// The journal cannot be read.
+    #[error("cannot read {}: {source}", .path.display())]
+    Read {
+        path: PathBuf,
+        #[source]
+        source: JournalError,
+    },
+    /// An entry that resuming needs lacks a part.
+    #[error("{} line {line} (entry {entry}): `{event}` without {lacks}", .path.display())]
+    Incomplete {
+        path: PathBuf,
+        line: usize,
+        entry: u64,
+        event: &'static str,
+        lacks: &'static str,
+    },
+}
+
 /// Reads where execution stands from a session journal: `None` when no kitchen ran, or
 /// the operator quit after it with the kitchen safe, and nothing was lost; otherwise the
 /// state that follows from what the robot confirmed, with any doubt about it (confirmed
 /// actions that do not apply are one). Only a journal that cannot be read, or a kitchen
 /// start without its facts, is an error.
-pub fn resume_from_journal(path: &Path) -> Result<Option<Resumed>, String> {
-    let replay = crate::session::journal::replay(path)
-        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+pub fn resume_from_journal(path: &Path) -> Result<Option<Resumed>, ResumeError> {
+    let replay = crate::session::journal::replay(path).map_err(|source| ResumeError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
     let mut run: Option<Run> = None;
     // Lost lines before the operator's last decision about the world no longer matter.
     let mut decided_at_line = 0;
@@ -128,21 +151,25 @@ pub fn resume_from_journal(path: &Path) -> Result<Option<Resumed>, String> {
                         run = Some(Run::new(facts, problem.to_string()));
                     }
                     _ => {
-                        return Err(format!(
-                            "{} line {line} (entry {}): `{KITCHEN_START}` without its facts and problem",
-                            path.display(),
-                            entry.seq
-                        ));
+                        return Err(ResumeError::Incomplete {
+                            path: path.to_path_buf(),
+                            line,
+                            entry: entry.seq,
+                            event: KITCHEN_START,
+                            lacks: "its facts and problem",
+                        });
                     }
                 }
             }
             Event::Other { name, payload } if name == ACCEPT_WORLD_EVENT => {
                 let Some(facts) = facts_of(&payload["detail"]["facts"]) else {
-                    return Err(format!(
-                        "{} line {line} (entry {}): `{ACCEPT_WORLD_EVENT}` without its facts",
-                        path.display(),
-                        entry.seq
-                    ));
+                    return Err(ResumeError::Incomplete {
+                        path: path.to_path_buf(),
+                        line,
+                        entry: entry.seq,
+                        event: ACCEPT_WORLD_EVENT,
+                        lacks: "its facts",
+                    });
                 };
                 decided_at_line = line;
                 let problem = match &run {
@@ -306,12 +333,35 @@ mod tests {
     }
 
     #[test]
+    fn a_kitchen_start_without_its_facts_names_its_line_and_what_it_lacks() {
+        let (path, _dir) = kitchen_journal(&to_sink_and_open_tap());
+        // The first line is the kitchen start: keep the entry, drop its facts.
+        let text = std::fs::read_to_string(&path).unwrap();
+        let mut start: serde_json::Value =
+            serde_json::from_str(text.lines().next().unwrap()).unwrap();
+        let removed = remove_key(&mut start, "facts");
+        assert!(removed, "{start}");
+        damage(&path, 1, Some(&start.to_string()));
+        match resume_from_journal(&path) {
+            Err(ResumeError::Incomplete {
+                line, event, lacks, ..
+            }) => {
+                assert_eq!(
+                    (line, event, lacks),
+                    (1, KITCHEN_START, "its facts and problem")
+                );
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
     fn a_journal_left_without_quitting_resumes_at_the_confirmed_state() {
         let dir = tempfile::tempdir().unwrap();
-        assert_eq!(
+        assert!(matches!(
             resume_from_journal(&dir.path().join("none.jsonl")),
             Ok(None)
-        );
+        ));
         let (path, _dir) = kitchen_journal(&to_sink_and_open_tap());
         let resumed = resume_from_journal(&path).unwrap().expect("resumable");
         assert_eq!(resumed.confirmed, 2);
@@ -343,7 +393,17 @@ mod tests {
         events.push(confirmed(2, "(close-tap arm1)"));
         events.push(console(QUIT_EVENT, json!({})));
         let (path, _dir) = kitchen_journal(&events);
-        assert_eq!(resume_from_journal(&path), Ok(None));
+        assert!(matches!(resume_from_journal(&path), Ok(None)));
+    }
+
+    /// Removes `key` wherever it is in `value`; whether it was there.
+    fn remove_key(value: &mut serde_json::Value, key: &str) -> bool {
+        match value {
+            serde_json::Value::Object(map) => {
+                map.remove(key).is_some() | map.values_mut().any(|v| remove_key(v, key))
+            }
+            _ => false,
+        }
     }
 
     /// Rewrites line `line` (from 1) of the journal at `path` with `with`, or drops it.

@@ -15,7 +15,7 @@ use super::execution::{
 };
 use super::executor::JournalWriteError;
 use super::labelling::{DeskError, LabellingDesk};
-use super::resume::{Resumed, resume_from_journal};
+use super::resume::{ResumeError, Resumed, resume_from_journal};
 use super::retrain::RetrainError;
 use super::runtime::{Reporter, Services};
 use super::saved::SavedError;
@@ -384,7 +384,7 @@ pub struct KitchenServices {
     /// The session's journal, shared with the executor.
     journal: Arc<SharedJournal>,
     /// Where an unfinished earlier run left the kitchen, from the journal.
-    resumed: Result<Option<Resumed>, String>,
+    resumed: Result<Option<Resumed>, ResumeError>,
 }
 
 impl KitchenServices {

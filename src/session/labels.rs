@@ -153,9 +153,9 @@ impl LabelSet {
 
     /// Writes the set to `path` atomically (synced before this returns).
     pub fn save(&self, path: &Path) -> Result<(), LabelError> {
-        let text = self.to_toml().map_err(|message| LabelError::Syntax {
+        let text = self.to_toml().map_err(|error| LabelError::Syntax {
             path: path.to_path_buf(),
-            message,
+            message: error.to_string(),
         })?;
         super::fs::write_atomic(path, text.as_bytes()).map_err(|source| LabelError::Io {
             path: path.to_path_buf(),
@@ -164,11 +164,11 @@ impl LabelSet {
     }
 
     /// The TOML text of the set.
-    pub(crate) fn to_toml(&self) -> Result<String, String> {
+    pub(crate) fn to_toml(&self) -> Result<String, toml::ser::Error> {
         let file = LabelsFile {
             labels: self.labels.clone(),
         };
-        let body = toml::to_string(&file).map_err(|e| e.to_string())?;
+        let body = toml::to_string(&file)?;
         Ok(format!(
             "# State-change labels: one per state that changes in a recording.\n{body}"
         ))

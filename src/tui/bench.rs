@@ -223,7 +223,10 @@ pub fn run(options: &BenchOptions, ui: &mut Ui) -> Result<BenchReport, BenchErro
     h.until("the recogniser to watch", slow, |a| {
         a.state().recognition.target.is_some() && !a.state().recognition.samples.is_empty()
     })?;
-    let target = h.app.state().recognition
+    let target = h
+        .app
+        .state()
+        .recognition
         .target
         .as_ref()
         .map(ToString::to_string)

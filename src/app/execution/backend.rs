@@ -3,6 +3,14 @@
 use crate::robot::rosbridge::{RosbridgeConfig, RosbridgeView, is_websocket_url};
 use crate::session::directory::{RobotConfig, ViewConfig};
 
+/// Why a session's robot cannot be reached as it names it.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum BackendError {
+    /// A rosbridge robot's address is not a WebSocket one.
+    #[error("robot url `{url}` is not a ws:// or wss:// address")]
+    NotWebSocket { url: String },
+}
+
 /// The robot that runs approved actions.
 #[derive(Debug, Clone, Default)]
 pub enum RobotBackend {
@@ -21,7 +29,7 @@ impl RobotBackend {
         robot: Option<&RobotConfig>,
         views: &[ViewConfig],
         url: Option<&str>,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, BackendError> {
         let section = robot.cloned().unwrap_or_default();
         let url = match url {
             Some(url) => Some(url.to_string()),
@@ -32,9 +40,7 @@ impl RobotBackend {
             return Ok(RobotBackend::Simulated);
         };
         if !is_websocket_url(&url) {
-            return Err(format!(
-                "robot url `{url}` is not a ws:// or wss:// address"
-            ));
+            return Err(BackendError::NotWebSocket { url });
         }
         let views = views
             .iter()

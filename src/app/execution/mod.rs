@@ -40,7 +40,7 @@ mod recording;
 mod tests;
 mod watch;
 
-pub use backend::RobotBackend;
+pub use backend::{BackendError, RobotBackend};
 use journal::JournalHandle;
 pub use journal::SharedJournal;
 pub(crate) use kitchen::ground_kitchen;

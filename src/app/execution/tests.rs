@@ -442,7 +442,12 @@ fn a_session_names_its_robot_and_a_url_overrides_it() {
     assert_eq!(config.command, CommandChannel::default());
 
     let err = RobotBackend::for_session(None, &views, Some("http://robot")).unwrap_err();
-    assert!(err.contains("http://robot"), "{err}");
+    assert_eq!(
+        err,
+        BackendError::NotWebSocket {
+            url: "http://robot".into()
+        }
+    );
 }
 
 #[test]
