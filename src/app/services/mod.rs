@@ -10,25 +10,19 @@ use super::clock::{Clock, SystemClock};
 use super::command::PlanMode;
 use super::effect::{Converted, Event, PlanRequest, Planned, Report, SavedSession};
 use super::execution::{
-    ExecutionPort, ExecutionSetup, KitchenError, KitchenTask, MarkError, NoRecognition,
-    Recognition, RobotBackend, SharedJournal, kitchen_task,
+    ExecutionPort, ExecutionSetup, KitchenTask, MarkError, NoRecognition, Recognition,
+    RobotBackend, SharedJournal, kitchen_task,
 };
-use super::executor::JournalWriteError;
-use super::labelling::{DeskError, LabellingDesk};
+use super::labelling::LabellingDesk;
 use super::resume::{ResumeError, Resumed, resume_from_journal};
-use super::retrain::RetrainError;
 use super::runtime::{Reporter, Services};
-use super::saved::SavedError;
 use super::state::{ActionStatus, PlanAction};
 use super::state::{LabellingView, Picture, PlanStep, ProbeEntry, RecipeView, SessionView};
 use super::update::{CallChecker, ShapeChecker};
-use crate::llm::LlmError;
 use crate::llm::config::LlmSection;
 use crate::llm::conversion::{Converter, Overrides};
-use crate::recipe::explain::Explanation;
 use crate::recipe::goals::end_condition;
-use crate::recipe::plan::{FactError, Kitchen, PlanConfig, PlanError, PlannedStep};
-use crate::recipe::sequence::SequenceError;
+use crate::recipe::plan::{Kitchen, PlanConfig, PlanError, PlannedStep};
 use crate::recipe::{self, Scene};
 use crate::recipe::{Atom, StepGoal, StepKind};
 use crate::robot::GroundAction;
@@ -36,117 +30,8 @@ use crate::robot::sim::{Fault, SimConfig};
 use crate::session::journal::Event as JournalEvent;
 use crate::session::{LoadError, LoadedSession, Session, SessionConfig, SessionError};
 
-/// What a service could not do, for the operator: each variant says which job failed on
-/// what (the session, the fact, the file) and keeps the lower layer's error as its
-/// source; the update and the log render it as text where they show it.
-#[derive(Debug, thiserror::Error)]
-pub enum ServiceError {
-    /// The session directory cannot be opened as its `session.toml` describes it.
-    #[error(transparent)]
-    Load(#[from] LoadError),
-    /// The converter could not be set up, or its backend failed.
-    #[error(transparent)]
-    Convert(#[from] LlmError),
-    /// The conversion found no cooking function; `problems` are what was wrong with the
-    /// replies.
-    #[error("no cooking function found: {}", .problems.join("; "))]
-    NoFunctions { problems: Vec<String> },
-    /// Planning needs the session's kitchen scene.
-    #[error("the session `{session}` has no scene: add scene.pddl to its directory")]
-    NoScene { session: String },
-    /// The sequence to plan does not read; each error has its line and column.
-    #[error("{}", sequence_errors(.errors))]
-    Sequence { errors: Vec<SequenceError> },
-    /// A fact of the state to plan from is not of the form `(pred arg ...)`.
-    #[error("`{fact}` is not a ground fact")]
-    NotAFact { fact: String },
-    /// A fact the operator typed cannot hold in the session's kitchen.
-    #[error(transparent)]
-    Fact(#[from] FactError),
-    /// The bundled kitchen domain does not load (shared: it is parsed once per process).
-    #[error(transparent)]
-    Domain(Arc<PlanError>),
-    /// The planner failed for a reason other than a step without a plan.
-    #[error(transparent)]
-    Plan(#[from] PlanError),
-    /// The simulated kitchen's task cannot be built from the scene and the start.
-    #[error(transparent)]
-    Kitchen(#[from] KitchenError),
-    /// No plan makes the kitchen safe from the given state.
-    #[error("{explanation}")]
-    NoSafeShutdown { explanation: Explanation },
-    /// The planner answered with no step at all.
-    #[error("the planner returned no step")]
-    NoStep,
-    /// An earlier request panicked while it held the robot link.
-    #[error("the robot link is poisoned")]
-    RobotLinkPoisoned,
-    /// An action came before any plan gave the simulated kitchen a task.
-    #[error("the simulated kitchen starts with the first plan: plan first")]
-    KitchenNotStarted,
-    /// The simulated kitchen's driver is gone.
-    #[error("the simulated kitchen is not running")]
-    KitchenNotRunning,
-    /// A state change could not be marked in the recording being made.
-    #[error(transparent)]
-    Mark(#[from] MarkError),
-    /// A probe could not be retrained.
-    #[error(transparent)]
-    Retrain(#[from] RetrainError),
-    /// The sequence or the console's settings could not be saved.
-    #[error("cannot save: {0}")]
-    Save(#[source] SavedError),
-    /// The labelling desk could not open a recording, load a frame or write a label.
-    #[error(transparent)]
-    Labelling(#[from] DeskError),
-    /// An event could not be appended to the session journal.
-    #[error(transparent)]
-    Journal(#[from] JournalWriteError),
-}
-
-fn sequence_errors(errors: &[SequenceError]) -> String {
-    let lines: Vec<String> = errors.iter().map(ToString::to_string).collect();
-    lines.join("; ")
-}
-
-/// A service's error as a [`Report`] carries it back to the update. Reports are `Clone`
-/// and `PartialEq` (messages are queued and compared in tests), while the errors of the
-/// lower layers are neither (`io::Error` above all); sharing the one error keeps its
-/// variant and its sources, which copying it into text would lose. Two failures are
-/// equal when they are the same error.
-#[derive(Debug, Clone)]
-pub struct Failure(Arc<ServiceError>);
-
-impl Failure {
-    /// The error, to match on.
-    pub fn error(&self) -> &ServiceError {
-        &self.0
-    }
-}
-
-impl From<ServiceError> for Failure {
-    fn from(error: ServiceError) -> Self {
-        Failure(Arc::new(error))
-    }
-}
-
-impl PartialEq for Failure {
-    fn eq(&self, other: &Self) -> bool {
-        Arc::ptr_eq(&self.0, &other.0)
-    }
-}
-
-impl std::fmt::Display for Failure {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        self.0.fmt(f)
-    }
-}
-
-impl std::error::Error for Failure {
-    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
-        self.0.source()
-    }
-}
+mod error;
+pub use error::{Failure, ServiceError};
 
 /// A session as the console opens it: its directory, recipe and scene.
 #[derive(Debug, Clone)]
@@ -810,27 +695,27 @@ pub(crate) const BUNDLED_SESSION_NAME: &str = "butter-sunny-side-up";
 const BUNDLED_SESSION_FILES: &[(&str, &str)] = &[
     (
         "recipe.md",
-        include_str!("../../sessions/butter-sunny-side-up/recipe.md"),
+        include_str!("../../../sessions/butter-sunny-side-up/recipe.md"),
     ),
     (
         "functions.txt",
-        include_str!("../../sessions/butter-sunny-side-up/functions.txt"),
+        include_str!("../../../sessions/butter-sunny-side-up/functions.txt"),
     ),
     (
         "session.toml",
-        include_str!("../../sessions/butter-sunny-side-up/session.toml"),
+        include_str!("../../../sessions/butter-sunny-side-up/session.toml"),
     ),
     (
         "labels.toml",
-        include_str!("../../sessions/butter-sunny-side-up/labels.toml"),
+        include_str!("../../../sessions/butter-sunny-side-up/labels.toml"),
     ),
     (
         "probes/melted-butter.json",
-        include_str!("../../sessions/butter-sunny-side-up/probes/melted-butter.json"),
+        include_str!("../../../sessions/butter-sunny-side-up/probes/melted-butter.json"),
     ),
     (
         "probes/cooked-egg.json",
-        include_str!("../../sessions/butter-sunny-side-up/probes/cooked-egg.json"),
+        include_str!("../../../sessions/butter-sunny-side-up/probes/cooked-egg.json"),
     ),
 ];
 
@@ -878,251 +763,4 @@ pub fn initial_state(setup: &SessionSetup) -> super::state::AppState {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::app::effect::PlanRequest;
-
-    fn bundled_session() -> PathBuf {
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("sessions/butter-sunny-side-up")
-    }
-
-    #[test]
-    fn journal_events_are_on_disk_when_journal_returns() {
-        let dir = tempfile::tempdir().unwrap();
-        // The scene comes from the directory's name, so the copy keeps the bundled name.
-        let session = dir.path().join("butter-sunny-side-up");
-        std::fs::create_dir(&session).unwrap();
-        for file in ["recipe.md", "functions.txt"] {
-            std::fs::copy(bundled_session().join(file), session.join(file)).unwrap();
-        }
-        let setup = SessionSetup::open(&session, "person-set").unwrap();
-        let services = KitchenServices::new(setup);
-        for (i, name) in ["command", "approved"].into_iter().enumerate() {
-            let event = Event {
-                t: i as f64,
-                event: name.to_string(),
-                detail: serde_json::json!({"n": i}),
-            };
-            services.journal(&event).unwrap();
-        }
-        let replay = crate::session::journal::replay(&session.join("journal.jsonl")).unwrap();
-        let names: Vec<String> = replay
-            .entries
-            .iter()
-            .map(|entry| match &entry.event {
-                JournalEvent::Other { name, payload } => {
-                    format!("{name}:{}", payload["detail"]["n"])
-                }
-                other => panic!("unexpected event {other:?}"),
-            })
-            .collect();
-        assert_eq!(names, ["command:0", "approved:1"]);
-    }
-
-    #[test]
-    fn a_renamed_copy_opens_with_the_name_and_scene_of_its_session_toml() {
-        let dir = tempfile::tempdir().unwrap();
-        let session = dir.path().join("s1");
-        std::fs::create_dir(&session).unwrap();
-        for file in ["recipe.md", "functions.txt", "session.toml"] {
-            std::fs::copy(bundled_session().join(file), session.join(file)).unwrap();
-        }
-        let setup = SessionSetup::load(&session, None).unwrap();
-        assert_eq!(setup.name, "butter-sunny-side-up");
-        assert_eq!(setup.session_view().name, "butter-sunny-side-up");
-        assert_eq!(setup.recipe_view().title, "butter-sunny-side-up");
-        assert_eq!(setup.scene_name, "all-in-kitchen");
-        let scene = setup.scene.as_ref().unwrap();
-        assert_eq!(scene.name, "butter-sunny-side-up-all-in-kitchen");
-        let services = KitchenServices::new(setup);
-        let planned = services
-            .plan(&PlanRequest {
-                calls: vec!["pour(butter, frying-pan)".into()],
-                mode: PlanMode::Stepwise,
-                from_step: 0,
-                start: None,
-            })
-            .unwrap();
-        assert!(
-            planned
-                .initial_state
-                .contains(&"(at frying-pan kitchen)".to_string()),
-            "{:?}",
-            planned.initial_state
-        );
-        // The command line's scene wins, explicitly.
-        let chosen = SessionSetup::load(&session, Some("person-set")).unwrap();
-        assert_eq!(
-            chosen.scene.unwrap().name,
-            "butter-sunny-side-up-person-set"
-        );
-        let err = SessionSetup::load(&session, Some("nowhere")).unwrap_err();
-        assert!(err.to_string().starts_with("--scene nowhere:"), "{err}");
-    }
-
-    #[test]
-    fn a_failed_save_names_the_file_and_keeps_why_the_disk_refused() {
-        let mut setup = SessionSetup::open(&bundled_session(), "person-set").unwrap();
-        let dir = tempfile::tempdir().unwrap();
-        setup.dir = dir.path().to_path_buf();
-        // A directory where the sequence file goes: the write cannot replace it.
-        std::fs::create_dir(dir.path().join("functions.txt")).unwrap();
-        let services = KitchenServices::new(setup);
-        let error = services.save(&SavedSession::default()).unwrap_err();
-        let ServiceError::Save(SavedError::Io { path, source }) = &error else {
-            panic!("not a failed write: {error:?}");
-        };
-        assert_eq!(path, &dir.path().join("functions.txt"));
-        assert_eq!(source.kind(), std::io::ErrorKind::IsADirectory);
-        assert!(error.to_string().starts_with("cannot save: "), "{error}");
-        assert!(error.to_string().contains("functions.txt"), "{error}");
-    }
-
-    #[test]
-    fn a_plan_from_a_state_with_a_malformed_fact_names_the_fact() {
-        let setup = SessionSetup::open(&bundled_session(), "person-set").unwrap();
-        let services = KitchenServices::new(setup);
-        let error = services
-            .plan(&PlanRequest {
-                calls: vec!["pour(butter, frying-pan)".into()],
-                mode: PlanMode::Stepwise,
-                from_step: 0,
-                start: Some(vec!["(robot-at stove)".into(), "robot at stove".into()]),
-            })
-            .unwrap_err();
-        assert!(
-            matches!(&error, ServiceError::NotAFact { fact } if fact == "robot at stove"),
-            "{error:?}"
-        );
-    }
-
-    #[test]
-    fn the_bundled_session_opens_with_its_scene() {
-        let setup = SessionSetup::open(&bundled_session(), "person-set").unwrap();
-        assert_eq!(setup.name, "butter-sunny-side-up");
-        assert!(setup.scene.is_some());
-        assert!(setup.recipe.contains("butter"));
-    }
-
-    #[test]
-    fn the_offline_converter_turns_the_bundled_recipe_into_valid_calls() {
-        let setup = SessionSetup::open(&bundled_session(), "person-set").unwrap();
-        let recipe = setup.recipe.clone();
-        let services = KitchenServices::new(setup.clone());
-        let converted = services.convert(&recipe).unwrap();
-        assert_eq!(converted.backend, "offline");
-        assert!(converted.calls.len() >= 3, "{:?}", converted.calls);
-        assert!(converted.calls.iter().all(|(_, section)| section.is_some()));
-        let calls: Vec<String> = converted.calls.iter().map(|(c, _)| c.clone()).collect();
-        assert!(
-            setup.checker().check(&calls).iter().all(Result::is_ok),
-            "{calls:?}"
-        );
-        assert!(calls[0].starts_with("pour(butter"), "{calls:?}");
-        // Each call points at the recipe section it came from: the egg is section 2.
-        let sections: Vec<Option<usize>> = converted.calls.iter().map(|(_, s)| *s).collect();
-        assert_eq!(sections.first(), Some(&Some(1)), "{:?}", converted.calls);
-        assert_eq!(sections.last(), Some(&Some(2)), "{:?}", converted.calls);
-    }
-
-    #[test]
-    fn the_bundled_recipe_plans_with_filled_in_actions_and_a_safe_shutdown() {
-        let setup = SessionSetup::open(&bundled_session(), "person-set").unwrap();
-        let recipe = setup.recipe.clone();
-        let services = KitchenServices::new(setup);
-        let calls: Vec<String> = services
-            .convert(&recipe)
-            .unwrap()
-            .calls
-            .into_iter()
-            .map(|(c, _)| c)
-            .collect();
-        for mode in [PlanMode::Stepwise, PlanMode::Whole] {
-            let planned = services
-                .plan(&PlanRequest {
-                    calls: calls.clone(),
-                    mode,
-                    from_step: 0,
-                    start: None,
-                })
-                .unwrap();
-            assert_eq!(planned.steps.len(), calls.len() + 1, "{mode:?}");
-            assert_eq!(planned.steps.last().unwrap().function, "end");
-            let actions: Vec<&PlanAction> = planned.steps.iter().flat_map(|s| &s.actions).collect();
-            assert!(actions.iter().any(|a| a.filled_in), "{mode:?}");
-            assert!(actions.iter().any(|a| !a.filled_in), "{mode:?}");
-            assert!(
-                planned
-                    .initial_state
-                    .contains(&"(robot-at stove)".to_string())
-            );
-        }
-        // Mid-recipe, with a burner lit: the safe shutdown turns it off.
-        let shutdown = services
-            .plan_safe_shutdown(&[
-                "(robot-at stove)".into(),
-                "(arm-free arm1)".into(),
-                "(arm-free arm2)".into(),
-                "(at frying-pan stove)".into(),
-                "(stove-on frying-pan)".into(),
-                "(heat-level frying-pan middle)".into(),
-            ])
-            .unwrap();
-        assert!(
-            shutdown
-                .actions
-                .iter()
-                .any(|a| a.action.name == "turn-off-stove"),
-            "{shutdown:?}"
-        );
-    }
-
-    #[test]
-    fn a_step_without_a_plan_is_explained_in_place() {
-        let setup = SessionSetup::open(&bundled_session(), "person-set").unwrap();
-        let services = KitchenServices::new(setup);
-        let planned = services
-            .plan(&PlanRequest {
-                calls: vec![
-                    "pour(butter, frying-pan)".into(),
-                    "boil(butter, melt)".into(),
-                ],
-                mode: PlanMode::Stepwise,
-                from_step: 0,
-                start: None,
-            })
-            .unwrap();
-        assert_eq!(planned.steps.len(), 2, "{planned:?}");
-        assert!(planned.steps[0].explanation.is_none());
-        let why = planned.steps[1].explanation.as_deref().unwrap();
-        assert!(why.contains("unreachable") || !why.is_empty(), "{why}");
-    }
-
-    #[test]
-    fn a_fact_about_an_object_the_kitchen_lacks_names_it() {
-        let setup = SessionSetup::open(&bundled_session(), "person-set").unwrap();
-        let error = setup
-            .checker()
-            .check_fact("(at toaster stove)", &[])
-            .unwrap_err();
-        let ServiceError::Fact(FactError::UnknownObject { object, known }) = &error else {
-            panic!("not an unknown object: {error:?}");
-        };
-        assert_eq!(object, "toaster");
-        assert!(known.iter().any(|k| k == "frying-pan"), "{known:?}");
-        assert!(error.to_string().contains("no object `toaster`"), "{error}");
-    }
-
-    #[test]
-    fn scene_checker_flags_unknown_functions_per_call() {
-        let setup = SessionSetup::open(&bundled_session(), "person-set").unwrap();
-        let checker = setup.checker();
-        let results = checker.check(&[
-            "pour(butter,frying-pan)".to_string(),
-            "sitr-fry(butter, melted, spatula)".to_string(),
-        ]);
-        assert_eq!(results[0], Ok("pour(butter, frying-pan)".to_string()));
-        let problem = results[1].clone().unwrap_err();
-        assert!(problem.contains("stir-fry"), "{problem}");
-    }
-}
+mod tests;
