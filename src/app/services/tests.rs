@@ -1,5 +1,7 @@
 use super::*;
 use crate::app::effect::PlanRequest;
+use crate::app::saved::SavedError;
+use crate::recipe::plan::FactError;
 
 fn bundled_session() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("sessions/butter-sunny-side-up")
