@@ -4,7 +4,8 @@
 //! [`AppState`] and turns each [`Message`] (a command, typed text, a background report
 //! or a tick) into state changes and [`Effect`]s; the [`runtime`] carries the effects out
 //! on tokio tasks and worker threads and sends their results back as reports through
-//! one channel. Time comes from an injectable [`Clock`], so tests never sleep.
+//! one channel. Time comes from an injectable [`Clock`], so a test runs a timed step
+//! without waiting it out.
 
 pub mod clock;
 pub mod command;
