@@ -96,10 +96,15 @@ def within(bin_, args):
                             probe = os.path.join(work, f"{short}-{encoder}-{crop}-{n}-{s}-{k}.json")
                             run([bin_, "train", "--state", label, "--encoder", encoder, "--crop", crop,
                                  "--gaze", gaze, "--recordings", *[f"{d}@{c}" for _, d, c, _, _ in recs],
-                                 "--out", probe])
+                                 "--out", probe, *args.train_arg])
                             signed = errors(bin_, probe, [f"{d}@{c}" for _, d, c, _, _ in test],
                                             gaze=[gaze] * len(test), ends=[e for *_, e in test],
                                             signed=True)
+                            if args.detail:
+                                names = " ".join(f"{os.path.basename(d)} {e:+.1f}" for (_, d, *_), e in zip(test, signed))
+                                print(f"{short} {encoder} {crop} {n} {args.within[s]} trained on "
+                                      f"{','.join(os.path.basename(d) for _, d, *_ in recs)}: {names}",
+                                      file=sys.stderr)
                             early += sum(1 for e in signed if e < 0)
                             err += [abs(e) for e in signed]
                     if err:
@@ -116,6 +121,10 @@ def main():
     ap.add_argument("--souschef", default="target/release/souschef")
     ap.add_argument("--encoders", default="builtin,colour-stats")
     ap.add_argument("--states", default="butter,water,egg")
+    ap.add_argument("--train-arg", action="append", default=[],
+                    help="an extra argument for `souschef train` (repeat), e.g. --train-arg=--lookback=0")
+    ap.add_argument("--detail", action="store_true",
+                    help="with --within, print each evaluation's signed error to stderr")
     args = ap.parse_args()
     bin_ = os.path.abspath(args.souschef)
     if args.within:
@@ -141,7 +150,7 @@ def main():
                     for k, recs in enumerate(sets):
                         probe = os.path.join(work, f"{short}-{encoder}-{crop}-{n}-{k}.json")
                         run([bin_, "train", "--state", label, "--encoder", encoder, "--crop", crop,
-                             "--recordings", *recs, "--out", probe])
+                             "--recordings", *recs, "--out", probe, *args.train_arg])
                         with open(probe) as f:
                             rules.append(json.load(f)["detector"])
                         held_err += errors(bin_, probe, held)

@@ -216,6 +216,10 @@ pub(crate) fn retrain_probe(
         margin: previous.as_ref().map_or(0.0, |p| p.margin),
         options: ProbeOptions {
             balanced: previous.as_ref().is_none_or(|p| p.balanced),
+            // How a probe reads frames is part of it, like its crop and margin.
+            lookback_s: previous
+                .as_ref()
+                .map_or(ProbeOptions::default().lookback_s, |p| p.lookback_s),
             ..ProbeOptions::default()
         },
         // A rule chosen on held-out timelines is chosen again on the new ones, and so

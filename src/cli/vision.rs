@@ -68,6 +68,10 @@ pub struct TrainArgs {
     /// The ingredient whose state this is (`butter`), stored in the probe for the executor.
     #[arg(long)]
     ingredient: Option<String>,
+    /// Seconds back each frame is compared with: the probe reads how the food looks
+    /// and how it changed since then (0: how it looks alone).
+    #[arg(long, value_name = "SECONDS", default_value_t = souschef::vision::lookback::DEFAULT_LOOKBACK_S)]
+    lookback: f64,
     /// Probability at or above which a frame counts as post-change when run live
     /// (without it and --k-of-n, both are chosen on the timelines held out in turn).
     #[arg(long)]
@@ -266,6 +270,9 @@ pub fn run_train(args: TrainArgs) -> anyhow::Result<ExitCode> {
     if !(args.margin.is_finite() && args.margin >= 0.0) {
         return Ok(bad_input("--margin must be 0 or more seconds"));
     }
+    if !(args.lookback.is_finite() && args.lookback >= 0.0) {
+        return Ok(bad_input("--lookback must be 0 or more seconds"));
+    }
     if let Some(c) = args.c
         && !(c.is_finite() && c > 0.0)
     {
@@ -301,6 +308,7 @@ pub fn run_train(args: TrainArgs) -> anyhow::Result<ExitCode> {
         options: ProbeOptions {
             c: args.c,
             balanced: !args.no_balance,
+            lookback_s: (args.lookback > 0.0).then_some(args.lookback),
             ..ProbeOptions::default()
         },
         detector,
@@ -507,6 +515,7 @@ fn compare(
         .collect();
     let options = ProbeOptions {
         balanced: probe.balanced,
+        lookback_s: probe.lookback_s,
         ..ProbeOptions::default()
     };
     let mut rows = Vec::new();

@@ -131,12 +131,14 @@ pub(crate) fn random_probe(dim: usize, encoder: &str) -> Probe {
         vessel: None,
         detector: crate::vision::DetectorConfig::default(),
         training: Vec::new(),
+        // Looking back, as trained probes do, so that the benchmark pays for it.
+        lookback_s: Some(crate::vision::lookback::DEFAULT_LOOKBACK_S),
         c: 1.0,
         balanced: false,
         normalise: true,
-        mean: vec![0.0; dim],
-        inv_std: vec![1.0; dim],
-        weights: (0..dim).map(|_| rng.random_range(-1.0..1.0)).collect(),
+        mean: vec![0.0; 2 * dim],
+        inv_std: vec![1.0; 2 * dim],
+        weights: (0..2 * dim).map(|_| rng.random_range(-1.0..1.0)).collect(),
         bias: 0.0,
         metrics: ProbeMetrics {
             samples: 0,
@@ -163,6 +165,7 @@ pub fn run(
         threshold: 1.0,
         ..DetectorConfig::default()
     })?;
+    let mut lookback = probe.lookback();
     let batch = batch.max(1);
     let model_before = encoder.model_time();
     let (mut decode, mut encode, mut decide) = (Duration::ZERO, Duration::ZERO, Duration::ZERO);
@@ -189,8 +192,10 @@ pub fn run(
         encode += t.elapsed();
         let t = Instant::now();
         for (k, e) in embeddings.iter().enumerate() {
-            let p = probe.probability(e)?;
-            detector.push((done + k) as f64 * 0.1, p);
+            let time = (done + k) as f64 * 0.1;
+            let earlier = lookback.push(time, e);
+            let p = probe.probability(e, earlier)?;
+            detector.push(time, p);
         }
         decide += t.elapsed();
         done += n;

@@ -5,6 +5,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::VisionError;
+use super::lookback::Lookback;
 
 /// One training recording of a probe.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -47,6 +48,12 @@ pub struct TrainingSet {
     pub times: Vec<f64>,
     /// The timelines that were added.
     pub sources: Vec<TrainingSource>,
+    /// Seconds back each sample is compared with (see [`super::lookback`]); `None`
+    /// when the probe reads the embedding alone.
+    pub lookback_s: Option<f64>,
+    /// With `lookback_s`, each sample's earlier embedding from its own timeline
+    /// (taken over all its frames, also those the margin leaves out); else empty.
+    pub earlier: Vec<Vec<f32>>,
 }
 
 impl TrainingSet {
@@ -56,6 +63,12 @@ impl TrainingSet {
             dim,
             ..Default::default()
         }
+    }
+
+    /// The same set comparing each sample with its embedding `seconds` earlier.
+    pub fn looking_back(mut self, seconds: Option<f64>) -> Self {
+        self.lookback_s = seconds;
+        self
     }
 
     /// Number of samples.
@@ -84,9 +97,19 @@ impl TrainingSet {
                 "margin {margin} must be 0 or more seconds"
             )));
         }
+        if let Some(seconds) = self.lookback_s
+            && !(seconds.is_finite() && seconds > 0.0)
+        {
+            return Err(VisionError::Training(format!(
+                "lookback {seconds} must be a positive number of seconds"
+            )));
+        }
+        let earlier = self
+            .lookback_s
+            .map(|s| Lookback::earlier_frames(s, &timeline.times));
         let group = self.sources.len();
         let mut added = 0;
-        for (t, e) in timeline.times.iter().zip(&timeline.embeddings) {
+        for (i, (t, e)) in timeline.times.iter().zip(&timeline.embeddings).enumerate() {
             if e.len() != self.dim {
                 return Err(VisionError::Mismatch(format!(
                     "{}: embedding of {} values, expected {}",
@@ -99,6 +122,9 @@ impl TrainingSet {
                 continue;
             }
             self.embeddings.push(e.clone());
+            if let Some(earlier) = &earlier {
+                self.earlier.push(timeline.embeddings[earlier[i]].clone());
+            }
             self.labels.push(*t >= timeline.annotation);
             self.group.push(group);
             self.times.push(*t);
@@ -158,6 +184,23 @@ mod tests {
         assert_eq!(added, 100 - 19);
         assert_eq!(set.sources.len(), 2);
         assert!(set.add(&timeline(3, 0.1), -1.0).is_err());
+    }
+
+    #[test]
+    fn a_looking_back_set_pairs_each_sample_with_its_own_timelines_earlier_frame() {
+        let mut set = TrainingSet::new(1).looking_back(Some(2.0));
+        set.add(&timeline(100, 5.0), 1.0).unwrap();
+        assert_eq!(set.earlier.len(), set.len());
+        for (e, past) in set.embeddings.iter().zip(&set.earlier) {
+            // Frame i is at 0.1 i s: its earlier frame is 20 frames back, or the first.
+            let expected = (e[0] - 20.0).max(0.0);
+            assert!((past[0] - expected).abs() < 1.5, "{e:?} {past:?}");
+        }
+        // The frames the margin leaves out still serve as earlier frames.
+        let after = set.times.iter().position(|t| *t > 5.9).unwrap();
+        assert!((set.earlier[after][0] - 40.0).abs() < 1.5);
+        let mut bad = TrainingSet::new(1).looking_back(Some(0.0));
+        assert!(bad.add(&timeline(3, 0.1), 0.0).is_err());
     }
 
     #[test]

@@ -45,8 +45,10 @@ pub fn evaluate(
     config: DetectorConfig,
 ) -> Result<EvalRow, VisionError> {
     let mut detector = Detector::new(config)?;
+    let mut lookback = probe.lookback();
     for (t, e) in embeddings.times.iter().zip(&embeddings.embeddings) {
-        detector.push(*t, probe.probability(e)?);
+        let earlier = lookback.push(*t, e);
+        detector.push(*t, probe.probability(e, earlier)?);
     }
     Ok(EvalRow {
         state: probe.state.clone(),

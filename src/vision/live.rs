@@ -18,6 +18,7 @@ use image::RgbImage;
 use super::detector::{DecisionRule, Detection, Detector, DetectorConfig};
 use super::encoder::{ClipOptions, Encoder, EncoderSpec};
 use super::frame::decode_for_area;
+use super::lookback::Lookback;
 use super::{Frame, GazingArea, Probe, VisionError};
 use crate::recipe::function::Kind;
 use crate::recipe::sequence::analyse_sequence;
@@ -76,6 +77,7 @@ pub struct LiveRecogniser {
     view: Option<String>,
     config: DetectorConfig,
     detector: Detector,
+    lookback: Lookback,
     timeout: Duration,
     busy: Duration,
     first_time: Option<f64>,
@@ -274,6 +276,7 @@ impl LiveRecogniser {
         options: &LiveOptions,
     ) -> Result<Self, VisionError> {
         let config = detector_config(&probe, options)?;
+        let lookback = probe.lookback();
         let timeout = timeout_of(state, &probe)?;
         Ok(LiveRecogniser {
             state: state.to_string(),
@@ -285,6 +288,7 @@ impl LiveRecogniser {
             view: None,
             config,
             detector: Detector::new(config)?,
+            lookback,
             timeout,
             busy: Duration::ZERO,
             first_time: None,
@@ -390,10 +394,18 @@ impl LiveRecogniser {
             }
             embeddings.extend(batch);
         }
-        let probabilities = embeddings
+        // The probe reads against a copy of the window: a frame that fails leaves the
+        // recogniser as it was (the window is kept only once every frame read).
+        let mut lookback = self.lookback.clone();
+        let probabilities = pictures
             .iter()
-            .map(|e| self.probe.probability(e))
+            .zip(&embeddings)
+            .map(|(&(time, _, _), e)| {
+                let earlier = lookback.push(time, e);
+                self.probe.probability(e, earlier)
+            })
             .collect::<Result<Vec<_>, _>>()?;
+        self.lookback = lookback;
         let mut readings = Vec::with_capacity(pictures.len());
         for ((&(time, _, _), view), probability) in pictures.iter().zip(&views).zip(probabilities) {
             let detection = self.detector.push(time, probability);
@@ -413,6 +425,7 @@ impl LiveRecogniser {
     /// Forgets every frame, to watch the same state again from scratch.
     pub fn reset(&mut self) -> Result<(), VisionError> {
         self.detector = Detector::new(self.config)?;
+        self.lookback.clear();
         self.busy = Duration::ZERO;
         self.first_time = None;
         self.last_time = None;

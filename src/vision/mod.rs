@@ -19,6 +19,7 @@ pub mod fetch;
 pub mod frame;
 pub mod gaze;
 pub mod live;
+pub mod lookback;
 pub mod probe;
 pub mod probe_check;
 pub mod source;

@@ -22,6 +22,7 @@ use super::VisionError;
 use super::dataset::TrainingSet;
 pub use super::dataset::TrainingSource;
 use super::detector::{HeldOutTrace, RuleChoice, choose_rule};
+use super::lookback::Lookback;
 
 /// Objective of L2-regularised logistic regression, as scikit-learn defines it:
 /// `C * sum_i s_i * log(1 + exp(-y_i (w.x_i + b))) + |w|^2 / 2`, with the intercept
@@ -247,6 +248,10 @@ pub struct ProbeOptions {
     /// group the encoder declares on its own and keep whichever of these or all the
     /// features detects the held-out changes best.
     pub select_features: bool,
+    /// Seconds back each frame is compared with (see [`super::lookback`]); `None`
+    /// reads the embedding alone. It takes effect where the training set is built
+    /// ([`super::training::fit_probe`]), since the set pairs the frames.
+    pub lookback_s: Option<f64>,
 }
 
 impl Default for ProbeOptions {
@@ -257,6 +262,7 @@ impl Default for ProbeOptions {
             validation_every: 5,
             block: 20,
             select_features: true,
+            lookback_s: Some(super::lookback::DEFAULT_LOOKBACK_S),
         }
     }
 }
@@ -322,7 +328,13 @@ pub struct Probe {
     /// that reads one feature group of its encoder reads the values as they are.
     #[serde(default = "default_normalise")]
     pub normalise: bool,
-    /// Per-dimension mean (after L2 normalisation when `normalise`).
+    /// Seconds back each frame is compared with: the probe reads the embedding and
+    /// then its change since the frame that many seconds earlier (see
+    /// [`super::lookback`]). `None`: the embedding alone.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lookback_s: Option<f64>,
+    /// Per-dimension mean of what the probe reads (after L2 normalisation when
+    /// `normalise`).
     pub mean: Vec<f32>,
     /// Per-dimension reciprocal deviation (after L2 normalisation when `normalise`).
     pub inv_std: Vec<f32>,
@@ -369,6 +381,29 @@ fn standardisation(rows: &[Vec<f32>], d: usize) -> (Vec<f32>, Vec<f32>) {
         })
         .collect();
     (mean.iter().map(|m| *m as f32).collect(), inv_std)
+}
+
+/// What a probe reads of a frame: its embedding (scaled to unit length when
+/// `normalise`), followed, for a probe that looks back, by the change from the earlier
+/// embedding (scaled the same way).
+fn probe_input(embedding: &[f32], earlier: Option<&[f32]>, normalise: bool) -> Vec<f32> {
+    let scale = |v: &[f32]| {
+        if normalise {
+            l2_normalise(v)
+        } else {
+            v.to_vec()
+        }
+    };
+    let now = scale(embedding);
+    match earlier {
+        None => now,
+        Some(earlier) => {
+            let change: Vec<f32> = now.iter().zip(scale(earlier)).map(|(a, b)| a - b).collect();
+            let mut input = now;
+            input.extend(change);
+            input
+        }
+    }
 }
 
 /// Scales an embedding to unit length.
@@ -437,8 +472,24 @@ impl Probe {
                 set.labels.len() - positives
             )));
         }
-        let normalised: Vec<Vec<f32>> = set.embeddings.iter().map(|e| l2_normalise(e)).collect();
-        let d = set.dim;
+        if set.lookback_s.is_some() && set.earlier.len() != set.len() {
+            return Err(VisionError::Training(format!(
+                "{} samples but {} earlier frames to compare them with",
+                set.len(),
+                set.earlier.len()
+            )));
+        }
+        let inputs = |normalise: bool| -> Vec<Vec<f32>> {
+            (0..set.len())
+                .map(|i| {
+                    let earlier = set.lookback_s.map(|_| set.earlier[i].as_slice());
+                    probe_input(&set.embeddings[i], earlier, normalise)
+                })
+                .collect()
+        };
+        let normalised = inputs(true);
+        // Values read per frame: the embedding's, and as many again for its change.
+        let d = normalised.first().map_or(set.dim, Vec::len);
         let n = normalised.len();
         let (mean_f, inv_std) = standardisation(&normalised, d);
         let all_rows: Vec<&[f32]> = normalised.iter().map(|e| e.as_slice()).collect();
@@ -455,21 +506,34 @@ impl Probe {
             None if set.sources.len() >= 2 => {
                 let (mut best, mut best_cols) = (choose_c_by_timeline(&lr, &x_all, set), None);
                 let groups = if options.select_features {
-                    super::encoder::feature_groups(&meta.encoder, d)
+                    super::encoder::feature_groups(&meta.encoder, set.dim)
                 } else {
                     Vec::new()
                 };
                 // A group is read as it is, not scaled by the whole embedding's
                 // length: that length moves with every other feature (where the food
                 // sits, the burner's glow), which the group is chosen to be free of.
-                let raw_rows: Vec<&[f32]> = set.embeddings.iter().map(|e| e.as_slice()).collect();
+                let raw_inputs = if groups.is_empty() {
+                    Vec::new()
+                } else {
+                    inputs(false)
+                };
+                let raw_rows: Vec<&[f32]> = raw_inputs.iter().map(|e| e.as_slice()).collect();
                 let raw = (!groups.is_empty()).then(|| {
-                    let (m, s) = standardisation(&set.embeddings, d);
+                    let (m, s) = standardisation(&raw_inputs, d);
                     (rows_to_matrix(&raw_rows, &m, &s), m, s)
                 });
                 for group in groups {
                     let Some((x_raw, _, _)) = &raw else { break };
-                    let cols: Vec<usize> = group.collect();
+                    // A group reads its features and, looking back, their change.
+                    let cols: Vec<usize> = group
+                        .clone()
+                        .chain(
+                            group
+                                .filter(|_| set.lookback_s.is_some())
+                                .map(|j| j + set.dim),
+                        )
+                        .collect();
                     let x = x_raw.select_columns(&cols);
                     let found = choose_c_by_timeline(&lr, &x, set);
                     if found.3 < best.3 - 1e-9 {
@@ -550,6 +614,7 @@ impl Probe {
             vessel: None,
             detector: held_out_rule.map_or_else(super::DetectorConfig::default, |r| r.config),
             training: set.sources.clone(),
+            lookback_s: set.lookback_s,
             c,
             balanced: options.balanced,
             normalise,
@@ -580,28 +645,35 @@ impl Probe {
 
     /// The embedding length the probe expects.
     pub fn dim(&self) -> usize {
-        self.weights.len()
+        if self.lookback_s.is_some() {
+            self.weights.len() / 2
+        } else {
+            self.weights.len()
+        }
     }
 
-    /// p(post-change) for one embedding.
-    pub fn probability(&self, embedding: &[f32]) -> Result<f64, VisionError> {
-        if embedding.len() != self.dim() {
-            return Err(VisionError::Mismatch(format!(
-                "probe for {} expects {} values, embedding has {}",
-                self.encoder,
-                self.dim(),
-                embedding.len()
-            )));
+    /// The window that finds each frame's earlier embedding for this probe.
+    pub fn lookback(&self) -> Lookback {
+        Lookback::new(self.lookback_s)
+    }
+
+    /// p(post-change) for one frame's embedding, with the embedding `lookback_s`
+    /// earlier that [`Probe::lookback`] gave for it (unread by a probe that does not
+    /// look back).
+    pub fn probability(&self, embedding: &[f32], earlier: &[f32]) -> Result<f64, VisionError> {
+        for values in [embedding, earlier] {
+            if values.len() != self.dim() {
+                return Err(VisionError::Mismatch(format!(
+                    "probe for {} expects {} values, embedding has {}",
+                    self.encoder,
+                    self.dim(),
+                    values.len()
+                )));
+            }
         }
-        let scaled;
-        let e = if self.normalise {
-            scaled = l2_normalise(embedding);
-            &scaled
-        } else {
-            embedding
-        };
+        let input = probe_input(embedding, self.lookback_s.map(|_| earlier), self.normalise);
         let mut z = self.bias;
-        for (((v, m), s), w) in e
+        for (((v, m), s), w) in input
             .iter()
             .zip(&self.mean)
             .zip(&self.inv_std)
@@ -635,7 +707,18 @@ impl Probe {
                 reason: format!("format `{}`, expected `{PROBE_FORMAT}`", probe.format),
             });
         }
-        if probe.mean.len() != probe.dim() || probe.inv_std.len() != probe.dim() {
+        if let Some(seconds) = probe.lookback_s
+            && !(seconds.is_finite() && seconds > 0.0 && probe.weights.len().is_multiple_of(2))
+        {
+            return Err(VisionError::Format {
+                path: path.to_path_buf(),
+                reason: format!(
+                    "lookback_s {seconds} needs a positive number of seconds and two values per embedding value"
+                ),
+            });
+        }
+        let width = probe.weights.len();
+        if probe.mean.len() != width || probe.inv_std.len() != width {
             return Err(VisionError::Format {
                 path: path.to_path_buf(),
                 reason: "mean, inv_std and weights differ in length".into(),
@@ -827,6 +910,7 @@ fn choose_c(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::vision::LabelledTimeline;
     use rand::{Rng, SeedableRng};
 
     fn blobs(n: usize, d: usize, sep: f64, seed: u64) -> (DMatrix<f64>, Vec<bool>) {
@@ -882,5 +966,117 @@ mod tests {
         let small = LogisticRegression::new(1e-3).fit(&x, &y, None);
         let large = LogisticRegression::new(10.0).fit(&x, &y, None);
         assert!(small.weights.norm() < large.weights.norm());
+    }
+
+    /// A timeline whose one feature steps up by 1 at `annotation`, from a level of its
+    /// own (its look), with a little noise; it ends 6 s after the step. The second
+    /// value is a constant large enough that scaling to unit length keeps the first
+    /// about linear.
+    fn stepped(level: f32, annotation: f64, seed: u64) -> LabelledTimeline {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let frames = ((annotation + 6.0) / 0.2) as usize;
+        let times: Vec<f64> = (0..frames).map(|i| i as f64 * 0.2).collect();
+        let embeddings = times
+            .iter()
+            .map(|&t| {
+                let step = if t >= annotation { 1.0 } else { 0.0 };
+                vec![level + step + rng.random_range(-0.05..0.05), 10.0]
+            })
+            .collect();
+        LabelledTimeline {
+            name: format!("level {level}"),
+            times,
+            embeddings,
+            annotation,
+        }
+    }
+
+    fn meta() -> ProbeMeta {
+        ProbeMeta {
+            state: "stepped".into(),
+            encoder: "test".into(),
+            encoder_spec: "test".into(),
+            crop: super::super::CropKind::Content,
+            topic: None,
+            gaze: None,
+            margin: 0.0,
+        }
+    }
+
+    /// Where a probe declares the change on `timeline` with the paper's rule.
+    fn declared(probe: &Probe, timeline: &LabelledTimeline) -> Option<f64> {
+        let embedded = super::super::cache::CachedEmbeddings {
+            times: timeline.times.clone(),
+            embeddings: timeline.embeddings.clone(),
+        };
+        let config = super::super::DetectorConfig::default();
+        let row =
+            super::super::eval::evaluate(probe, "t", "", &embedded, timeline.annotation, config)
+                .unwrap();
+        row.estimate
+    }
+
+    #[test]
+    fn a_probe_that_looks_back_finds_a_change_whatever_level_it_starts_from() {
+        // Each timeline's look shifts the feature more than the change does, so how
+        // the frame looks says little; how it changed says when.
+        let training = [
+            stepped(0.0, 20.0, 1),
+            stepped(2.0, 30.0, 2),
+            stepped(-2.0, 25.0, 3),
+        ];
+        let unseen = stepped(1.2, 35.0, 4);
+        let fit = |lookback_s: Option<f64>| {
+            let mut set = TrainingSet::new(2).looking_back(lookback_s);
+            for t in &training {
+                set.add(t, 0.0).unwrap();
+            }
+            Probe::train(&set, meta(), &ProbeOptions::default()).unwrap()
+        };
+        let looking = fit(Some(5.0));
+        assert_eq!(looking.lookback_s, Some(5.0));
+        assert_eq!(looking.dim(), 2);
+        assert_eq!(looking.weights.len(), 4);
+        let at = declared(&looking, &unseen).expect("the change is declared");
+        assert!((at - 35.0).abs() <= 0.5, "declared at {at}");
+        // Reading the look alone puts the unseen timeline's change far off.
+        let alone = fit(None);
+        assert_eq!(alone.dim(), 2);
+        let off = declared(&alone, &unseen).map_or(f64::INFINITY, |t| (t - 35.0).abs());
+        assert!(off > 5.0, "declared {off} s off");
+    }
+
+    #[test]
+    fn a_probe_that_looks_back_round_trips_and_rejects_a_torn_file() {
+        let mut set = TrainingSet::new(2).looking_back(Some(5.0));
+        for (i, level) in [0.0, 2.0].into_iter().enumerate() {
+            set.add(&stepped(level, 20.0, i as u64), 0.0).unwrap();
+        }
+        let probe = Probe::train(&set, meta(), &ProbeOptions::default()).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("p.json");
+        probe.save(&path).unwrap();
+        let loaded = Probe::load(&path).unwrap();
+        assert_eq!(loaded.lookback_s, Some(5.0));
+        let drift = loaded
+            .weights
+            .iter()
+            .zip(&probe.weights)
+            .map(|(a, b)| (a - b).abs());
+        assert!(drift.fold(0.0, f64::max) < 1e-12);
+        // The probe reads the change: the same frame after a different earlier one
+        // reads differently, and a frame and its earlier one must both have the
+        // embedding's length.
+        let still = loaded.probability(&[1.0, 10.0], &[1.0, 10.0]).unwrap();
+        let stepped_up = loaded.probability(&[1.0, 10.0], &[0.0, 10.0]).unwrap();
+        assert!(stepped_up > still, "{stepped_up} vs {still}");
+        assert!(probe.probability(&[1.0, 1.0], &[1.0]).is_err());
+        let mut torn = probe.clone();
+        torn.weights.pop();
+        torn.mean.pop();
+        torn.inv_std.pop();
+        torn.save(&path).unwrap();
+        let err = Probe::load(&path).unwrap_err().to_string();
+        assert!(err.contains("lookback_s"), "{err}");
     }
 }

@@ -241,7 +241,7 @@ pub fn fit_probe(
     let dim = timelines
         .first()
         .map_or(0, |t| t.embeddings.first().map_or(0, Vec::len));
-    let mut set = TrainingSet::new(dim);
+    let mut set = TrainingSet::new(dim).looking_back(options.lookback_s);
     for t in timelines {
         set.add(
             &LabelledTimeline {
