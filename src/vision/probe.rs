@@ -406,6 +406,22 @@ fn probe_input(embedding: &[f32], earlier: Option<&[f32]>, normalise: bool) -> V
     }
 }
 
+/// Standardises the change half of a looking-back probe's input in the units of the
+/// values it is the change of, around no change: feature j's change is divided by
+/// feature j's spread, not by its own. A value that barely moves over ten seconds
+/// has a tiny spread of change; scaled by that, a little pixel noise reads as a large
+/// change. Measured on the simulator's egg (seed 97, trained on JPEG recordings): fed
+/// the same scenes as raw frames, the probe scaled by the changes' own spread
+/// declared 13.6 s early, scaled this way 8.8 s early; through JPEG both were 1.6 s
+/// early. On the independent renderer's cameras it did no worse (mean error over
+/// butter, water and egg, content area).
+fn scale_changes_as_values(mean: &mut [f32], inv_std: &mut [f32], dim: usize) {
+    for j in dim..mean.len().min(2 * dim) {
+        mean[j] = 0.0;
+        inv_std[j] = inv_std[j - dim];
+    }
+}
+
 /// Scales an embedding to unit length.
 pub(crate) fn l2_normalise(v: &[f32]) -> Vec<f32> {
     let n = v.iter().map(|x| x * x).sum::<f32>().sqrt();
@@ -491,7 +507,10 @@ impl Probe {
         // Values read per frame: the embedding's, and as many again for its change.
         let d = normalised.first().map_or(set.dim, Vec::len);
         let n = normalised.len();
-        let (mean_f, inv_std) = standardisation(&normalised, d);
+        let (mut mean_f, mut inv_std) = standardisation(&normalised, d);
+        if set.lookback_s.is_some() {
+            scale_changes_as_values(&mut mean_f, &mut inv_std, set.dim);
+        }
         let all_rows: Vec<&[f32]> = normalised.iter().map(|e| e.as_slice()).collect();
         let x_all = rows_to_matrix(&all_rows, &mean_f, &inv_std);
 
@@ -520,7 +539,10 @@ impl Probe {
                 };
                 let raw_rows: Vec<&[f32]> = raw_inputs.iter().map(|e| e.as_slice()).collect();
                 let raw = (!groups.is_empty()).then(|| {
-                    let (m, s) = standardisation(&raw_inputs, d);
+                    let (mut m, mut s) = standardisation(&raw_inputs, d);
+                    if set.lookback_s.is_some() {
+                        scale_changes_as_values(&mut m, &mut s, set.dim);
+                    }
                     (rows_to_matrix(&raw_rows, &m, &s), m, s)
                 });
                 for group in groups {

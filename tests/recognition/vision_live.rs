@@ -233,7 +233,9 @@ fn a_backlog_pushed_as_one_batch_reads_as_frame_by_frame() {
     }
     assert!(readings.iter().any(|r| r.detection.is_some()));
 
-    // A batch with a frame out of order is refused whole: the detector saw none of it.
+    // A batch with a frame out of order is refused whole: neither the detector nor
+    // the probe's lookback saw any of it, so the next frame reads as on a fresh
+    // recogniser (a probe that looks back reads a frame against the ones before it).
     let mut live = open();
     let before = live.stats().frames;
     let late = CameraFrame {
@@ -243,8 +245,9 @@ fn a_backlog_pushed_as_one_batch_reads_as_frame_by_frame() {
     let err = live.push_cameras(&[&frames[10], &late]).unwrap_err();
     assert!(err.to_string().contains("comes before"), "{err}");
     assert_eq!(live.stats().frames, before);
-    assert_eq!(
-        live.push_camera(&frames[10]).unwrap().probability,
-        singles[10].probability
-    );
+    // A frame more than the lookback after frame 10: had the refused frame 10 stayed
+    // in the window, it would be this one's earlier frame.
+    let later = &frames[10 + 60];
+    let fresh = open().push_camera(later).unwrap().probability;
+    assert_eq!(live.push_camera(later).unwrap().probability, fresh);
 }
