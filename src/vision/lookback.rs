@@ -8,8 +8,10 @@
 //! How much the food changed over the last seconds does not depend on the look: it is
 //! large while the food is turning and small once it has turned. Measured on six
 //! cameras of the independent renderer (probes on 3 timelines, evaluated on the rest,
-//! content area), adding the change over the last 10 s took the egg's mean error from
-//! 18 s to 5 s and left butter and water where they were.
+//! content area), adding the change over the last 10 s took the mean error from 15.0 s
+//! to 4.4 s for the egg, 9.0 s to 4.6 s for water and 2.0 s to 1.8 s for butter.
+//! Across the simulator's randomized looks (trained on some looks, evaluated on
+//! others) it did worse on water: the simmering before the boil read as the change.
 //!
 //! A sliding window, not the watch's first frame, is the reference, so that a watch
 //! opened again after a restart reads as it did before within that many seconds.
