@@ -683,10 +683,10 @@ impl Probe {
     /// earlier that [`Probe::lookback`] gave for it (unread by a probe that does not
     /// look back).
     pub fn probability(&self, embedding: &[f32], earlier: &[f32]) -> Result<f64, VisionError> {
-        for values in [embedding, earlier] {
+        for (what, values) in [("embedding", embedding), ("earlier embedding", earlier)] {
             if values.len() != self.dim() {
                 return Err(VisionError::Mismatch(format!(
-                    "probe for {} expects {} values, embedding has {}",
+                    "probe for {} expects {} values, {what} has {}",
                     self.encoder,
                     self.dim(),
                     values.len()
