@@ -696,7 +696,13 @@ impl Executor {
             name: NOT_SENT.into(),
             payload: json!({"index": self.first_index + index as u64, "reason": reason}),
         })?;
-        self.connected = false;
+        // The refusal may be the first news of the lost link (it can come before the
+        // robot's connection report): the journal says so, so that the `robot-back`
+        // that follows has the loss it ends.
+        if self.connected {
+            self.note("robot-lost", json!({ "state": reason }))?;
+            self.connected = false;
+        }
         self.phase = Phase::WaitingForRobot { index };
         Ok(vec![Output::Unwatch { id }])
     }

@@ -483,6 +483,62 @@ fn a_disconnect_pauses_without_losing_or_repeating_an_action() {
 }
 
 #[test]
+fn a_send_refused_unsent_journals_the_lost_link_before_its_return() {
+    // The refusal can be the executor's first news of the loss, ahead of the robot's
+    // connection report: the journal must still show the loss that `robot-back` ends.
+    let journal = Shared::default();
+    let model = TaskModel::new(task());
+    let mut executor = Executor::new(
+        plan(&["(pour butter frying-pan arm1 stove)"]),
+        model.initial_atoms(),
+        Box::new(model),
+        &NoRecognisers,
+        Box::new(journal.clone()),
+    );
+    let now = Duration::from_secs(1);
+    let sent = executor.handle(now, Input::Start).unwrap();
+    let Some(Output::Send { id, action }) = sent.first().cloned() else {
+        panic!("the first action is sent: {sent:?}");
+    };
+    executor
+        .handle(
+            now,
+            Input::NotSent {
+                id,
+                reason: "not connected".into(),
+            },
+        )
+        .unwrap();
+    let back = executor
+        .handle(
+            now,
+            Input::Robot(RobotEvent::Connection(
+                crate::robot::ConnectionState::Connected,
+            )),
+        )
+        .unwrap();
+    assert!(
+        matches!(back.as_slice(), [Output::Send { action: again, .. }] if *again == action),
+        "the same action is sent again once the robot is back: {back:?}"
+    );
+    let notes: Vec<String> = journal
+        .0
+        .lock()
+        .unwrap()
+        .iter()
+        .filter_map(|e| match e {
+            Event::Other { name, .. } => Some(name.clone()),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(
+        notes,
+        [NOT_SENT, "executor.robot-lost", "executor.robot-back"],
+        "{notes:?}"
+    );
+}
+
+#[test]
 fn a_journal_that_cannot_be_written_halts_before_anything_is_sent() {
     let model = TaskModel::new(task());
     let atoms = model.initial_atoms();
