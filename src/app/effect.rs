@@ -184,6 +184,9 @@ pub enum Report {
     Confidence {
         t: f64,
         p: f64,
+        /// Whether the frame looked like the probe's training frames (see
+        /// [`crate::vision::familiarity`]); one that did not was not counted.
+        familiar: bool,
         fps: f64,
         camera_fps: f64,
     },

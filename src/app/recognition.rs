@@ -165,6 +165,7 @@ impl Watch for LiveWatch {
             .map(|reading| Reading {
                 probability: reading.probability,
                 changed: reading.detection.is_some(),
+                familiar: reading.familiar,
                 crop: Some(reading.crop),
             })
             .collect())

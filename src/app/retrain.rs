@@ -220,6 +220,11 @@ pub(crate) fn retrain_probe(
             lookback_s: previous
                 .as_ref()
                 .map_or(ProbeOptions::default().lookback_s, |p| p.lookback_s),
+            familiar_share: previous
+                .as_ref()
+                .map_or(ProbeOptions::default().familiar_share, |p| {
+                    p.familiarity.as_ref().map(|f| f.share)
+                }),
             ..ProbeOptions::default()
         },
         // A rule chosen on held-out timelines is chosen again on the new ones, and so

@@ -475,6 +475,10 @@ pub struct RecognitionView {
     pub crop: Option<Arc<Picture>>,
     /// The (seconds, p) sample whose frame declared the change.
     pub trigger: Option<(f64, f64)>,
+    /// Since when (seconds) the watched view has looked unlike anything the probe
+    /// was trained on, so that its frames are not counted; `None` while it looks
+    /// familiar.
+    pub unfamiliar_since: Option<f64>,
     /// The timed wait of the running step, while it runs.
     pub timer: Option<TimerView>,
     /// The state whose probe is being retrained, while it is.

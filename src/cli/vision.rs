@@ -72,6 +72,11 @@ pub struct TrainArgs {
     /// and how it changed since then (0: how it looks alone).
     #[arg(long, value_name = "SECONDS", default_value_t = souschef::vision::lookback::DEFAULT_LOOKBACK_S)]
     lookback: f64,
+    /// Share of the training frames a frame must look as familiar as to vote on the
+    /// change: a frame unlike them (an arm, steam over the food) does not (0: every
+    /// frame votes).
+    #[arg(long, value_name = "SHARE", default_value_t = souschef::vision::familiarity::DEFAULT_FAMILIAR_SHARE)]
+    familiar_share: f64,
     /// Probability at or above which a frame counts as post-change when run live
     /// (without it and --k-of-n, both are chosen on the timelines held out in turn).
     #[arg(long)]
@@ -273,6 +278,9 @@ pub fn run_train(args: TrainArgs) -> anyhow::Result<ExitCode> {
     if !(args.lookback.is_finite() && args.lookback >= 0.0) {
         return Ok(bad_input("--lookback must be 0 or more seconds"));
     }
+    if !(0.0..=1.0).contains(&args.familiar_share) {
+        return Ok(bad_input("--familiar-share must be between 0 and 1"));
+    }
     if let Some(c) = args.c
         && !(c.is_finite() && c > 0.0)
     {
@@ -309,6 +317,7 @@ pub fn run_train(args: TrainArgs) -> anyhow::Result<ExitCode> {
             c: args.c,
             balanced: !args.no_balance,
             lookback_s: (args.lookback > 0.0).then_some(args.lookback),
+            familiar_share: (args.familiar_share > 0.0).then_some(args.familiar_share),
             ..ProbeOptions::default()
         },
         detector,
@@ -516,6 +525,7 @@ fn compare(
     let options = ProbeOptions {
         balanced: probe.balanced,
         lookback_s: probe.lookback_s,
+        familiar_share: probe.familiarity.as_ref().map(|f| f.share),
         ..ProbeOptions::default()
     };
     let mut rows = Vec::new();

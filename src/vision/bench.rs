@@ -133,6 +133,23 @@ pub(crate) fn random_probe(dim: usize, encoder: &str) -> Probe {
         training: Vec::new(),
         // Looking back, as trained probes do, so that the benchmark pays for it.
         lookback_s: Some(crate::vision::lookback::DEFAULT_LOOKBACK_S),
+        // And judging each frame's familiarity, which trained probes do too.
+        familiarity: Some(crate::vision::familiarity::Familiarity {
+            columns: (0..2 * dim).collect(),
+            mean: vec![0.0; 2 * dim],
+            inv_std: vec![1.0; 2 * dim],
+            // As many stages as a trained probe has.
+            stages: (0..2 * crate::vision::familiarity::STAGE_EDGES_S.len() + 2)
+                .map(|stage| crate::vision::familiarity::StageLook {
+                    from_s: None,
+                    until_s: None,
+                    centre: vec![stage as f32; 2 * dim],
+                    spread: vec![1.0; 2 * dim],
+                })
+                .collect(),
+            limit: f64::INFINITY,
+            share: 1.0,
+        }),
         c: 1.0,
         balanced: false,
         normalise: true,
@@ -194,8 +211,8 @@ pub fn run(
         for (k, e) in embeddings.iter().enumerate() {
             let time = (done + k) as f64 * 0.1;
             let earlier = lookback.push(time, e);
-            let p = probe.probability(e, earlier)?;
-            detector.push(time, p);
+            let (p, familiar) = probe.assess(e, earlier)?;
+            detector.push_assessed(time, p, familiar);
         }
         decide += t.elapsed();
         done += n;

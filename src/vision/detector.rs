@@ -1,7 +1,9 @@
 //! The streaming change detector: fed p(post-change) frame by frame, it declares the
 //! change by a decision rule — the first frame at or above the threshold (the paper's
 //! rule), or k of the last n frames at or above it — never before a minimum time has
-//! elapsed since the first frame. It keeps the whole confidence trace.
+//! elapsed since the first frame. A frame unlike any the probe was trained on (see
+//! [`super::familiarity`]) is traced but does not vote. It keeps the whole confidence
+//! trace.
 
 use std::collections::VecDeque;
 
@@ -91,6 +93,8 @@ pub struct Detection {
 pub struct Detector {
     config: DetectorConfig,
     trace: Vec<(f64, f64)>,
+    /// Per traced frame: whether it voted (it looked like the training frames).
+    voted: Vec<bool>,
     window: VecDeque<bool>,
     detection: Option<Detection>,
 }
@@ -102,9 +106,34 @@ impl Detector {
         Ok(Detector {
             config,
             trace: Vec::new(),
+            voted: Vec::new(),
             window: VecDeque::new(),
             detection: None,
         })
+    }
+
+    /// Traces a frame that does not look like the frames the probe was trained on (an
+    /// arm or steam over the food): it neither counts towards the rule nor pushes a
+    /// frame out of the k-of-n window, so the window holds the last n frames that did.
+    pub fn push_unfamiliar(&mut self, time: f64, probability: f64) {
+        self.trace.push((time, probability));
+        self.voted.push(false);
+    }
+
+    /// Feeds a frame with whether it looked familiar: [`Detector::push`] when it did,
+    /// [`Detector::push_unfamiliar`] when not.
+    pub fn push_assessed(
+        &mut self,
+        time: f64,
+        probability: f64,
+        familiar: bool,
+    ) -> Option<Detection> {
+        if familiar {
+            self.push(time, probability)
+        } else {
+            self.push_unfamiliar(time, probability);
+            None
+        }
     }
 
     /// Feeds one frame's time and probability; returns the detection on the frame that
@@ -112,6 +141,7 @@ impl Detector {
     pub fn push(&mut self, time: f64, probability: f64) -> Option<Detection> {
         let frame = self.trace.len();
         self.trace.push((time, probability));
+        self.voted.push(true);
         let above = probability >= self.config.threshold;
         let n = match self.config.rule {
             DecisionRule::FirstAbove => 1,
@@ -154,6 +184,12 @@ impl Detector {
         &self.trace
     }
 
+    /// Per traced frame, whether it voted: false for a frame unlike the training
+    /// frames.
+    pub fn voted(&self) -> &[bool] {
+        &self.voted
+    }
+
     /// Runs a whole trace through a fresh detector; returns the detection and the trace.
     pub fn run(
         config: DetectorConfig,
@@ -175,6 +211,9 @@ pub struct HeldOutTrace {
     pub trace: Trace,
     /// The annotated change, seconds from the recording's start.
     pub annotation: f64,
+    /// Per frame, whether it looked like the frames of the fit (see
+    /// [`super::familiarity`]); empty when every frame counts.
+    pub familiar: Vec<bool>,
 }
 
 impl HeldOutTrace {
@@ -184,11 +223,13 @@ impl HeldOutTrace {
         let mut detector = Detector {
             config,
             trace: Vec::with_capacity(self.trace.len()),
+            voted: Vec::with_capacity(self.trace.len()),
             window: VecDeque::new(),
             detection: None,
         };
-        for &(t, p) in &self.trace {
-            if let Some(d) = detector.push(t, p) {
+        for (i, &(t, p)) in self.trace.iter().enumerate() {
+            let familiar = self.familiar.get(i).copied().unwrap_or(true);
+            if let Some(d) = detector.push_assessed(t, p, familiar) {
                 return (d.time - self.annotation).abs();
             }
         }
@@ -350,6 +391,33 @@ mod tests {
     }
 
     #[test]
+    fn unfamiliar_frames_are_traced_but_neither_vote_nor_leave_the_window() {
+        let config = DetectorConfig {
+            rule: DecisionRule::KOfN { k: 2, n: 3 },
+            ..DetectorConfig::default()
+        };
+        let mut det = Detector::new(config).unwrap();
+        // An arm passes: confident frames that are not the food do not declare.
+        for (i, p) in [0.1, 0.95, 0.97, 0.99, 0.1].into_iter().enumerate() {
+            let familiar = !(1..=3).contains(&i);
+            assert!(det.push_assessed(i as f64, p, familiar).is_none());
+        }
+        assert_eq!(det.trace().len(), 5);
+        assert_eq!(det.voted(), [true, false, false, false, true]);
+        // The arm's frames left no votes in the window: it takes two familiar frames
+        // above the threshold, as if the arm had not passed.
+        assert!(det.push_assessed(5.0, 0.1, true).is_none());
+        assert!(det.push_assessed(6.0, 0.9, true).is_none());
+        assert_eq!(det.push_assessed(7.0, 0.9, true).map(|d| d.frame), Some(7));
+        let held = HeldOutTrace {
+            trace: trace(&[0.1, 0.95, 0.97, 0.1, 0.9, 0.9]),
+            annotation: 0.4,
+            familiar: vec![true, false, false, true, true, true],
+        };
+        assert!((held.error(config) - 0.1).abs() < 1e-9);
+    }
+
+    #[test]
     fn bad_settings_are_rejected() {
         let bad_k = DetectorConfig {
             rule: DecisionRule::KOfN { k: 5, n: 3 },
@@ -365,6 +433,7 @@ mod tests {
 
     fn held_out(ps: &[f64], annotation: f64) -> HeldOutTrace {
         HeldOutTrace {
+            familiar: Vec::new(),
             trace: trace(ps),
             annotation,
         }

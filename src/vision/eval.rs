@@ -48,7 +48,8 @@ pub fn evaluate(
     let mut lookback = probe.lookback();
     for (t, e) in embeddings.times.iter().zip(&embeddings.embeddings) {
         let earlier = lookback.push(*t, e);
-        detector.push(*t, probe.probability(e, earlier)?);
+        let (p, familiar) = probe.assess(e, earlier)?;
+        detector.push_assessed(*t, p, familiar);
     }
     Ok(EvalRow {
         state: probe.state.clone(),

@@ -48,6 +48,9 @@ pub struct Reading {
     pub time: f64,
     /// p(post-change) of the frame.
     pub probability: f64,
+    /// Whether the frame looked like those the probe was trained on; one that did not
+    /// (an arm or steam over the food) did not vote on the change.
+    pub familiar: bool,
     /// The detection, on the frame that declares it and on no other.
     pub detection: Option<Detection>,
     /// The gazing-area crop of the frame, as the encoder saw it (masked pixels black).
@@ -402,18 +405,21 @@ impl LiveRecogniser {
             .zip(&embeddings)
             .map(|(&(time, _, _), e)| {
                 let earlier = lookback.push(time, e);
-                self.probe.probability(e, earlier)
+                self.probe.assess(e, earlier)
             })
             .collect::<Result<Vec<_>, _>>()?;
         self.lookback = lookback;
         let mut readings = Vec::with_capacity(pictures.len());
-        for ((&(time, _, _), view), probability) in pictures.iter().zip(&views).zip(probabilities) {
-            let detection = self.detector.push(time, probability);
+        for ((&(time, _, _), view), (probability, familiar)) in
+            pictures.iter().zip(&views).zip(probabilities)
+        {
+            let detection = self.detector.push_assessed(time, probability, familiar);
             self.first_time.get_or_insert(time);
             self.last_time = Some(time);
             readings.push(Reading {
                 time,
                 probability,
+                familiar,
                 detection,
                 crop: view.to_image(),
             });

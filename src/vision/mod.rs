@@ -14,6 +14,7 @@ pub mod detector;
 pub mod embed;
 pub mod encoder;
 pub mod eval;
+pub mod familiarity;
 
 pub mod fetch;
 pub mod frame;

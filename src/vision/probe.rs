@@ -22,6 +22,7 @@ use super::VisionError;
 use super::dataset::TrainingSet;
 pub use super::dataset::TrainingSource;
 use super::detector::{HeldOutTrace, RuleChoice, choose_rule};
+use super::familiarity::Familiarity;
 use super::lookback::Lookback;
 
 /// Objective of L2-regularised logistic regression, as scikit-learn defines it:
@@ -252,6 +253,9 @@ pub struct ProbeOptions {
     /// reads the embedding alone. It takes effect where the training set is built
     /// ([`super::training::fit_probe`]), since the set pairs the frames.
     pub lookback_s: Option<f64>,
+    /// Share of training frames that a frame must look as familiar as to vote on the
+    /// change (see [`super::familiarity`]); `None` lets every frame vote.
+    pub familiar_share: Option<f64>,
 }
 
 impl Default for ProbeOptions {
@@ -263,6 +267,7 @@ impl Default for ProbeOptions {
             block: 20,
             select_features: true,
             lookback_s: Some(super::lookback::DEFAULT_LOOKBACK_S),
+            familiar_share: Some(super::familiarity::DEFAULT_FAMILIAR_SHARE),
         }
     }
 }
@@ -333,6 +338,10 @@ pub struct Probe {
     /// [`super::lookback`]). `None`: the embedding alone.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lookback_s: Option<f64>,
+    /// What the frames it was trained on look like: a frame unlike them does not
+    /// vote on the change. `None` (and in probes written before): every frame votes.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub familiarity: Option<Familiarity>,
     /// Per-dimension mean of what the probe reads (after L2 normalisation when
     /// `normalise`).
     pub mean: Vec<f32>,
@@ -504,6 +513,10 @@ impl Probe {
                 .collect()
         };
         let normalised = inputs(true);
+        // Each sample's time from its timeline's change, for the familiarity's stages.
+        let from_change: Vec<f64> = (0..set.len())
+            .map(|i| set.times[i] - set.sources[set.group[i]].annotation)
+            .collect();
         // Values read per frame: the embedding's, and as many again for its change.
         let d = normalised.first().map_or(set.dim, Vec::len);
         let n = normalised.len();
@@ -594,7 +607,16 @@ impl Probe {
                     None => x_all.clone(),
                     Some((cols, x_raw, _, _)) => x_raw.select_columns(cols),
                 };
-                choose_rule(&held_out_traces(&lr, &x, set))
+                let gate = |train: &[usize], val: &[usize]| {
+                    familiar_flags(
+                        &normalised,
+                        &from_change,
+                        train,
+                        val,
+                        options.familiar_share,
+                    )
+                };
+                choose_rule(&held_out_traces(&lr, &x, set, &gate))
             })
             .flatten();
         let (model, mean_f, inv_std, normalise, x_all) = match columns {
@@ -623,6 +645,10 @@ impl Probe {
             }
         };
         let train_accuracy = accuracy(&model, &x_all, &set.labels);
+        let familiarity = options.familiar_share.and_then(|share| {
+            let rows: Vec<&[f32]> = normalised.iter().map(|r| r.as_slice()).collect();
+            Familiarity::fit(&rows, &from_change, share)
+        });
         Ok(Probe {
             format: PROBE_FORMAT.into(),
             state: meta.state,
@@ -637,6 +663,7 @@ impl Probe {
             detector: held_out_rule.map_or_else(super::DetectorConfig::default, |r| r.config),
             training: set.sources.clone(),
             lookback_s: set.lookback_s,
+            familiarity,
             c,
             balanced: options.balanced,
             normalise,
@@ -683,6 +710,12 @@ impl Probe {
     /// earlier that [`Probe::lookback`] gave for it (unread by a probe that does not
     /// look back).
     pub fn probability(&self, embedding: &[f32], earlier: &[f32]) -> Result<f64, VisionError> {
+        self.assess(embedding, earlier).map(|(p, _)| p)
+    }
+
+    /// p(post-change) as [`Probe::probability`], and whether the frame looks like the
+    /// frames the probe was trained on (always, for a probe without a familiarity).
+    pub fn assess(&self, embedding: &[f32], earlier: &[f32]) -> Result<(f64, bool), VisionError> {
         for (what, values) in [("embedding", embedding), ("earlier embedding", earlier)] {
             if values.len() != self.dim() {
                 return Err(VisionError::Mismatch(format!(
@@ -703,7 +736,18 @@ impl Probe {
         {
             z += ((v - m) * s) as f64 * w;
         }
-        Ok(sigmoid(z))
+        let familiar = match &self.familiarity {
+            None => true,
+            // The familiarity measures the input as L2-normalised, whatever the
+            // weights read.
+            Some(gate) if self.normalise => gate.familiar(&input),
+            Some(gate) => gate.familiar(&probe_input(
+                embedding,
+                self.lookback_s.map(|_| earlier),
+                true,
+            )),
+        };
+        Ok((sigmoid(z), familiar))
     }
 
     /// Writes the probe as JSON, atomically.
@@ -746,6 +790,16 @@ impl Probe {
                 reason: "mean, inv_std and weights differ in length".into(),
             });
         }
+        if let Some(gate) = &probe.familiarity
+            && !gate.is_consistent(width)
+        {
+            return Err(VisionError::Format {
+                path: path.to_path_buf(),
+                reason: format!(
+                    "familiarity: its parts differ in length, or name a column past the probe's {width}, or its limit or share is not a number in range"
+                ),
+            });
+        }
         probe.detector.validate().map_err(|e| VisionError::Format {
             path: path.to_path_buf(),
             reason: format!("detector: {e}"),
@@ -763,6 +817,9 @@ struct Fold {
     times: Vec<f64>,
     annotation: f64,
     warm: Option<LinearModel>,
+    /// The sample indices of the fold's training and held-out frames.
+    train: Vec<usize>,
+    val: Vec<usize>,
 }
 
 /// Seconds between the first held-out frame the model puts past the change (the
@@ -800,21 +857,49 @@ fn timeline_folds(x_all: &DMatrix<f64>, set: &TrainingSet) -> Vec<Fold> {
                     times: val.iter().map(|&i| set.times[i]).collect(),
                     annotation: set.sources[g].annotation,
                     warm: None,
+                    train,
+                    val,
                 }
             })
         })
         .collect()
 }
 
-/// The probability traces of each timeline under a fit on the others, at `lr`'s C.
+/// Whether each of the `val` frames looks like the `train` frames (see
+/// [`super::familiarity`]); empty (all vote) without a share or a fit.
+fn familiar_flags(
+    inputs: &[Vec<f32>],
+    from_change: &[f64],
+    train: &[usize],
+    val: &[usize],
+    share: Option<f64>,
+) -> Vec<bool> {
+    let rows: Vec<&[f32]> = train.iter().map(|&i| inputs[i].as_slice()).collect();
+    let times: Vec<f64> = train.iter().map(|&i| from_change[i]).collect();
+    share
+        .and_then(|share| Familiarity::fit(&rows, &times, share))
+        .map_or_else(Vec::new, |gate| {
+            val.iter().map(|&i| gate.familiar(&inputs[i])).collect()
+        })
+}
+
+/// Which of a fold's held-out samples look like its training samples, given the
+/// sample indices of both.
+type FoldFamiliarity<'a> = dyn Fn(&[usize], &[usize]) -> Vec<bool> + 'a;
+
+/// The probability traces of each timeline under a fit on the others, at `lr`'s C,
+/// with which of its frames look like the others' (`gate` of the fold's training and
+/// held-out sample indices).
 fn held_out_traces(
     lr: &LogisticRegression,
     x: &DMatrix<f64>,
     set: &TrainingSet,
+    gate: &FoldFamiliarity<'_>,
 ) -> Vec<HeldOutTrace> {
     timeline_folds(x, set)
         .into_iter()
         .map(|fold| {
+            let familiar = gate(&fold.train, &fold.val);
             let model = lr.fit(&fold.xt, &fold.yt, None);
             let z = model.decision(&fold.xv);
             HeldOutTrace {
@@ -825,6 +910,7 @@ fn held_out_traces(
                     .map(|(t, v)| (*t, sigmoid(*v)))
                     .collect(),
                 annotation: fold.annotation,
+                familiar,
             }
         })
         .collect()
@@ -933,6 +1019,7 @@ fn choose_c(
 mod tests {
     use super::*;
     use crate::vision::LabelledTimeline;
+    use crate::vision::familiarity::DEFAULT_FAMILIAR_SHARE;
     use rand::{Rng, SeedableRng};
 
     fn blobs(n: usize, d: usize, sep: f64, seed: u64) -> (DMatrix<f64>, Vec<bool>) {
@@ -1068,6 +1155,69 @@ mod tests {
         assert!(off > 5.0, "declared {off} s off");
     }
 
+    /// A timeline of a food feature stepping up by 1 at `annotation` with two texture
+    /// features near 0; with `arm`, the frames of that span show an arm instead: the
+    /// food feature high and the texture features far from anything trained on.
+    fn with_texture(annotation: f64, seed: u64, arm: Option<(f64, f64)>) -> LabelledTimeline {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let frames = ((annotation + 6.0) / 0.2) as usize;
+        let times: Vec<f64> = (0..frames).map(|i| i as f64 * 0.2).collect();
+        let embeddings = times
+            .iter()
+            .map(|&t| {
+                let mut noise = || rng.random_range(-0.05..0.05);
+                match arm {
+                    Some((from, until)) if (from..until).contains(&t) => {
+                        vec![1.5 + noise(), 5.0 + noise(), -4.0 + noise(), 10.0]
+                    }
+                    _ => {
+                        let step = if t >= annotation { 1.0 } else { 0.0 };
+                        vec![step + noise(), noise(), noise(), 10.0]
+                    }
+                }
+            })
+            .collect();
+        LabelledTimeline {
+            name: format!("seed {seed}"),
+            times,
+            embeddings,
+            annotation,
+        }
+    }
+
+    #[test]
+    fn frames_unlike_the_training_frames_do_not_declare_the_change() {
+        let mut set = TrainingSet::new(4);
+        for (i, annotation) in [20.0, 30.0, 25.0].into_iter().enumerate() {
+            set.add(&with_texture(annotation, i as u64, None), 0.0)
+                .unwrap();
+        }
+        let probe = Probe::train(&set, meta(), &ProbeOptions::default()).unwrap();
+        let gate = probe.familiarity.as_ref().expect("a familiarity is fitted");
+        assert_eq!(gate.share, DEFAULT_FAMILIAR_SHARE);
+        let armed = with_texture(35.0, 7, Some((12.0, 14.0)));
+        let at = declared(&probe, &armed).expect("the change is declared");
+        assert!((at - 35.0).abs() <= 0.5, "declared at {at}");
+        // The same probe letting every frame vote takes the arm for the change.
+        let credulous = Probe {
+            familiarity: None,
+            ..probe.clone()
+        };
+        let at = declared(&credulous, &armed).expect("the arm is declared");
+        assert!((12.0..14.0).contains(&at), "declared at {at}");
+        // Trained not to judge, a probe has no familiarity to save.
+        let options = ProbeOptions {
+            familiar_share: None,
+            ..ProbeOptions::default()
+        };
+        assert!(
+            Probe::train(&set, meta(), &options)
+                .unwrap()
+                .familiarity
+                .is_none()
+        );
+    }
+
     #[test]
     fn a_probe_that_looks_back_round_trips_and_rejects_a_torn_file() {
         let mut set = TrainingSet::new(2).looking_back(Some(5.0));
@@ -1100,5 +1250,15 @@ mod tests {
         torn.save(&path).unwrap();
         let err = Probe::load(&path).unwrap_err().to_string();
         assert!(err.contains("lookback_s"), "{err}");
+        // Its familiarity comes back as it was, and a torn one is named.
+        assert!(probe.familiarity.is_some());
+        assert_eq!(loaded.familiarity, probe.familiarity);
+        let mut torn = probe.clone();
+        if let Some(gate) = torn.familiarity.as_mut() {
+            gate.stages[1].centre.pop();
+        }
+        torn.save(&path).unwrap();
+        let err = Probe::load(&path).unwrap_err().to_string();
+        assert!(err.contains("familiarity"), "{err}");
     }
 }

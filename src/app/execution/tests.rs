@@ -143,6 +143,7 @@ impl Watch for SlowWatch {
             .map(|i| Reading {
                 probability: if declare { 0.9 } else { 0.1 },
                 changed: declare && i + 1 == frames.len(),
+                familiar: true,
                 crop: None,
             })
             .collect())
@@ -192,6 +193,7 @@ impl Watch for FlakyWatch {
                 Reading {
                     probability: if declare { 0.9 } else { 0.1 },
                     changed: declare,
+                    familiar: true,
                     crop: None,
                 }
             })
@@ -320,6 +322,7 @@ impl Watch for EarlyWatch {
                 Reading {
                     probability: if declare { 0.9 } else { 0.1 },
                     changed: declare,
+                    familiar: true,
                     crop: None,
                 }
             })

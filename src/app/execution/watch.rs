@@ -22,6 +22,9 @@ pub struct Reading {
     pub probability: f64,
     /// True on the frame at which the detector declares the change.
     pub changed: bool,
+    /// Whether the frame looked like those the probe was trained on; one that did
+    /// not (an arm or steam over the food) did not count towards the change.
+    pub familiar: bool,
     /// The gazing-area crop the encoder saw, for the screen.
     pub crop: Option<RgbImage>,
 }
@@ -257,6 +260,7 @@ impl Driver {
             self.reports.report(Report::Confidence {
                 t,
                 p: reading.probability,
+                familiar: reading.familiar,
                 fps,
                 camera_fps: watching.feed.camera_fps(),
             });

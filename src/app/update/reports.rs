@@ -150,15 +150,21 @@ impl App {
                 r.samples.clear();
                 r.change_at = None;
                 r.trigger = None;
+                r.unfamiliar_since = None;
             }
             Report::Confidence {
                 t,
                 p,
+                familiar,
                 fps,
                 camera_fps,
             } => {
                 let r = &mut self.state.recognition;
                 r.push(t, p);
+                r.unfamiliar_since = match (familiar, r.unfamiliar_since) {
+                    (true, _) => None,
+                    (false, since) => since.or(Some(t)),
+                };
                 r.fps = fps;
                 r.camera_fps = camera_fps;
             }

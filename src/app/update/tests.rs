@@ -523,14 +523,28 @@ fn the_chart_marks_the_reading_that_declared_the_change() {
         probe: Some("melt".into()),
         threshold: 0.5,
     }));
-    for (t, p) in [(1.0, 0.1), (1.1, 0.7), (1.2, 0.9)] {
+    // An arm over the pan for two frames: the pane says since when the view has not
+    // been counted, and stops saying so once the food is back in view.
+    for (t, p, familiar) in [(0.8, 0.9, false), (0.9, 0.95, false)] {
         app.update(Message::Report(Report::Confidence {
             t,
             p,
+            familiar,
             fps: 10.0,
             camera_fps: 10.0,
         }));
     }
+    assert_eq!(app.state().recognition.unfamiliar_since, Some(0.8));
+    for (t, p) in [(1.0, 0.1), (1.1, 0.7), (1.2, 0.9)] {
+        app.update(Message::Report(Report::Confidence {
+            t,
+            p,
+            familiar: true,
+            fps: 10.0,
+            camera_fps: 10.0,
+        }));
+    }
+    assert_eq!(app.state().recognition.unfamiliar_since, None);
     app.update(Message::Report(Report::ChangeDetected { t: 1.2 }));
     let r = &app.state().recognition;
     assert_eq!(r.trigger, Some((1.2, 0.9)));

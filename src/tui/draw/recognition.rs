@@ -15,6 +15,19 @@ pub(super) fn draw_recognition(frame: &mut Frame, state: &AppState, ui: &mut Ui,
     if r.target.is_some() && r.fps > 0.0 {
         extra.push(Span::styled(format!("recognised {:.1}/s", r.fps), t.dim));
     }
+    if r.target.is_some()
+        && let Some(since) = r.unfamiliar_since
+    {
+        // An arm, steam or a lid over the food: the operator sees why nothing is
+        // declared, and for how long.
+        extra.push(Span::styled(
+            format!(
+                "view unlike training for {:.0} s: not counted",
+                (state.now - since).max(0.0)
+            ),
+            t.warn,
+        ));
+    }
     if let Some(state) = &r.retraining {
         extra.push(Span::styled(format!("retraining {state}"), t.warn));
     }
