@@ -38,11 +38,9 @@ for entry in "${probes[@]}"; do
         session="${target_entry%%:*}"
         file="${target_entry#*:}"
         out="$work/$session-$label.json"
-        # --lookback 0: these probes read how the food looks alone. They train on JPEG
-        # recordings, and the simulated robot streams the same scenes as raw frames. Fed
-        # raw frames, a probe that also reads the change over 10 s was 6.5 s off on
-        # average on the egg (seeds 1-8 and 97, all early), one that reads the look
-        # alone 1.1 s.
+        # --lookback 0: these probes read how the food looks alone. On seeds 1-10 and
+        # 97, a butter probe that also reads the change over 10 s declared one melt
+        # 22.7 s early (mean 2.68 s, against 0.49 s); egg and water were even.
         (cd "$work" && ./souschef train --session "$root/sessions/$session" --state "$label" \
             --ingredient "$ingredient" --lookback 0 --recordings "${recordings[@]}" --out "$out" >/dev/null)
         dest="sessions/$session/$file"

@@ -4,10 +4,12 @@
 //! pairs it can recognise; bad requests get errors that say what is missing.
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::time::Duration;
 
 use souschef::robot::sim::physics::{Change, Level};
 use souschef::robot::sim::timeline::{Timeline, TimelineSpec};
+use souschef::robot::{CameraFrame, FrameImage};
 use souschef::session::Session;
 use souschef::vision::detector::DecisionRule;
 use souschef::vision::{Frame, LiveOptions, LiveRecogniser, VisionError, trained_probes};
@@ -27,7 +29,9 @@ fn fresh_timeline(change: Change, seed: u64) -> Timeline {
         change,
         seed,
         heat: Level::Middle,
-        fps: 5.0,
+        // The simulated robot's camera rate: the probes' k-of-n windows are counted in
+        // frames of it.
+        fps: 10.0,
         duration: None,
         width: 320,
         height: 240,
@@ -36,8 +40,23 @@ fn fresh_timeline(change: Change, seed: u64) -> Timeline {
     .unwrap()
 }
 
-/// Runs the session's recogniser of `state` over a fresh timeline; returns the detection
-/// time and the ground truth.
+/// The timeline's frames as the simulated robot streams them: JPEG, stamped from zero.
+fn camera_frames(timeline: &Timeline, view: &str) -> Vec<CameraFrame> {
+    timeline
+        .jpeg_frames()
+        .map(|frame| {
+            let (stamp, jpeg) = frame.unwrap();
+            CameraFrame {
+                view: view.into(),
+                stamp,
+                image: FrameImage::Jpeg(Arc::new(jpeg)),
+            }
+        })
+        .collect()
+}
+
+/// Runs the session's recogniser of `state` over a fresh timeline, fed as the simulated
+/// robot streams it; returns the detection time and the ground truth.
 fn run_live(session: &Session, state: &str, vessel: &str, change: Change) -> (Option<f64>, f64) {
     let mut live = LiveRecogniser::open(session, state, Some(vessel), &LiveOptions::default())
         .unwrap_or_else(|e| panic!("{state}: {e}"));
@@ -51,16 +70,10 @@ fn run_live(session: &Session, state: &str, vessel: &str, change: Change) -> (Op
     );
     let timeline = fresh_timeline(change, FRESH_SEED);
     let mut declared = None;
-    for (t, image) in timeline.frames() {
-        let reading = live
-            .push(&Frame {
-                time: t.as_secs_f64(),
-                image,
-            })
-            .unwrap();
+    for frame in camera_frames(&timeline, "view") {
+        let reading = live.push_camera(&frame).unwrap();
         assert!((0.0..=1.0).contains(&reading.probability));
-        let [x0, y0, x1, y1] = live.area().rect;
-        assert_eq!(reading.crop.dimensions(), (x1 - x0, y1 - y0));
+        assert_eq!(reading.time, frame.stamp.as_secs_f64());
         if let Some(d) = reading.detection {
             assert!(declared.is_none(), "{state}: declared twice");
             assert_eq!(d.time, reading.time);
@@ -70,7 +83,7 @@ fn run_live(session: &Session, state: &str, vessel: &str, change: Change) -> (Op
     assert_eq!(live.detection().map(|d| d.time), declared);
     let stats = live.stats();
     assert_eq!(stats.frames, timeline.frame_count());
-    assert!((stats.input_rate.unwrap() - 5.0).abs() < 0.01);
+    assert!((stats.input_rate.unwrap() - 10.0).abs() < 0.01);
     assert!(stats.frames_per_second.unwrap() > 10.0, "{stats:?}");
     (declared, timeline.change_at)
 }
@@ -81,7 +94,7 @@ fn bundled_probes_declare_the_change_within_two_seconds_on_an_unseen_seed() {
     let broccoli = session("sauteed-broccoli");
     // (session, state, vessel, change, largest error allowed in seconds). The egg's
     // white keeps changing until its labelled set fraction, but the change is slow
-    // there, so the egg probe is held to 5 s (measured: 2.8 s early on this seed).
+    // there, so the egg probe is held to 5 s (measured: 2.5 s early on this seed).
     for (session, state, vessel, change, allowed) in [
         (&broccoli, "boiled-water", "pot", Change::WaterBoiling, 2.0),
         (&butter, "melt", "frying-pan", Change::ButterMelting, 2.0),
@@ -190,26 +203,12 @@ fn a_session_without_the_probe_view_or_area_says_what_is_missing() {
 
 #[test]
 fn a_backlog_pushed_as_one_batch_reads_as_frame_by_frame() {
-    use souschef::robot::{CameraFrame, FrameImage};
     let butter = session("butter-sunny-side-up");
     let open = || {
         LiveRecogniser::open(&butter, "melt", Some("frying-pan"), &LiveOptions::default()).unwrap()
     };
     let timeline = fresh_timeline(Change::ButterMelting, FRESH_SEED);
-    let frames: Vec<CameraFrame> = timeline
-        .frames()
-        .map(|(t, image)| {
-            let mut jpeg = Vec::new();
-            image::codecs::jpeg::JpegEncoder::new_with_quality(&mut jpeg, 90)
-                .encode_image(&image)
-                .unwrap();
-            CameraFrame {
-                view: "pan".into(),
-                stamp: t,
-                image: FrameImage::Jpeg(std::sync::Arc::new(jpeg)),
-            }
-        })
-        .collect();
+    let frames = camera_frames(&timeline, "pan");
     let mut one_by_one = open();
     let singles: Vec<_> = frames
         .iter()

@@ -475,12 +475,25 @@ impl SimKitchen {
             frames.push(CameraFrame {
                 view: info.name.clone(),
                 stamp,
-                image: FrameImage::Rgb(Arc::new(image)),
+                image: streamed(image),
             });
         }
         for frame in frames {
             self.emit(RobotEvent::Frame(frame));
         }
+    }
+}
+
+/// A rendered frame as the simulated camera sends it: JPEG at the quality of the
+/// simulator's recordings, as a camera over rosbridge sends compressed images. Probes
+/// train on those recordings, decoded at the gazing area's size; a raw frame would be
+/// read at full size and without JPEG's loss, and a probe fitted to one is off on the
+/// other (a looking-back egg probe by 6.5 s on average). Should encoding fail, which
+/// for an in-memory image it does not, the raw frame is sent rather than nothing.
+fn streamed(image: RgbImage) -> FrameImage {
+    match timeline::encode_jpeg(&image, timeline::JPEG_QUALITY) {
+        Ok(jpeg) => FrameImage::Jpeg(Arc::new(jpeg)),
+        Err(_) => FrameImage::Rgb(Arc::new(image)),
     }
 }
 

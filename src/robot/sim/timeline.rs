@@ -22,8 +22,8 @@ use crate::session::recording::{RecordingError, RecordingOptions, RecordingWrite
 
 /// Name of the metadata record that describes a simulated timeline.
 pub(crate) const SIM_METADATA: &str = "souschef.sim";
-/// JPEG quality of recorded frames.
-const JPEG_QUALITY: u8 = 90;
+/// JPEG quality of recorded frames, and of the frames the simulated robot streams.
+pub(crate) const JPEG_QUALITY: u8 = 90;
 
 /// Longest timeline (s); a change must happen before it.
 pub(crate) const MAX_DURATION_S: f64 = 1800.0;
@@ -206,16 +206,8 @@ impl Timeline {
         let label = self.label(name);
         let mut writer = RecordingWriter::create(path, RecordingOptions::default())?;
         let frame_id = format!("{}_camera", self.view.name);
-        let mut jpeg = Vec::new();
-        for (index, (t, image)) in self.frames().enumerate() {
-            jpeg.clear();
-            let quality = self.look.as_ref().map_or(JPEG_QUALITY, |l| l.jpeg_quality);
-            image::codecs::jpeg::JpegEncoder::new_with_quality(&mut jpeg, quality)
-                .encode_image(&image)
-                .map_err(|err| TimelineError::Encode {
-                    index,
-                    reason: err.to_string(),
-                })?;
+        for frame in self.jpeg_frames() {
+            let (t, jpeg) = frame?;
             let stamp = (self.epoch + t).as_nanos() as i64;
             writer.write_image(
                 &self.view.topic,
@@ -255,6 +247,23 @@ impl Timeline {
         map
     }
 
+    /// The frames in order as they are recorded, and as the simulated robot streams
+    /// them: JPEG at the look's quality (90 without a look), each with its time from
+    /// the start.
+    pub fn jpeg_frames(
+        &self,
+    ) -> impl Iterator<Item = Result<(Duration, Vec<u8>), TimelineError>> + '_ {
+        let quality = self.look.as_ref().map_or(JPEG_QUALITY, |l| l.jpeg_quality);
+        self.frames().enumerate().map(move |(index, (t, image))| {
+            encode_jpeg(&image, quality)
+                .map(|jpeg| (t, jpeg))
+                .map_err(|err| TimelineError::Encode {
+                    index,
+                    reason: err.to_string(),
+                })
+        })
+    }
+
     /// The frames in order, each with its time from the start.
     pub fn frames(&self) -> impl Iterator<Item = (Duration, RgbImage)> + '_ {
         let mut physics = self.initial.clone();
@@ -282,6 +291,13 @@ impl Timeline {
             }
         })
     }
+}
+
+/// `image` as JPEG at `quality`.
+pub(crate) fn encode_jpeg(image: &RgbImage, quality: u8) -> Result<Vec<u8>, image::ImageError> {
+    let mut jpeg = Vec::with_capacity(16 * 1024);
+    image::codecs::jpeg::JpegEncoder::new_with_quality(&mut jpeg, quality).encode_image(image)?;
+    Ok(jpeg)
 }
 
 /// The pan as a recipe that fries in butter leaves it for the next ingredient: butter
