@@ -18,18 +18,21 @@
 //! were set aside, so that the simulator's butter was declared 1.7 s late on average
 //! instead of 0.5 s.
 //!
-//! Measured offline on cached embeddings (probes looking back, three training
-//! timelines, the paper's first-frame rule, mean |declared - true| in s, content /
-//! entire area):
-//! - five cameras of the independent renderer: butter 5.3 / 6.0 -> 1.5 / 3.4, water
-//!   6.7 / 13.7 -> 0.5 / 1.2, egg 11.8 / 7.9 -> 8.0 / 3.9;
-//! - two more cameras, held out of every choice here: butter 3.6 / 2.7 -> 3.5 / 2.7,
-//!   water 39.8 / 39.7 -> 0.4 / 21.4, egg 36.6 / 17.0 -> 30.4 / 11.8;
-//! - the simulator (trained on 12 seeds, 11 others held out; probes reading the look
-//!   alone, content): butter 0.18 -> 0.19, water 0.07 -> 0.06, egg 1.89 -> 1.57.
+//! Measured with `bench/recognition_table.py --within` on the independent renderer's
+//! cameras: each camera's probes train on its timelines 1-3 and are evaluated on the
+//! rest; probes look back; mean |declared - true| in s, content / entire area, three
+//! training timelines, every frame counted -> unfamiliar frames set aside:
+//! - five cameras: butter 1.58 / 4.27 -> 1.52 / 3.24, water 4.83 / 11.19 -> 0.57 /
+//!   0.87, egg 4.45 / 7.26 -> 4.83 / 4.47;
+//! - two more cameras, held out of every choice here: butter 3.92 / 0.85 -> 4.17 /
+//!   2.04, water 21.37 / 39.41 -> 0.61 / 21.20, egg 17.01 / 9.33 -> 5.76 / 5.26.
+//! On the simulator (trained on 12 seeds, 11 others held out, probes reading the look
+//! alone): butter 0.49 -> 0.57, water 0.32 -> 0.38, egg 1.53 -> 1.48.
 //!
-//! A share of 0.95 let most passing arms through (water on the five cameras, content:
-//! 1.2 s); 0.8 set aside the change itself.
+//! The share and the stages' edges were chosen in offline fits on the five cameras
+//! and the simulator, never on the two held-out ones: a share of 0.95 let more passing
+//! arms through (water on the five cameras, content: 1.2 s against 0.5 s), and 0.8 set
+//! aside the change itself.
 
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
