@@ -108,6 +108,8 @@ impl ScreenFeed {
 fn decoded(image: &FrameImage) -> Option<RgbImage> {
     match image {
         FrameImage::Rgb(rgb) => Some(rgb.as_ref().clone()),
+        // The screen needs no JPEG: the pixels are at hand.
+        FrameImage::Rendered(rendered) => Some(rendered.pixels().clone()),
         FrameImage::Jpeg(bytes) | FrameImage::Png(bytes) => {
             crate::vision::frame::decode_image(bytes, "camera frame").ok()
         }

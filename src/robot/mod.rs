@@ -115,12 +115,83 @@ impl ConnectionState {
 /// The pixels of one camera frame, decoded or as the robot sent them.
 #[derive(Debug, Clone)]
 pub enum FrameImage {
-    /// Decoded RGB pixels (the simulator renders these).
+    /// Decoded RGB pixels.
     Rgb(Arc<RgbImage>),
+    /// A rendered picture that the camera sends as JPEG (the simulator's): encoded
+    /// once, by the first consumer that reads the bytes.
+    Rendered(Arc<RenderedFrame>),
     /// JPEG bytes as received.
     Jpeg(Arc<Vec<u8>>),
     /// PNG bytes as received.
     Png(Arc<Vec<u8>>),
+}
+
+/// What a frame holds to be read: compressed bytes to decode, or pixels.
+#[derive(Debug, Clone, Copy)]
+pub enum FrameContents<'a> {
+    /// JPEG or PNG bytes.
+    Encoded(&'a [u8]),
+    /// Decoded pixels.
+    Raw(&'a RgbImage),
+}
+
+impl FrameImage {
+    /// What the frame holds to be read. A rendered picture is read as the JPEG it is
+    /// sent as (encoded on the first call), or as its pixels should it not encode.
+    pub fn contents(&self) -> FrameContents<'_> {
+        match self {
+            FrameImage::Rgb(pixels) => FrameContents::Raw(pixels),
+            FrameImage::Jpeg(bytes) | FrameImage::Png(bytes) => FrameContents::Encoded(bytes),
+            FrameImage::Rendered(rendered) => match rendered.jpeg() {
+                Ok(bytes) => FrameContents::Encoded(bytes),
+                Err(_) => FrameContents::Raw(rendered.pixels()),
+            },
+        }
+    }
+}
+
+/// A rendered picture as a camera sends it, JPEG at `quality`. A simulated kitchen
+/// renders every view at the camera's rate, but the recogniser and the recorder read
+/// one watched view: encoding on first read spares the others, which at ten times
+/// real time is most of the simulator's work.
+#[derive(Debug)]
+pub struct RenderedFrame {
+    pixels: RgbImage,
+    quality: u8,
+    jpeg: std::sync::OnceLock<Result<Vec<u8>, String>>,
+}
+
+impl RenderedFrame {
+    /// A picture to be sent as JPEG at `quality` (1-100).
+    pub fn new(pixels: RgbImage, quality: u8) -> Self {
+        RenderedFrame {
+            pixels,
+            quality,
+            jpeg: std::sync::OnceLock::new(),
+        }
+    }
+
+    /// The pixels as rendered, before JPEG's loss.
+    pub fn pixels(&self) -> &RgbImage {
+        &self.pixels
+    }
+
+    /// The JPEG bytes the camera sends, encoded on the first call; the encoder's
+    /// error when the picture cannot be encoded.
+    pub fn jpeg(&self) -> Result<&[u8], &str> {
+        self.jpeg
+            .get_or_init(|| encode_jpeg(&self.pixels, self.quality).map_err(|e| e.to_string()))
+            .as_ref()
+            .map(Vec::as_slice)
+            .map_err(String::as_str)
+    }
+}
+
+/// `image` as JPEG at `quality`.
+pub(crate) fn encode_jpeg(image: &RgbImage, quality: u8) -> Result<Vec<u8>, image::ImageError> {
+    let mut jpeg = Vec::with_capacity(16 * 1024);
+    image::codecs::jpeg::JpegEncoder::new_with_quality(&mut jpeg, quality).encode_image(image)?;
+    Ok(jpeg)
 }
 
 /// One timestamped frame of a vessel view.

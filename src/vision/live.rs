@@ -22,7 +22,7 @@ use super::lookback::Lookback;
 use super::{Frame, GazingArea, Probe, VisionError};
 use crate::recipe::function::Kind;
 use crate::recipe::sequence::analyse_sequence;
-use crate::robot::{CameraFrame, FrameImage};
+use crate::robot::{CameraFrame, FrameContents};
 use crate::session::{Session, ViewConfig};
 
 /// How many times the longest training timeline the executor waits for a change.
@@ -332,9 +332,9 @@ impl LiveRecogniser {
         let need = self.encoder.crop_side_needed();
         let mut decoded: Vec<(Cow<'_, RgbImage>, GazingArea)> = Vec::with_capacity(frames.len());
         for frame in frames {
-            decoded.push(match &frame.image {
-                FrameImage::Rgb(image) => (Cow::Borrowed(image), self.area.clone()),
-                FrameImage::Jpeg(bytes) | FrameImage::Png(bytes) => {
+            decoded.push(match frame.image.contents() {
+                FrameContents::Raw(image) => (Cow::Borrowed(image), self.area.clone()),
+                FrameContents::Encoded(bytes) => {
                     let what =
                         format!("{} frame at {:.3} s", frame.view, frame.stamp.as_secs_f64());
                     let d = decode_for_area(bytes, &what, Some(&self.area), need)?;

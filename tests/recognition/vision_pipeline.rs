@@ -370,4 +370,26 @@ fn unlabelled_or_ungazed_recordings_are_bad_input() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+    // By default the probe judges which frames look like its training frames; 0 lets
+    // every frame count, and a share that is not one is refused by name.
+    let probe = |name: &str| -> serde_json::Value {
+        let text = std::fs::read_to_string(dir.path().join(name)).unwrap();
+        serde_json::from_str(&text).unwrap()
+    };
+    assert!(probe("p.json")["familiarity"]["stages"].is_array());
+    let train_with = |share: &str, out: &str| {
+        souschef(&cache)
+            .args(["train", "--state", "melted-butter", "--recordings", &arg])
+            .args(["--gaze", "50,30,110,90", "--familiar-share", share, "--out"])
+            .arg(dir.path().join(out))
+            .output()
+            .unwrap()
+    };
+    let all_count = train_with("0", "all.json");
+    assert!(all_count.status.success());
+    assert!(probe("all.json").get("familiarity").is_none());
+    let refused = train_with("1.5", "bad.json");
+    assert_eq!(refused.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("--familiar-share"));
+    assert!(!dir.path().join("bad.json").exists());
 }

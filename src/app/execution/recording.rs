@@ -89,6 +89,11 @@ pub(super) fn compressed(image: &FrameImage) -> Option<(CompressedFormat, Vec<u8
     match image {
         FrameImage::Jpeg(bytes) => Some((CompressedFormat::Jpeg, bytes.as_ref().clone())),
         FrameImage::Png(bytes) => Some((CompressedFormat::Png, bytes.as_ref().clone())),
+        // The bytes the recogniser read.
+        FrameImage::Rendered(rendered) => rendered
+            .jpeg()
+            .ok()
+            .map(|bytes| (CompressedFormat::Jpeg, bytes.to_vec())),
         FrameImage::Rgb(rgb) => {
             let mut out = Vec::with_capacity(16 * 1024);
             let mut encoder = image::codecs::jpeg::JpegEncoder::new_with_quality(&mut out, 85);

@@ -23,7 +23,7 @@ use self::render::Renderer;
 use super::world::{ActionModel, AtomSet};
 use super::{
     ActionId, CameraFrame, Completion, ConnectionState, FrameImage, GroundAction, GroundTruth,
-    Robot, RobotError, RobotEvent, TrueChange, ViewInfo,
+    RenderedFrame, Robot, RobotError, RobotEvent, TrueChange, ViewInfo,
 };
 use crate::pddl::ground::GroundAtom;
 
@@ -465,6 +465,11 @@ impl SimKitchen {
         }
     }
 
+    /// Films every view. A frame goes out as the JPEG a camera over rosbridge sends,
+    /// at the quality of the simulator's recordings, so that the recogniser decodes it
+    /// (at the gazing area's size) as training decoded those recordings. Raw pixels,
+    /// read at full size and without JPEG's loss, put a probe fitted to the one off
+    /// on the other: a looking-back egg probe by 6.5 s on average.
     fn render_frames(&mut self, t: Duration) {
         let stamp = self.config.epoch + t;
         let seconds = t.as_secs_f64();
@@ -475,25 +480,15 @@ impl SimKitchen {
             frames.push(CameraFrame {
                 view: info.name.clone(),
                 stamp,
-                image: streamed(image),
+                image: FrameImage::Rendered(Arc::new(RenderedFrame::new(
+                    image,
+                    timeline::JPEG_QUALITY,
+                ))),
             });
         }
         for frame in frames {
             self.emit(RobotEvent::Frame(frame));
         }
-    }
-}
-
-/// A rendered frame as the simulated camera sends it: JPEG at the quality of the
-/// simulator's recordings, as a camera over rosbridge sends compressed images. Probes
-/// train on those recordings, decoded at the gazing area's size; a raw frame would be
-/// read at full size and without JPEG's loss, and a probe fitted to one is off on the
-/// other (a looking-back egg probe by 6.5 s on average). Should encoding fail, which
-/// for an in-memory image it does not, the raw frame is sent rather than nothing.
-fn streamed(image: RgbImage) -> FrameImage {
-    match timeline::encode_jpeg(&image, timeline::JPEG_QUALITY) {
-        Ok(jpeg) => FrameImage::Jpeg(Arc::new(jpeg)),
-        Err(_) => FrameImage::Rgb(Arc::new(image)),
     }
 }
 
@@ -676,6 +671,37 @@ mod tests {
                 _ => None,
             })
             .collect()
+    }
+
+    #[test]
+    fn frames_go_out_as_the_jpeg_of_the_recordings_encoded_once() {
+        let mut sim = kitchen(10.0);
+        let events = sim.poll(Duration::from_millis(100));
+        let frame = events
+            .iter()
+            .find_map(|e| match e {
+                RobotEvent::Frame(f) => Some(f.clone()),
+                _ => None,
+            })
+            .expect("a frame");
+        let FrameImage::Rendered(rendered) = &frame.image else {
+            panic!("a rendered frame: {:?}", frame.view);
+        };
+        let bytes = rendered.jpeg().unwrap();
+        // The bytes are those a recording of the same picture holds, and every reader
+        // of the frame (a clone shares it) gets the same encoding.
+        let recorded =
+            crate::robot::encode_jpeg(rendered.pixels(), timeline::JPEG_QUALITY).unwrap();
+        assert_eq!(bytes, recorded.as_slice());
+        let copy = frame.clone();
+        match copy.image.contents() {
+            crate::robot::FrameContents::Encoded(again) => {
+                assert!(std::ptr::eq(again.as_ptr(), bytes.as_ptr()));
+            }
+            crate::robot::FrameContents::Raw(_) => panic!("read as raw pixels"),
+        }
+        let decoded = image::load_from_memory(bytes).unwrap().to_rgb8();
+        assert_eq!(decoded.dimensions(), rendered.pixels().dimensions());
     }
 
     #[test]

@@ -255,7 +255,7 @@ impl Timeline {
     ) -> impl Iterator<Item = Result<(Duration, Vec<u8>), TimelineError>> + '_ {
         let quality = self.look.as_ref().map_or(JPEG_QUALITY, |l| l.jpeg_quality);
         self.frames().enumerate().map(move |(index, (t, image))| {
-            encode_jpeg(&image, quality)
+            crate::robot::encode_jpeg(&image, quality)
                 .map(|jpeg| (t, jpeg))
                 .map_err(|err| TimelineError::Encode {
                     index,
@@ -291,13 +291,6 @@ impl Timeline {
             }
         })
     }
-}
-
-/// `image` as JPEG at `quality`.
-pub(crate) fn encode_jpeg(image: &RgbImage, quality: u8) -> Result<Vec<u8>, image::ImageError> {
-    let mut jpeg = Vec::with_capacity(16 * 1024);
-    image::codecs::jpeg::JpegEncoder::new_with_quality(&mut jpeg, quality).encode_image(image)?;
-    Ok(jpeg)
 }
 
 /// The pan as a recipe that fries in butter leaves it for the next ingredient: butter
