@@ -26,8 +26,12 @@
 //!   0.87, egg 4.45 / 7.26 -> 4.83 / 4.47;
 //! - two more cameras, held out of every choice here: butter 3.92 / 0.85 -> 4.17 /
 //!   2.04, water 21.37 / 39.41 -> 0.61 / 21.20, egg 17.01 / 9.33 -> 5.76 / 5.26.
+//!
 //! On the simulator (trained on 12 seeds, 11 others held out, probes reading the look
-//! alone): butter 0.49 -> 0.57, water 0.32 -> 0.38, egg 1.53 -> 1.48.
+//! alone): butter 0.49 -> 0.57, water 0.32 -> 0.38, egg 1.53 -> 1.48. Across the
+//! simulator's randomized looks (trained on three looks, evaluated on four others):
+//! butter 7.42 / 3.88 -> 11.67 / 4.37, water 42.31 / 69.96 -> 32.81 / 64.16, egg
+//! 16.75 / 33.20 -> 16.75 / 30.20. A look never trained on stays far off either way.
 //!
 //! The share and the stages' edges were chosen in offline fits on the five cameras
 //! and the simulator, never on the two held-out ones: a share of 0.95 let more passing
