@@ -129,23 +129,11 @@ impl Familiarity {
         {
             return None;
         }
-        let n = inputs.len() as f64;
-        let mut columns = Vec::new();
-        let mut mean = Vec::new();
-        let mut inv_std = Vec::new();
-        for j in 0..width {
-            let m = inputs.iter().map(|r| r[j] as f64).sum::<f64>() / n;
-            let var = inputs
-                .iter()
-                .map(|r| (r[j] as f64 - m).powi(2))
-                .sum::<f64>()
-                / n;
-            if var.sqrt() > 1e-8 {
-                columns.push(j);
-                mean.push(m as f32);
-                inv_std.push((1.0 / var.sqrt()) as f32);
-            }
-        }
+        // Only the columns that vary are measured.
+        let (all_mean, all_inv_std) = super::probe::standardisation(inputs, width);
+        let columns: Vec<usize> = (0..width).filter(|&j| all_inv_std[j] > 0.0).collect();
+        let mean: Vec<f32> = columns.iter().map(|&j| all_mean[j]).collect();
+        let inv_std: Vec<f32> = columns.iter().map(|&j| all_inv_std[j]).collect();
         if columns.is_empty() {
             return None;
         }

@@ -367,18 +367,18 @@ fn default_normalise() -> bool {
 }
 
 /// Per-dimension mean and reciprocal deviation of `rows` (0 for a constant dimension).
-fn standardisation(rows: &[Vec<f32>], d: usize) -> (Vec<f32>, Vec<f32>) {
+pub(super) fn standardisation<R: AsRef<[f32]>>(rows: &[R], d: usize) -> (Vec<f32>, Vec<f32>) {
     let n = rows.len().max(1) as f64;
     let mut mean = vec![0f64; d];
     for e in rows {
-        for (m, v) in mean.iter_mut().zip(e) {
+        for (m, v) in mean.iter_mut().zip(e.as_ref()) {
             *m += *v as f64;
         }
     }
     mean.iter_mut().for_each(|m| *m /= n);
     let mut var = vec![0f64; d];
     for e in rows {
-        for ((s, v), m) in var.iter_mut().zip(e).zip(&mean) {
+        for ((s, v), m) in var.iter_mut().zip(e.as_ref()).zip(&mean) {
             *s += (*v as f64 - m).powi(2);
         }
     }
