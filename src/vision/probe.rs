@@ -1077,14 +1077,19 @@ mod tests {
         assert!(small.weights.norm() < large.weights.norm());
     }
 
+    /// Frame times every 0.2 s from 0 to 6 s after the change at `annotation`.
+    fn frame_times(annotation: f64) -> Vec<f64> {
+        let frames = ((annotation + 6.0) / 0.2) as usize;
+        (0..frames).map(|i| i as f64 * 0.2).collect()
+    }
+
     /// A timeline whose one feature steps up by 1 at `annotation`, from a level of its
     /// own (its look), with a little noise; it ends 6 s after the step. The second
     /// value is a constant large enough that scaling to unit length keeps the first
     /// about linear.
     fn stepped(level: f32, annotation: f64, seed: u64) -> LabelledTimeline {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-        let frames = ((annotation + 6.0) / 0.2) as usize;
-        let times: Vec<f64> = (0..frames).map(|i| i as f64 * 0.2).collect();
+        let times = frame_times(annotation);
         let embeddings = times
             .iter()
             .map(|&t| {
@@ -1160,8 +1165,7 @@ mod tests {
     /// food feature high and the texture features far from anything trained on.
     fn with_texture(annotation: f64, seed: u64, arm: Option<(f64, f64)>) -> LabelledTimeline {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-        let frames = ((annotation + 6.0) / 0.2) as usize;
-        let times: Vec<f64> = (0..frames).map(|i| i as f64 * 0.2).collect();
+        let times = frame_times(annotation);
         let embeddings = times
             .iter()
             .map(|&t| {

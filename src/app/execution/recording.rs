@@ -94,12 +94,9 @@ pub(super) fn compressed(image: &FrameImage) -> Option<(CompressedFormat, Vec<u8
             .jpeg()
             .ok()
             .map(|bytes| (CompressedFormat::Jpeg, bytes.to_vec())),
-        FrameImage::Rgb(rgb) => {
-            let mut out = Vec::with_capacity(16 * 1024);
-            let mut encoder = image::codecs::jpeg::JpegEncoder::new_with_quality(&mut out, 85);
-            encoder.encode_image(rgb.as_ref()).ok()?;
-            Some((CompressedFormat::Jpeg, out))
-        }
+        FrameImage::Rgb(rgb) => crate::robot::encode_jpeg(rgb, 85)
+            .ok()
+            .map(|jpeg| (CompressedFormat::Jpeg, jpeg)),
     }
 }
 
