@@ -78,11 +78,16 @@ pub struct TrainArgs {
     #[arg(long, value_name = "SHARE", default_value_t = souschef::vision::familiarity::DEFAULT_FAMILIAR_SHARE)]
     familiar_share: f64,
     /// Probability at or above which a frame counts as post-change when run live
-    /// (without it and --k-of-n, both are chosen on the timelines held out in turn).
+    /// (without it, --sustained and --k-of-n, the rule is chosen on the timelines held
+    /// out in turn).
     #[arg(long)]
     threshold: Option<f64>,
-    /// Declare the change live when K of the last N frames reach the threshold
-    /// (without it, the first frame does; see --threshold).
+    /// Declare the change live when p reached the threshold for SHARE (default 0.75)
+    /// of the last SECONDS (without it, the first frame at the threshold does).
+    #[arg(long, value_name = "SECONDS[/SHARE]", conflicts_with = "k_of_n")]
+    sustained: Option<String>,
+    /// Declare the change live when K of the last N frames reach the threshold,
+    /// counted in frames of whatever rate the camera has.
     #[arg(long, value_name = "K/N")]
     k_of_n: Option<String>,
     /// Where to write the probe (JSON).
@@ -111,10 +116,13 @@ pub struct EvalRecognizeArgs {
     #[arg(long)]
     compare: bool,
     /// Probability at or above which a frame counts as post-change (default: the
-    /// probe's own rule; with this or --k-of-n, the paper's first-frame rule at 0.5
-    /// for what is not given).
+    /// probe's own rule; with this, --sustained or --k-of-n, the paper's first-frame
+    /// rule at 0.5 for what is not given).
     #[arg(long)]
     threshold: Option<f64>,
+    /// Decide when p reached the threshold for SHARE (default 0.75) of the last SECONDS.
+    #[arg(long, value_name = "SECONDS[/SHARE]", conflicts_with = "k_of_n")]
+    sustained: Option<String>,
     /// Decide when K of the last N frames reach the threshold.
     #[arg(long, value_name = "K/N")]
     k_of_n: Option<String>,
@@ -294,20 +302,21 @@ pub fn run_train(args: TrainArgs) -> anyhow::Result<ExitCode> {
     if let Err(e) = embedder.explicit_gaze(kind) {
         return Ok(bad_input(e));
     }
-    let given = args.threshold.is_some() || args.k_of_n.is_some();
-    let detector = match decision_rule(args.k_of_n.as_deref()).and_then(|rule| {
-        let config = DetectorConfig {
-            threshold: args
-                .threshold
-                .unwrap_or(DetectorConfig::default().threshold),
-            rule,
-            min_elapsed: 0.0,
+    let given = args.threshold.is_some() || args.sustained.is_some() || args.k_of_n.is_some();
+    let detector =
+        match decision_rule(args.sustained.as_deref(), args.k_of_n.as_deref()).and_then(|rule| {
+            let config = DetectorConfig {
+                threshold: args
+                    .threshold
+                    .unwrap_or(DetectorConfig::default().threshold),
+                rule,
+                min_elapsed: 0.0,
+            };
+            config.validate().map(|()| given.then_some(config))
+        }) {
+            Ok(d) => d,
+            Err(e) => return Ok(bad_input(e)),
         };
-        config.validate().map(|()| given.then_some(config))
-    }) {
-        Ok(d) => d,
-        Err(e) => return Ok(bad_input(e)),
-    };
     let request = TrainRequest {
         state: args.state.clone(),
         recordings: recordings.into_iter().map(Into::into).collect(),
@@ -356,39 +365,61 @@ pub fn run_train(args: TrainArgs) -> anyhow::Result<ExitCode> {
 
 /// The probe's own rule, or the one given on the command line.
 fn detector_config(args: &EvalRecognizeArgs, probe: &Probe) -> Result<DetectorConfig, VisionError> {
-    let given = args.threshold.is_some() || args.k_of_n.is_some() || args.min_elapsed.is_some();
+    let given = args.threshold.is_some()
+        || args.sustained.is_some()
+        || args.k_of_n.is_some()
+        || args.min_elapsed.is_some();
     if !given {
         return Ok(probe.detector);
     }
     let paper = DetectorConfig::default();
     let config = DetectorConfig {
         threshold: args.threshold.unwrap_or(paper.threshold),
-        rule: decision_rule(args.k_of_n.as_deref())?,
+        rule: decision_rule(args.sustained.as_deref(), args.k_of_n.as_deref())?,
         min_elapsed: args.min_elapsed.unwrap_or(paper.min_elapsed),
     };
     config.validate()?;
     Ok(config)
 }
 
-/// `--k-of-n K/N`, or the first frame at the threshold without it.
-fn decision_rule(k_of_n: Option<&str>) -> Result<DecisionRule, VisionError> {
-    let rule = match k_of_n {
-        None => DecisionRule::FirstAbove,
-        Some(text) => {
-            let parsed = text
-                .split_once('/')
-                .and_then(|(k, n)| Some((k.trim().parse().ok()?, n.trim().parse().ok()?)));
-            match parsed {
-                Some((k, n)) => DecisionRule::KOfN { k, n },
-                None => {
-                    return Err(VisionError::Input(format!(
-                        "--k-of-n `{text}`: expected K/N, e.g. 3/5"
-                    )));
-                }
-            }
-        }
+/// Share of the window `--sustained SECONDS` asks for without a share.
+const DEFAULT_SUSTAINED_SHARE: f64 = 0.75;
+
+/// `--sustained SECONDS[/SHARE]` or `--k-of-n K/N` (clap keeps them apart), or the first
+/// frame at the threshold without either.
+fn decision_rule(
+    sustained: Option<&str>,
+    k_of_n: Option<&str>,
+) -> Result<DecisionRule, VisionError> {
+    if let Some(text) = sustained {
+        let (span, share) = match text.split_once('/') {
+            Some((span, share)) => (span, Some(share)),
+            None => (text, None),
+        };
+        let span_s = span.trim().parse::<f64>().ok();
+        let share = match share {
+            Some(share) => share.trim().parse::<f64>().ok(),
+            None => Some(DEFAULT_SUSTAINED_SHARE),
+        };
+        return match (span_s, share) {
+            (Some(span_s), Some(share)) => Ok(DecisionRule::Sustained { span_s, share }),
+            _ => Err(VisionError::Input(format!(
+                "--sustained `{text}`: expected SECONDS or SECONDS/SHARE, e.g. 1.0/0.75"
+            ))),
+        };
+    }
+    let Some(text) = k_of_n else {
+        return Ok(DecisionRule::FirstAbove);
     };
-    Ok(rule)
+    let parsed = text
+        .split_once('/')
+        .and_then(|(k, n)| Some((k.trim().parse().ok()?, n.trim().parse().ok()?)));
+    match parsed {
+        Some((k, n)) => Ok(DecisionRule::KOfN { k, n }),
+        None => Err(VisionError::Input(format!(
+            "--k-of-n `{text}`: expected K/N, e.g. 3/5"
+        ))),
+    }
 }
 
 pub fn run_eval(args: EvalRecognizeArgs) -> anyhow::Result<ExitCode> {
@@ -739,6 +770,11 @@ fn describe_detector(probe: &souschef::vision::Probe) -> String {
         DecisionRule::KOfN { k, n } => {
             format!("{k} of the last {n} frames at p >= {:.2}", d.threshold)
         }
+        DecisionRule::Sustained { span_s, share } => format!(
+            "p >= {:.2} for {:.0}% of the last {span_s} s",
+            d.threshold,
+            share * 100.0
+        ),
     };
     match probe.metrics.held_out_rule {
         Some(choice) => format!(

@@ -1,9 +1,9 @@
 //! The streaming change detector: fed p(post-change) frame by frame, it declares the
 //! change by a decision rule — the first frame at or above the threshold (the paper's
-//! rule), or k of the last n frames at or above it — never before a minimum time has
-//! elapsed since the first frame. A frame unlike any the probe was trained on (see
-//! [`super::familiarity`]) is traced but does not vote. It keeps the whole confidence
-//! trace.
+//! rule), p at or above it for most of the last few seconds, or k of the last n frames
+//! — never before a minimum time has elapsed since the first frame. A frame unlike any
+//! the probe was trained on (see [`super::familiarity`]) is traced but does not vote.
+//! It keeps the whole confidence trace.
 
 use std::collections::VecDeque;
 
@@ -18,12 +18,24 @@ pub enum DecisionRule {
     /// The first frame whose probability reaches the threshold.
     FirstAbove,
     /// `k` of the last `n` frames reach the threshold; the change time is the newest
-    /// frame's time.
+    /// frame's time. Counted in frames, its latency depends on the camera's rate: a
+    /// window chosen at 10 frames/s waits twice as long at 5.
     KOfN {
         /// Frames that must reach the threshold.
         k: usize,
         /// Window length in frames.
         n: usize,
+    },
+    /// p reached the threshold for `share` of the last `span_s` seconds of frames that
+    /// voted; the change time is the newest frame's time. Each frame stands for the
+    /// time since the frame before it, at most half the span, so the rule waits as
+    /// long at any camera rate and a frame that arrives after a stall cannot decide
+    /// alone.
+    Sustained {
+        /// Seconds the window covers.
+        span_s: f64,
+        /// Share of the window's time that p must be at or above the threshold.
+        share: f64,
     },
 }
 
@@ -57,12 +69,21 @@ impl DetectorConfig {
                 self.threshold
             )));
         }
-        if let DecisionRule::KOfN { k, n } = self.rule
-            && (k == 0 || n == 0 || k > n)
-        {
-            return Err(VisionError::Input(format!(
-                "decision rule {k} of {n}: need 1 <= k <= n"
-            )));
+        match self.rule {
+            DecisionRule::KOfN { k, n } if k == 0 || n == 0 || k > n => {
+                return Err(VisionError::Input(format!(
+                    "decision rule {k} of {n}: need 1 <= k <= n"
+                )));
+            }
+            DecisionRule::Sustained { span_s, share }
+                if !(span_s.is_finite() && span_s > 0.0 && share > 0.0 && share <= 1.0) =>
+            {
+                return Err(VisionError::Input(format!(
+                    "decision rule {share} of {span_s} s: need a span of more than 0 \
+                     seconds and a share above 0 and at most 1"
+                )));
+            }
+            _ => {}
         }
         if self.min_elapsed.is_nan() || self.min_elapsed < 0.0 {
             return Err(VisionError::Input(format!(
@@ -88,6 +109,19 @@ pub struct Detection {
     pub probability: f64,
 }
 
+/// A voting frame in the decision window.
+#[derive(Debug, Clone, Copy)]
+struct Vote {
+    /// Seconds the frame stands for (see [`DecisionRule::Sustained`]).
+    seconds: f64,
+    /// Whether its probability reached the threshold.
+    above: bool,
+}
+
+/// Slack on the sustained rule's time sums: frame stamps are floating point, and ten
+/// frames 0.1 s apart must fill a 1 s window.
+const TIME_SLACK_S: f64 = 1e-6;
+
 /// The streaming detector.
 #[derive(Debug, Clone)]
 pub struct Detector {
@@ -95,7 +129,7 @@ pub struct Detector {
     trace: Vec<(f64, f64)>,
     /// Per traced frame: whether it voted (it looked like the training frames).
     voted: Vec<bool>,
-    window: VecDeque<bool>,
+    window: VecDeque<Vote>,
     detection: Option<Detection>,
 }
 
@@ -103,13 +137,17 @@ impl Detector {
     /// A detector with the given settings.
     pub fn new(config: DetectorConfig) -> Result<Self, VisionError> {
         config.validate()?;
-        Ok(Detector {
+        Ok(Self::unchecked(config))
+    }
+
+    fn unchecked(config: DetectorConfig) -> Self {
+        Detector {
             config,
             trace: Vec::new(),
             voted: Vec::new(),
             window: VecDeque::new(),
             detection: None,
-        })
+        }
     }
 
     /// Traces a frame that does not look like the frames the probe was trained on (an
@@ -140,17 +178,23 @@ impl Detector {
     /// triggers it (and only then). Frames keep being traced afterwards.
     pub fn push(&mut self, time: f64, probability: f64) -> Option<Detection> {
         let frame = self.trace.len();
+        // The time since the frame before, voted or not: the time an unfamiliar frame
+        // stood for is left out of the window.
+        let since_previous = self
+            .trace
+            .last()
+            .map_or(0.0, |(previous, _)| (time - previous).max(0.0));
         self.trace.push((time, probability));
         self.voted.push(true);
         let above = probability >= self.config.threshold;
-        let n = match self.config.rule {
-            DecisionRule::FirstAbove => 1,
-            DecisionRule::KOfN { n, .. } => n,
-        };
-        self.window.push_back(above);
-        while self.window.len() > n {
-            self.window.pop_front();
-        }
+        self.window.push_back(Vote {
+            seconds: match self.config.rule {
+                DecisionRule::Sustained { span_s, .. } => since_previous.min(span_s / 2.0),
+                _ => 0.0,
+            },
+            above,
+        });
+        self.trim_window();
         if self.detection.is_some() {
             return None;
         }
@@ -160,7 +204,16 @@ impl Detector {
         }
         let fired = match self.config.rule {
             DecisionRule::FirstAbove => above,
-            DecisionRule::KOfN { k, .. } => self.window.iter().filter(|v| **v).count() >= k,
+            DecisionRule::KOfN { k, .. } => self.window.iter().filter(|v| v.above).count() >= k,
+            DecisionRule::Sustained { span_s, share } => {
+                let above_s: f64 = self
+                    .window
+                    .iter()
+                    .filter(|v| v.above)
+                    .map(|v| v.seconds)
+                    .sum();
+                above_s >= share * span_s - TIME_SLACK_S
+            }
         };
         if fired {
             let d = Detection {
@@ -172,6 +225,33 @@ impl Detector {
             return Some(d);
         }
         None
+    }
+
+    /// Drops the votes that fell out of the rule's window: beyond the last n frames,
+    /// or beyond the frames that already cover the span without them.
+    fn trim_window(&mut self) {
+        match self.config.rule {
+            DecisionRule::FirstAbove => {
+                while self.window.len() > 1 {
+                    self.window.pop_front();
+                }
+            }
+            DecisionRule::KOfN { n, .. } => {
+                while self.window.len() > n {
+                    self.window.pop_front();
+                }
+            }
+            DecisionRule::Sustained { span_s, .. } => {
+                let mut covered: f64 = self.window.iter().map(|v| v.seconds).sum();
+                while let Some(oldest) = self.window.front() {
+                    if covered - oldest.seconds < span_s - TIME_SLACK_S {
+                        break;
+                    }
+                    covered -= oldest.seconds;
+                    self.window.pop_front();
+                }
+            }
+        }
     }
 
     /// The detection so far.
@@ -220,13 +300,7 @@ impl HeldOutTrace {
     /// Seconds between the change `config` declares on this trace and the annotation;
     /// a change never declared costs the time from the annotation to the trace's end.
     pub fn error(&self, config: DetectorConfig) -> f64 {
-        let mut detector = Detector {
-            config,
-            trace: Vec::with_capacity(self.trace.len()),
-            voted: Vec::with_capacity(self.trace.len()),
-            window: VecDeque::new(),
-            detection: None,
-        };
+        let mut detector = Detector::unchecked(config);
         for (i, &(t, p)) in self.trace.iter().enumerate() {
             let familiar = self.familiar.get(i).copied().unwrap_or(true);
             if let Some(d) = detector.push_assessed(t, p, familiar) {
@@ -254,17 +328,17 @@ pub struct RuleChoice {
 
 /// Thresholds the choice tries.
 const CANDIDATE_THRESHOLDS: [f64; 7] = [0.5, 0.4, 0.6, 0.3, 0.7, 0.8, 0.9];
-/// k-of-n windows the choice tries, as seconds of frames. A food's change persists
-/// while an arm passing or a burst of steam lifts p(post-change) for a moment, at any
-/// time; a few held-out timelines rarely show such a moment before their change, so
-/// validation alone would keep a rule that one frame fires. Every candidate therefore
-/// asks for the change to last: on the independent renderer, the edges of a passing
-/// arm lifted p for 0.2 s to 0.5 s and a steam burst for about 1 s.
+/// Windows the choice tries, in seconds. A food's change persists while an arm passing
+/// or a burst of steam lifts p(post-change) for a moment, at any time; a few held-out
+/// timelines rarely show such a moment before their change, so validation alone would
+/// keep a rule that one frame fires. Every candidate therefore asks for the change to
+/// last: on the independent renderer, the edges of a passing arm lifted p for 0.2 s to
+/// 0.5 s and a steam burst for about 1 s. The windows are kept in seconds, not frames,
+/// so that a camera at another rate than the training recordings waits as long: a
+/// window of frames chosen at 10 frames/s declared a melt 2.3 s late at 5.
 const CANDIDATE_SPANS_S: [f64; 5] = [0.6, 1.0, 1.5, 2.0, 3.0];
-/// Share of a window's frames that must reach the threshold.
+/// Share of a window's time that p must reach the threshold for.
 const WINDOW_HIT_SHARE: f64 = 0.75;
-/// Frame interval assumed when the traces have too few frames to tell theirs.
-const DEFAULT_FRAME_INTERVAL_S: f64 = 0.1;
 /// A rule replaces a simpler one only when it is better by more than this (seconds)
 /// and by more than [`RULE_GAIN_SHARE`] of the simpler one's error: held-out traces
 /// are few, and a small gain is noise. Measured: a 0.08 s gain on six butter traces
@@ -273,28 +347,7 @@ const RULE_GAIN_S: f64 = 0.25;
 /// See [`RULE_GAIN_S`].
 const RULE_GAIN_SHARE: f64 = 0.2;
 
-/// The median time between consecutive frames over all traces.
-fn frame_interval(traces: &[HeldOutTrace]) -> f64 {
-    let mut gaps: Vec<f64> = traces
-        .iter()
-        .flat_map(|t| t.trace.windows(2).map(|w| w[1].0 - w[0].0))
-        .filter(|g| g.is_finite() && *g > 0.0)
-        .collect();
-    if gaps.is_empty() {
-        return DEFAULT_FRAME_INTERVAL_S;
-    }
-    gaps.sort_unstable_by(f64::total_cmp);
-    gaps[gaps.len() / 2]
-}
-
-/// The k-of-n window lasting about `span` seconds at `interval` seconds a frame.
-fn window_for(span: f64, interval: f64) -> DecisionRule {
-    let n = ((span / interval).round() as usize).max(2);
-    let k = ((WINDOW_HIT_SHARE * n as f64).ceil() as usize).clamp(1, n);
-    DecisionRule::KOfN { k, n }
-}
-
-/// Chooses the threshold and k-of-n window that land closest to the annotations of
+/// Chooses the threshold and sustained window that land closest to the annotations of
 /// held-out traces (mean absolute error), trying shorter windows first, so that a
 /// longer one must earn its latency. `None` without traces.
 pub(crate) fn choose_rule(traces: &[HeldOutTrace]) -> Option<RuleChoice> {
@@ -305,10 +358,12 @@ pub(crate) fn choose_rule(traces: &[HeldOutTrace]) -> Option<RuleChoice> {
         traces.iter().map(|t| t.error(config)).sum::<f64>() / traces.len() as f64
     };
     let paper_error = score(DetectorConfig::default());
-    let interval = frame_interval(traces);
     let mut best: Option<(DetectorConfig, f64)> = None;
-    for span in CANDIDATE_SPANS_S {
-        let rule = window_for(span, interval);
+    for span_s in CANDIDATE_SPANS_S {
+        let rule = DecisionRule::Sustained {
+            span_s,
+            share: WINDOW_HIT_SHARE,
+        };
         for threshold in CANDIDATE_THRESHOLDS {
             let config = DetectorConfig {
                 threshold,
@@ -417,8 +472,106 @@ mod tests {
         assert!((held.error(config) - 0.1).abs() < 1e-9);
     }
 
+    fn sustained(span_s: f64) -> DetectorConfig {
+        DetectorConfig {
+            rule: DecisionRule::Sustained {
+                span_s,
+                share: 0.75,
+            },
+            ..DetectorConfig::default()
+        }
+    }
+
+    /// A step from 0.1 to 0.9 at `change` seconds, filmed at `fps`.
+    fn step_at(change: f64, fps: f64, seconds: f64) -> Vec<(f64, f64)> {
+        (0..(seconds * fps) as usize)
+            .map(|i| {
+                let t = i as f64 / fps;
+                (t, if t >= change { 0.9 } else { 0.1 })
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_sustained_window_waits_as_long_at_any_camera_rate() {
+        let config = sustained(1.0);
+        let mut latencies = Vec::new();
+        for fps in [4.0, 5.0, 10.0, 15.0, 30.0] {
+            let (d, _) = Detector::run(config, step_at(5.0, fps, 20.0)).unwrap();
+            latencies.push(d.unwrap().time - 5.0);
+        }
+        // 0.75 s of the last 1 s above: the first frame after the change stands for
+        // the interval before it, so 0.75 s after the change less at most a frame.
+        for (latency, fps) in latencies.iter().zip([4.0, 5.0, 10.0, 15.0, 30.0]) {
+            assert!(
+                (0.75 - 1.0 / fps - 1e-9..=0.75 + 1e-9).contains(latency),
+                "{fps} frames/s: {latency} s"
+            );
+        }
+        // The same window counted in frames at 10 frames/s waits twice as long at 5.
+        let frames = DetectorConfig {
+            rule: DecisionRule::KOfN { k: 8, n: 10 },
+            ..DetectorConfig::default()
+        };
+        let at = |fps| {
+            Detector::run(frames, step_at(5.0, fps, 20.0))
+                .unwrap()
+                .0
+                .unwrap()
+                .time
+                - 5.0
+        };
+        assert!(at(5.0) > 1.5 * at(10.0));
+    }
+
+    #[test]
+    fn a_frame_after_a_stall_does_not_decide_alone() {
+        let config = sustained(1.0);
+        let mut det = Detector::new(config).unwrap();
+        for i in 0..10 {
+            assert!(det.push(i as f64 * 0.1, 0.1).is_none());
+        }
+        // Five seconds without a frame, then one above the threshold: it stands for
+        // half the window at most, and the next frame 0.1 s later does not fill it.
+        assert!(det.push(5.9, 0.95).is_none());
+        assert!(det.push(6.0, 0.95).is_none());
+        assert!(det.push(6.1, 0.95).is_none());
+        assert_eq!(det.push(6.2, 0.95).map(|d| d.frame), Some(13));
+    }
+
+    #[test]
+    fn a_sustained_window_leaves_out_the_time_of_unfamiliar_frames() {
+        let config = sustained(1.0);
+        let mut det = Detector::new(config).unwrap();
+        let mut t = 0.0;
+        let mut feed = |det: &mut Detector, p: f64, familiar: bool| {
+            t += 0.1;
+            det.push_assessed(t, p, familiar)
+        };
+        for _ in 0..5 {
+            assert!(feed(&mut det, 0.9, true).is_none());
+        }
+        // An arm for 2 s: it neither fills the window nor pushes the frames above out.
+        for _ in 0..20 {
+            assert!(feed(&mut det, 0.99, false).is_none());
+        }
+        // The frames before the arm stood for 0.4 s (the first for none); each familiar
+        // frame after it stands for 0.1 s, so the fourth fills 0.75 s of the window.
+        for _ in 0..3 {
+            assert!(feed(&mut det, 0.9, true).is_none());
+        }
+        assert_eq!(feed(&mut det, 0.9, true).map(|d| d.frame), Some(28));
+    }
+
     #[test]
     fn bad_settings_are_rejected() {
+        for (span_s, share) in [(0.0, 0.75), (f64::NAN, 0.75), (1.0, 0.0), (1.0, 1.5)] {
+            let config = DetectorConfig {
+                rule: DecisionRule::Sustained { span_s, share },
+                ..DetectorConfig::default()
+            };
+            assert!(Detector::new(config).is_err(), "{span_s} s, {share}");
+        }
         let bad_k = DetectorConfig {
             rule: DecisionRule::KOfN { k: 5, n: 3 },
             ..DetectorConfig::default()
@@ -448,8 +601,14 @@ mod tests {
         };
         let traces = [held_out(&rise(3), 0.3), held_out(&rise(2), 0.2)];
         let choice = choose_rule(&traces).unwrap();
-        // 0.6 s at 10 frames/s: 5 of 6 frames, so the change is declared 0.4 s late.
-        assert_eq!(choice.config.rule, DecisionRule::KOfN { k: 5, n: 6 });
+        // p above for 0.45 s of 0.6 s: five frames at 10 frames/s, 0.4 s after the first.
+        assert_eq!(
+            choice.config.rule,
+            DecisionRule::Sustained {
+                span_s: 0.6,
+                share: 0.75
+            }
+        );
         assert_eq!(choice.config.threshold, 0.5);
         assert!((choice.mean_error_s - 0.4).abs() < 1e-9, "{choice:?}");
         assert!(choice.paper_rule_error_s < 1e-9);
@@ -484,8 +643,8 @@ mod tests {
         let traces = [held_out(&ps, 1.0), held_out(&ps, 1.0)];
         let choice = choose_rule(&traces).unwrap();
         assert!((choice.paper_rule_error_s - 0.8).abs() < 1e-9);
-        assert!(matches!(choice.config.rule, DecisionRule::KOfN { .. }));
-        // The shortest window asks for 5 frames of 6 at 10 frames/s: 0.4 s of latency.
+        assert!(matches!(choice.config.rule, DecisionRule::Sustained { .. }));
+        // The shortest window asks for 0.45 s of 0.6 s: 0.4 s of latency at 10 frames/s.
         assert!(choice.mean_error_s < 0.45, "{choice:?}");
     }
 

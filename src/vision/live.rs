@@ -33,7 +33,8 @@ pub(crate) const TIMEOUT_FACTOR: f64 = 3.0;
 pub struct LiveOptions {
     /// Threshold instead of the probe's.
     pub threshold: Option<f64>,
-    /// Decision rule instead of the probe's, e.g. `KOfN { k: 3, n: 5 }` to debounce.
+    /// Decision rule instead of the probe's, e.g. `Sustained { span_s: 1.0, share: 0.75 }`
+    /// to debounce.
     pub rule: Option<DecisionRule>,
     /// Seconds from the first frame before any decision, instead of the probe's.
     pub min_elapsed: Option<f64>,

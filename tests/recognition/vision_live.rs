@@ -24,14 +24,15 @@ fn session(name: &str) -> Session {
     Session::open(&dir).unwrap_or_else(|e| panic!("{name}: {e}"))
 }
 
-fn fresh_timeline(change: Change, seed: u64) -> Timeline {
+/// The simulated robot's camera rate, at which the bundled probes were trained.
+const ROBOT_FPS: f64 = 10.0;
+
+fn fresh_timeline(change: Change, seed: u64, fps: f64) -> Timeline {
     Timeline::plan(TimelineSpec {
         change,
         seed,
         heat: Level::Middle,
-        // The simulated robot's camera rate: the probes' k-of-n windows are counted in
-        // frames of it.
-        fps: 10.0,
+        fps,
         duration: None,
         width: 320,
         height: 240,
@@ -55,9 +56,15 @@ fn camera_frames(timeline: &Timeline, view: &str) -> Vec<CameraFrame> {
         .collect()
 }
 
-/// Runs the session's recogniser of `state` over a fresh timeline, fed as the simulated
-/// robot streams it; returns the detection time and the ground truth.
-fn run_live(session: &Session, state: &str, vessel: &str, change: Change) -> (Option<f64>, f64) {
+/// Runs the session's recogniser of `state` over a fresh timeline filmed at `fps`, fed
+/// as the simulated robot streams it; returns the detection time and the ground truth.
+fn run_live(
+    session: &Session,
+    state: &str,
+    vessel: &str,
+    change: Change,
+    fps: f64,
+) -> (Option<f64>, f64) {
     let mut live = LiveRecogniser::open(session, state, Some(vessel), &LiveOptions::default())
         .unwrap_or_else(|e| panic!("{state}: {e}"));
     let seed_name = format!("seed{FRESH_SEED}.");
@@ -68,7 +75,7 @@ fn run_live(session: &Session, state: &str, vessel: &str, change: Change) -> (Op
             .all(|t| !t.recording.contains(&seed_name)),
         "{state}: the probe was trained on the test seed"
     );
-    let timeline = fresh_timeline(change, FRESH_SEED);
+    let timeline = fresh_timeline(change, FRESH_SEED, fps);
     let mut declared = None;
     for frame in camera_frames(&timeline, "view") {
         let reading = live.push_camera(&frame).unwrap();
@@ -83,8 +90,8 @@ fn run_live(session: &Session, state: &str, vessel: &str, change: Change) -> (Op
     assert_eq!(live.detection().map(|d| d.time), declared);
     let stats = live.stats();
     assert_eq!(stats.frames, timeline.frame_count());
-    assert!((stats.input_rate.unwrap() - 10.0).abs() < 0.01);
-    assert!(stats.frames_per_second.unwrap() > 10.0, "{stats:?}");
+    assert!((stats.input_rate.unwrap() - fps).abs() < 0.01);
+    assert!(stats.frames_per_second.unwrap() > fps, "{stats:?}");
     (declared, timeline.change_at)
 }
 
@@ -100,11 +107,32 @@ fn bundled_probes_declare_the_change_within_two_seconds_on_an_unseen_seed() {
         (&butter, "melt", "frying-pan", Change::ButterMelting, 2.0),
         (&butter, "cooked-egg", "frying-pan", Change::EggCooking, 5.0),
     ] {
-        let (declared, truth) = run_live(session, state, vessel, change);
+        let (declared, truth) = run_live(session, state, vessel, change, ROBOT_FPS);
         let declared = declared.unwrap_or_else(|| panic!("{state}: never declared"));
         assert!(
             (declared - truth).abs() <= allowed,
             "{state}: declared at {declared:.1} s, the change was at {truth:.1} s"
+        );
+    }
+}
+
+#[test]
+fn a_camera_at_another_rate_than_training_waits_as_long() {
+    // The probes' windows are seconds, not frames: a camera at half or twice the
+    // training rate declares the melt about when the training rate does. Measured on
+    // this seed: +1.5 s at 5 frames/s against +1.0 s at 10; a window of frames chosen
+    // at 10 frames/s was +2.3 s at 5.
+    let butter = session("butter-sunny-side-up");
+    let at = |fps| {
+        let (declared, truth) = run_live(&butter, "melt", "frying-pan", Change::ButterMelting, fps);
+        declared.unwrap_or_else(|| panic!("{fps} frames/s: never declared")) - truth
+    };
+    let trained_rate = at(ROBOT_FPS);
+    for fps in [5.0, 20.0] {
+        let off = at(fps);
+        assert!(
+            (off - trained_rate).abs() <= 0.75,
+            "{fps} frames/s: {off:+.2} s off, {trained_rate:+.2} s at {ROBOT_FPS} frames/s"
         );
     }
 }
@@ -207,7 +235,7 @@ fn a_backlog_pushed_as_one_batch_reads_as_frame_by_frame() {
     let open = || {
         LiveRecogniser::open(&butter, "melt", Some("frying-pan"), &LiveOptions::default()).unwrap()
     };
-    let timeline = fresh_timeline(Change::ButterMelting, FRESH_SEED);
+    let timeline = fresh_timeline(Change::ButterMelting, FRESH_SEED, ROBOT_FPS);
     let frames = camera_frames(&timeline, "pan");
     let mut one_by_one = open();
     let singles: Vec<_> = frames

@@ -392,4 +392,41 @@ fn unlabelled_or_ungazed_recordings_are_bad_input() {
     assert_eq!(refused.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&refused.stderr).contains("--familiar-share"));
     assert!(!dir.path().join("bad.json").exists());
+
+    // A rule set by hand is kept in seconds; a share above 1 or a span that is not a
+    // number is refused by name, and the two kinds of window do not mix.
+    let train_rule = |rule: &[&str], out: &str| {
+        souschef(&cache)
+            .args(["train", "--state", "melted-butter", "--recordings", &arg])
+            .args(["--gaze", "50,30,110,90"])
+            .args(rule)
+            .arg("--out")
+            .arg(dir.path().join(out))
+            .output()
+            .unwrap()
+    };
+    let held = train_rule(&["--sustained", "1.5"], "held.json");
+    assert!(
+        held.status.success(),
+        "{}",
+        String::from_utf8_lossy(&held.stderr)
+    );
+    let rule = &probe("held.json")["detector"]["rule"];
+    assert_eq!(rule["rule"], "sustained");
+    assert_eq!(
+        (rule["span_s"].as_f64(), rule["share"].as_f64()),
+        (Some(1.5), Some(0.75))
+    );
+    for bad in [&["--sustained", "1.0/1.5"][..], &["--sustained", "soon"]] {
+        let refused = train_rule(bad, "bad.json");
+        assert_eq!(refused.status.code(), Some(2), "{bad:?}");
+        let stderr = String::from_utf8_lossy(&refused.stderr);
+        assert!(
+            stderr.contains("1.5") || stderr.contains("--sustained"),
+            "{stderr}"
+        );
+        assert!(!dir.path().join("bad.json").exists());
+    }
+    let both = train_rule(&["--sustained", "1", "--k-of-n", "3/5"], "bad.json");
+    assert_eq!(both.status.code(), Some(2));
 }
