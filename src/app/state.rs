@@ -464,6 +464,10 @@ pub struct RecognitionView {
     pub threshold: f64,
     /// (seconds, p(post-change)) samples, oldest first.
     pub samples: VecDeque<(f64, f64)>,
+    /// The samples whose frames did not count towards the change (they looked unlike
+    /// the probe's training frames), oldest first: drawn apart on the chart so that a
+    /// rise the detector ignored reads as ignored.
+    pub not_counted: VecDeque<(f64, f64)>,
     /// When the detector decided the change happened.
     pub change_at: Option<f64>,
     /// Frames recognised per second of wall time.
@@ -491,12 +495,31 @@ impl RecognitionView {
     /// The most samples kept for the chart.
     pub(crate) const MAX_SAMPLES: usize = 2400;
 
-    /// Adds a sample, dropping the oldest beyond [`Self::MAX_SAMPLES`].
-    pub fn push(&mut self, t: f64, p: f64) {
-        if self.samples.len() == Self::MAX_SAMPLES {
-            self.samples.pop_front();
+    /// Adds a sample, and whether its frame counted towards the change; drops the
+    /// oldest beyond [`Self::MAX_SAMPLES`].
+    pub fn push(&mut self, t: f64, p: f64, counted: bool) {
+        if self.samples.len() == Self::MAX_SAMPLES
+            && let Some((dropped, _)) = self.samples.pop_front()
+        {
+            while self
+                .not_counted
+                .front()
+                .is_some_and(|&(at, _)| at <= dropped)
+            {
+                self.not_counted.pop_front();
+            }
         }
-        self.samples.push_back((t, p.clamp(0.0, 1.0)));
+        let sample = (t, p.clamp(0.0, 1.0));
+        self.samples.push_back(sample);
+        if !counted {
+            self.not_counted.push_back(sample);
+        }
+    }
+
+    /// Forgets the curve, for a new watch.
+    pub fn clear_samples(&mut self) {
+        self.samples.clear();
+        self.not_counted.clear();
     }
 }
 
@@ -758,6 +781,22 @@ mod tests {
         assert_eq!((input.text.as_str(), input.cursor), ("", 0));
         input.edit(&TextEdit::Insert('p'));
         assert_eq!(input.text, "p");
+    }
+
+    #[test]
+    fn the_chart_forgets_not_counted_samples_with_the_samples_they_belong_to() {
+        let mut r = RecognitionView::default();
+        for i in 0..RecognitionView::MAX_SAMPLES + 3 {
+            // Frames 1 and 2 and the newest were unlike the training frames.
+            let counted = !matches!(i, 1 | 2) && i != RecognitionView::MAX_SAMPLES + 2;
+            r.push(i as f64, 2.0, counted);
+        }
+        assert_eq!(r.samples.len(), RecognitionView::MAX_SAMPLES);
+        assert_eq!(r.samples.front(), Some(&(3.0, 1.0)));
+        let newest = (RecognitionView::MAX_SAMPLES + 2) as f64;
+        assert_eq!(Vec::from(r.not_counted.clone()), [(newest, 1.0)]);
+        r.clear_samples();
+        assert!(r.samples.is_empty() && r.not_counted.is_empty());
     }
 
     #[test]

@@ -160,7 +160,8 @@ pub fn sample_state() -> AppState {
     for i in 0..=123 {
         let t = f64::from(i) * 0.1;
         let p = 1.0 / (1.0 + (-(t - 12.0)).exp());
-        r.push(t, p);
+        // An arm over the pan for a second: its frames are drawn as not counted.
+        r.push(t, p, !(40..50).contains(&i));
     }
     r.change_at = Some(12.3);
     r.trigger = r.samples.back().copied();

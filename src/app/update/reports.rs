@@ -147,7 +147,7 @@ impl App {
                 r.encoder = encoder;
                 r.probe = probe;
                 r.threshold = threshold;
-                r.samples.clear();
+                r.clear_samples();
                 r.change_at = None;
                 r.trigger = None;
                 r.unfamiliar_since = None;
@@ -160,7 +160,7 @@ impl App {
                 camera_fps,
             } => {
                 let r = &mut self.state.recognition;
-                r.push(t, p);
+                r.push(t, p, familiar);
                 r.unfamiliar_since = match (familiar, r.unfamiliar_since) {
                     (true, _) => None,
                     (false, since) => since.or(Some(t)),

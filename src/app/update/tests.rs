@@ -535,6 +535,11 @@ fn the_chart_marks_the_reading_that_declared_the_change() {
         }));
     }
     assert_eq!(app.state().recognition.unfamiliar_since, Some(0.8));
+    // The chart draws those frames apart: their p did not count.
+    assert_eq!(
+        Vec::from(app.state().recognition.not_counted.clone()),
+        [(0.8, 0.9), (0.9, 0.95)]
+    );
     for (t, p) in [(1.0, 0.1), (1.1, 0.7), (1.2, 0.9)] {
         app.update(Message::Report(Report::Confidence {
             t,
@@ -557,6 +562,7 @@ fn the_chart_marks_the_reading_that_declared_the_change() {
         threshold: 0.5,
     }));
     assert_eq!(app.state().recognition.trigger, None);
+    assert!(app.state().recognition.not_counted.is_empty());
 }
 
 #[test]

@@ -2,6 +2,12 @@
 
 use super::*;
 
+/// How the chart marks a sample whose frame did not count (it looked unlike the
+/// training frames), and the symbol that marker draws, for the header's key. Not the
+/// threshold's dots nor the curve's braille.
+const NOT_COUNTED_MARKER: Marker = Marker::Bar;
+const NOT_COUNTED_SYMBOL: &str = "▄";
+
 pub(super) fn draw_recognition(frame: &mut Frame, state: &AppState, ui: &mut Ui, area: Rect) {
     let r = &state.recognition;
     let t = ui.theme.clone();
@@ -25,6 +31,12 @@ pub(super) fn draw_recognition(frame: &mut Frame, state: &AppState, ui: &mut Ui,
                 "view unlike training for {:.0} s: not counted",
                 (state.now - since).max(0.0)
             ),
+            t.warn,
+        ));
+    } else if !r.not_counted.is_empty() {
+        // The key to the chart's marks for the frames the detector set aside.
+        extra.push(Span::styled(
+            format!("{NOT_COUNTED_SYMBOL} not counted"),
             t.warn,
         ));
     }
@@ -176,6 +188,12 @@ pub(super) fn draw_confidence_chart(
         .unwrap_or_default();
     let visible: Vec<(f64, f64)> = points.into_iter().filter(|&(x, _)| x >= t0).collect();
     let trigger: Vec<(f64, f64)> = r.trigger.into_iter().collect();
+    let not_counted: Vec<(f64, f64)> = r
+        .not_counted
+        .iter()
+        .copied()
+        .filter(|&(x, _)| x >= t0)
+        .collect();
     let datasets = vec![
         Dataset::default()
             .name("p")
@@ -195,6 +213,14 @@ pub(super) fn draw_confidence_chart(
             .graph_type(GraphType::Line)
             .style(t.change)
             .data(&change),
+        // Frames unlike the training frames: the detector set them aside, whatever p
+        // they read.
+        Dataset::default()
+            .name("not counted")
+            .marker(NOT_COUNTED_MARKER)
+            .graph_type(GraphType::Scatter)
+            .style(t.warn)
+            .data(&not_counted),
         // The sample whose frame declared the change, drawn over the curve's end.
         Dataset::default()
             .name("trigger")
