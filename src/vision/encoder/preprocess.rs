@@ -98,6 +98,24 @@ pub(crate) fn centre_offset(size: u32, crop: u32) -> u32 {
     }
 }
 
+/// The source rows `first..last` of the crop as packed RGB bytes, masked-out pixels
+/// black: the mask is tested once per source pixel, not once per filter tap.
+fn masked_rows(crop: &CropView<'_>, first: usize, last: usize) -> Vec<u8> {
+    let w = crop.width() as usize;
+    let mut rows = Vec::with_capacity((last - first) * w * 3);
+    for y in first..last {
+        let src = crop.row(y as u32);
+        for (x, px) in src.chunks_exact(3).enumerate() {
+            if crop.inside(x as u32, y as u32) {
+                rows.extend_from_slice(px);
+            } else {
+                rows.extend_from_slice(&[0, 0, 0]);
+            }
+        }
+    }
+    rows
+}
+
 /// The resized and centre-cropped crop as packed RGB bytes (`out_w * out_h * 3`).
 /// Masked-out pixels count as black.
 pub fn resize_and_crop(crop: &CropView<'_>, out_w: u32, out_h: u32) -> Vec<u8> {
@@ -122,70 +140,61 @@ pub fn resize_and_crop(crop: &CropView<'_>, out_w: u32, out_h: u32) -> Vec<u8> {
         }
         None => (top, top + oh),
     };
+    let masked = crop
+        .is_masked()
+        .then(|| masked_rows(crop, row_first, row_last));
+    let source_row = |y: usize| -> &[u8] {
+        match &masked {
+            Some(rows) => &rows[(y - row_first) * sw * 3..][..sw * 3],
+            None => crop.row(y as u32),
+        }
+    };
 
     // Horizontal pass into 8-bit rows (as the imaging library does between passes).
     let rows = row_last - row_first;
-    let mut temp = vec![0u8; rows * ow * 3];
-    let read = |x: usize, y: usize| -> [u8; 3] {
-        if crop.inside(x as u32, y as u32) {
-            crop.pixel(x as u32, y as u32)
-        } else {
-            [0, 0, 0]
-        }
-    };
+    let line = ow * 3;
+    let mut temp = vec![0u8; rows * line];
+    let half = 1i32 << (PRECISION_BITS - 1);
     if rw != sw {
         let taps = coefficients(sw, rw, left..left + ow);
-        let half = 1i32 << (PRECISION_BITS - 1);
-        for (r, y) in (row_first..row_last).enumerate() {
-            let src = crop.row(y as u32);
-            let masked = crop.is_masked();
-            for (ox, tap) in taps.iter().enumerate() {
+        for (dst, y) in temp.chunks_exact_mut(line).zip(row_first..row_last) {
+            let src = source_row(y);
+            for (out, tap) in dst.chunks_exact_mut(3).zip(&taps) {
+                let span = &src[tap.start * 3..(tap.start + tap.weights.len()) * 3];
                 let mut acc = [half; 3];
-                for (k, &w) in tap.weights.iter().enumerate() {
-                    let x = tap.start + k;
-                    let px = if masked {
-                        read(x, y)
-                    } else {
-                        [src[x * 3], src[x * 3 + 1], src[x * 3 + 2]]
-                    };
-                    for c in 0..3 {
-                        acc[c] += px[c] as i32 * w;
-                    }
+                for (px, &w) in span.chunks_exact(3).zip(&tap.weights) {
+                    acc[0] += i32::from(px[0]) * w;
+                    acc[1] += i32::from(px[1]) * w;
+                    acc[2] += i32::from(px[2]) * w;
                 }
-                let o = (r * ow + ox) * 3;
-                for c in 0..3 {
-                    temp[o + c] = clip8(acc[c]);
-                }
+                out[0] = clip8(acc[0]);
+                out[1] = clip8(acc[1]);
+                out[2] = clip8(acc[2]);
             }
         }
     } else {
-        for (r, y) in (row_first..row_last).enumerate() {
-            for ox in 0..ow {
-                let px = read(left + ox, y);
-                temp[(r * ow + ox) * 3..(r * ow + ox) * 3 + 3].copy_from_slice(&px);
-            }
+        for (dst, y) in temp.chunks_exact_mut(line).zip(row_first..row_last) {
+            dst.copy_from_slice(&source_row(y)[left * 3..left * 3 + line]);
         }
     }
 
-    // Vertical pass.
+    // Vertical pass, a whole output row at a time: each tap adds one temporary row,
+    // contiguous, which the compiler vectorises.
     match vertical {
         Some(taps) => {
-            let half = 1i32 << (PRECISION_BITS - 1);
-            let mut out = vec![0u8; ow * oh * 3];
-            for (oy, tap) in taps.iter().enumerate() {
-                for ox in 0..ow {
-                    let mut acc = [half; 3];
-                    for (k, &w) in tap.weights.iter().enumerate() {
-                        let r = tap.start + k - row_first;
-                        let i = (r * ow + ox) * 3;
-                        for c in 0..3 {
-                            acc[c] += temp[i + c] as i32 * w;
-                        }
+            let mut out = vec![0u8; oh * line];
+            let mut acc = vec![0i32; line];
+            for (dst, tap) in out.chunks_exact_mut(line).zip(&taps) {
+                acc.fill(half);
+                for (k, &w) in tap.weights.iter().enumerate() {
+                    let r = tap.start + k - row_first;
+                    let src = &temp[r * line..(r + 1) * line];
+                    for (a, &v) in acc.iter_mut().zip(src) {
+                        *a += i32::from(v) * w;
                     }
-                    let o = (oy * ow + ox) * 3;
-                    for c in 0..3 {
-                        out[o + c] = clip8(acc[c]);
-                    }
+                }
+                for (d, &a) in dst.iter_mut().zip(&acc) {
+                    *d = clip8(a);
                 }
             }
             out
@@ -198,13 +207,19 @@ pub fn resize_and_crop(crop: &CropView<'_>, out_w: u32, out_h: u32) -> Vec<u8> {
 pub fn clip_preprocess_into(crop: &CropView<'_>, out_w: u32, out_h: u32, out: &mut [f32]) {
     let rgb = resize_and_crop(crop, out_w, out_h);
     let plane = (out_w * out_h) as usize;
-    for c in 0..3 {
+    // Each 8-bit value's normalised float, computed as the per-pixel expression would,
+    // so a table look-up gives the same bits.
+    let table: [[f32; 256]; 3] = std::array::from_fn(|c| {
         let scale = 1.0 / (255.0 * CLIP_STD[c]);
         let offset = CLIP_MEAN[c] / CLIP_STD[c];
-        let dst = &mut out[c * plane..(c + 1) * plane];
-        for (d, px) in dst.iter_mut().zip(rgb.chunks_exact(3)) {
-            *d = px[c] as f32 * scale - offset;
-        }
+        std::array::from_fn(|v| v as f32 * scale - offset)
+    });
+    let (r, rest) = out[..3 * plane].split_at_mut(plane);
+    let (g, b) = rest.split_at_mut(plane);
+    for (i, px) in rgb.chunks_exact(3).enumerate() {
+        r[i] = table[0][usize::from(px[0])];
+        g[i] = table[1][usize::from(px[1])];
+        b[i] = table[2][usize::from(px[2])];
     }
 }
 
@@ -232,6 +247,37 @@ mod tests {
         let flat = RgbImage::from_pixel(37, 23, image::Rgb([200, 100, 50]));
         let out = resize_and_crop(&CropView::whole(&flat), 8, 8);
         assert!(out.chunks(3).all(|p| p == [200, 100, 50]));
+    }
+
+    #[test]
+    fn a_masked_crop_resizes_as_its_copy_with_the_outside_black() {
+        use crate::vision::{CropKind, GazingArea};
+        let img = RgbImage::from_fn(120, 90, |x, y| {
+            image::Rgb([(x * 2) as u8, (y * 3) as u8, ((x * y) % 251) as u8])
+        });
+        let area = GazingArea {
+            mask: Some(vec![
+                [20.0, 10.0],
+                [100.0, 18.0],
+                [85.0, 80.0],
+                [25.0, 70.0],
+            ]),
+            ..GazingArea::rect(CropKind::Content, [15, 8, 105, 84]).unwrap()
+        };
+        let masked = area.view(&img).unwrap();
+        let copy = masked.to_image();
+        assert!(
+            copy.pixels().any(|p| p.0 == [0, 0, 0]),
+            "the mask cuts corners"
+        );
+        // Up (90 -> 224 wide), down and equal sizes, and a side left unresized.
+        for (w, h) in [(224, 224), (32, 32), (90, 76), (90, 40)] {
+            assert_eq!(
+                resize_and_crop(&masked, w, h),
+                resize_and_crop(&CropView::whole(&copy), w, h),
+                "{w}x{h}"
+            );
+        }
     }
 
     #[test]
