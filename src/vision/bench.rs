@@ -7,7 +7,7 @@ use image::RgbImage;
 use rand::{Rng, SeedableRng};
 
 use super::detector::{Detector, DetectorConfig};
-use super::frame::{AreaFrame, decode_for_area};
+use super::frame::{AreaFrame, decode_batch_for_area};
 use super::probe::{PROBE_FORMAT, ProbeMetrics};
 use super::{CropKind, Encoder, GazingArea, Probe, VisionError};
 
@@ -194,11 +194,13 @@ pub fn run(
         let n = batch.min(frames - done);
         images.clear();
         let t = Instant::now();
-        for k in 0..n {
-            let index = (done + k) % jpegs.len();
-            let what = format!("benchmark frame {index}");
-            images.push(decode_for_area(&jpegs[index], &what, area, need)?);
-        }
+        let jobs: Vec<(&[u8], String)> = (0..n)
+            .map(|k| {
+                let index = (done + k) % jpegs.len();
+                (jpegs[index].as_slice(), format!("benchmark frame {index}"))
+            })
+            .collect();
+        images.extend(decode_batch_for_area(&jobs, area, need)?);
         decode += t.elapsed();
         let t = Instant::now();
         let views = images

@@ -158,6 +158,48 @@ pub fn decode_for_area(
     })
 }
 
+/// The most threads a batch of frames is decoded on.
+const MAX_DECODE_THREADS: usize = 4;
+
+/// Decodes a batch of frames for one gazing area, each as [`decode_for_area`] does, in
+/// order, spread over the machine's cores: a backlog's frames are independent of one
+/// another, and while they decode the encoder has nothing to do. Each job is the
+/// frame's bytes and the name an error gives it; the first frame that fails, in order,
+/// is the error.
+pub fn decode_batch_for_area(
+    jobs: &[(&[u8], String)],
+    area: Option<&GazingArea>,
+    need: Option<u32>,
+) -> Result<Vec<AreaFrame>, VisionError> {
+    let decode = |chunk: &[(&[u8], String)]| {
+        chunk
+            .iter()
+            .map(|(bytes, what)| decode_for_area(bytes, what, area, need))
+            .collect::<Result<Vec<_>, _>>()
+    };
+    let threads = std::thread::available_parallelism()
+        .map_or(1, std::num::NonZeroUsize::get)
+        .min(MAX_DECODE_THREADS)
+        .min(jobs.len());
+    if threads <= 1 {
+        return decode(jobs);
+    }
+    let per = jobs.len().div_ceil(threads);
+    let mut chunks = jobs.chunks(per);
+    let first = chunks.next().unwrap_or_default();
+    std::thread::scope(|scope| {
+        let others: Vec<_> = chunks.map(|c| scope.spawn(move || decode(c))).collect();
+        let mut frames = decode(first)?;
+        for handle in others {
+            let decoded = handle.join().map_err(|_| {
+                VisionError::Runtime("a frame decoding thread panicked".to_string())
+            })?;
+            frames.extend(decoded?);
+        }
+        Ok(frames)
+    })
+}
+
 /// Raw pixel layouts a camera message can carry.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum RawLayout {
@@ -369,6 +411,40 @@ mod tests {
         assert_eq!(frame.factor, 1);
         let frame = decode_for_area(&jpeg, "frame", None, Some(32)).unwrap();
         assert_eq!((frame.factor, frame.area), (1, None));
+    }
+
+    #[test]
+    fn a_batch_decodes_as_its_frames_one_by_one_and_fails_on_the_first_bad_one() {
+        let area = GazingArea::rect(crate::vision::CropKind::Content, [40, 30, 600, 450]).unwrap();
+        let frames: Vec<Vec<u8>> = [(640, 480), (320, 240), (640, 480), (1024, 768), (64, 48)]
+            .into_iter()
+            .map(|(w, h)| scene_jpeg(w, h))
+            .collect();
+        let jobs: Vec<(&[u8], String)> = frames
+            .iter()
+            .enumerate()
+            .map(|(i, f)| (f.as_slice(), format!("frame {i}")))
+            .collect();
+        for need in [None, Some(32)] {
+            let batch = decode_batch_for_area(&jobs, Some(&area), need).unwrap();
+            assert_eq!(batch.len(), frames.len());
+            for (i, (one, job)) in batch.iter().zip(&jobs).enumerate() {
+                let alone = decode_for_area(job.0, &job.1, Some(&area), need).unwrap();
+                assert_eq!(one.image, alone.image, "frame {i}");
+                assert_eq!((one.factor, &one.area), (alone.factor, &alone.area));
+            }
+        }
+        assert!(
+            decode_batch_for_area(&[], Some(&area), None)
+                .unwrap()
+                .is_empty()
+        );
+        // Frames 1 and 3 damaged: the error names frame 1, wherever each was decoded.
+        let mut damaged = jobs.clone();
+        damaged[1].0 = &frames[1][..50];
+        damaged[3].0 = &frames[3][..50];
+        let err = decode_batch_for_area(&damaged, Some(&area), None).unwrap_err();
+        assert!(err.to_string().contains("frame 1"), "{err}");
     }
 
     #[test]

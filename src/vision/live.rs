@@ -17,7 +17,7 @@ use image::RgbImage;
 
 use super::detector::{DecisionRule, Detection, Detector, DetectorConfig};
 use super::encoder::{ClipOptions, Encoder, EncoderSpec};
-use super::frame::decode_for_area;
+use super::frame::decode_batch_for_area;
 use super::lookback::Lookback;
 use super::{Frame, GazingArea, Probe, VisionError};
 use crate::recipe::function::Kind;
@@ -331,14 +331,27 @@ impl LiveRecogniser {
     pub fn push_cameras(&mut self, frames: &[&CameraFrame]) -> Result<Vec<Reading>, VisionError> {
         let started = Instant::now();
         let need = self.encoder.crop_side_needed();
+        // The encoded frames decode together (on several cores); raw ones are read
+        // where they lie.
+        let jobs: Vec<(&[u8], String)> = frames
+            .iter()
+            .filter_map(|frame| match frame.image.contents() {
+                FrameContents::Encoded(bytes) => Some((
+                    bytes,
+                    format!("{} frame at {:.3} s", frame.view, frame.stamp.as_secs_f64()),
+                )),
+                FrameContents::Raw(_) => None,
+            })
+            .collect();
+        let mut decoded_jpegs = decode_batch_for_area(&jobs, Some(&self.area), need)?.into_iter();
         let mut decoded: Vec<(Cow<'_, RgbImage>, GazingArea)> = Vec::with_capacity(frames.len());
         for frame in frames {
             decoded.push(match frame.image.contents() {
                 FrameContents::Raw(image) => (Cow::Borrowed(image), self.area.clone()),
-                FrameContents::Encoded(bytes) => {
-                    let what =
-                        format!("{} frame at {:.3} s", frame.view, frame.stamp.as_secs_f64());
-                    let d = decode_for_area(bytes, &what, Some(&self.area), need)?;
+                FrameContents::Encoded(_) => {
+                    let d = decoded_jpegs.next().ok_or_else(|| {
+                        VisionError::Runtime("a decoded frame went missing".to_string())
+                    })?;
                     let area = d.area.unwrap_or_else(|| self.area.clone());
                     (Cow::Owned(d.image), area)
                 }
