@@ -152,7 +152,8 @@ impl Detector {
 
     /// Traces a frame that does not look like the frames the probe was trained on (an
     /// arm or steam over the food): it neither counts towards the rule nor pushes a
-    /// frame out of the k-of-n window, so the window holds the last n frames that did.
+    /// frame out of the window, so the window holds the last frames that did (and, for
+    /// a window in seconds, only the time they stood for).
     pub fn push_unfamiliar(&mut self, time: f64, probability: f64) {
         self.trace.push((time, probability));
         self.voted.push(false);
