@@ -103,7 +103,8 @@ mod tests {
     #[test]
     fn timelines_are_embedded_from_the_decode_the_live_path_uses() {
         let dir = tempfile::tempdir().unwrap();
-        let jpegs = synthetic_jpegs(3, 640, 480, 7).unwrap();
+        // More frames than are decoded in one batch, so that batches meet in order.
+        let jpegs = synthetic_jpegs(37, 640, 480, 7).unwrap();
         for (i, bytes) in jpegs.iter().enumerate() {
             std::fs::write(dir.path().join(format!("{i}.000.jpg")), bytes).unwrap();
         }
@@ -115,7 +116,8 @@ mod tests {
         };
         let trained =
             embed_source(&source, "", Some(&area), &mut encoder, None, &mut |_| {}).unwrap();
-        assert_eq!(trained.times, [0.0, 1.0, 2.0]);
+        let times: Vec<f64> = (0..37).map(f64::from).collect();
+        assert_eq!(trained.times, times);
         for (bytes, embedded) in jpegs.iter().zip(&trained.embeddings) {
             let live = decode_for_area(bytes, "frame", Some(&area), need).unwrap();
             assert!(

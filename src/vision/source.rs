@@ -5,7 +5,7 @@
 
 use std::path::{Path, PathBuf};
 
-use super::frame::{Frame, decode_for_area, list_frame_dir};
+use super::frame::{Frame, decode_batch_for_area, list_frame_dir};
 use super::{CropKind, GazingArea, VisionError};
 use crate::session::image::{CompressedFormat, EncodedImage};
 use crate::session::recording::RecordingReader;
@@ -211,7 +211,7 @@ impl Source {
     /// area in the decoded frame's pixels; times are seconds from the recording's first
     /// message. JPEG frames are decoded for `area` and an encoder needing crops of
     /// `need` pixels as the live recogniser decodes them
-    /// ([`decode_for_area`]), so that a probe is trained on what it will see. A frame
+    /// ([`super::frame::decode_for_area`]), so that a probe is trained on what it will see. A frame
     /// that cannot be read is an error that names it.
     pub(crate) fn for_each_frame(
         &self,
@@ -220,16 +220,15 @@ impl Source {
         need: Option<u32>,
         each: &mut dyn FnMut(Frame, Option<GazingArea>) -> Result<(), VisionError>,
     ) -> Result<(), VisionError> {
+        let mut pending = PendingFrames::default();
         match self {
             Source::Frames { dir } => {
                 for (time, path) in list_frame_dir(dir)? {
                     let bytes = std::fs::read(&path).map_err(|e| VisionError::io(&path, e))?;
-                    let what = path.display().to_string();
-                    let decoded = decode_for_area(&bytes, &what, area, need)?;
-                    let image = decoded.image;
-                    each(Frame { time, image }, decoded.area)?;
+                    pending.push(time, bytes, path.display().to_string());
+                    pending.flush_when_full(area, need, each)?;
                 }
-                Ok(())
+                pending.flush(area, need, each)
             }
             Source::Mcap { reader, file } => {
                 let start = reader.start_ns().unwrap_or(0);
@@ -239,25 +238,88 @@ impl Source {
                 for (index, message) in frames.enumerate() {
                     let message = message.map_err(|e| VisionError::Input(e.to_string()))?;
                     let time = message.log_time_ns.saturating_sub(start) as f64 / 1e9;
-                    if let EncodedImage::Compressed {
-                        format: CompressedFormat::Jpeg,
-                        data,
-                    } = &message.image
-                    {
-                        let what = format!("{} frame {index}", file.display());
-                        let decoded = decode_for_area(data, &what, area, need)?;
-                        let image = decoded.image;
-                        each(Frame { time, image }, decoded.area)?;
-                        continue;
+                    let what = format!("{} frame {index}", file.display());
+                    match message.image {
+                        EncodedImage::Compressed {
+                            format: CompressedFormat::Jpeg,
+                            data,
+                        } => {
+                            pending.push(time, data, what);
+                            pending.flush_when_full(area, need, each)?;
+                        }
+                        other => {
+                            // Frames reach `each` in time order: the JPEGs before this
+                            // one first.
+                            pending.flush(area, need, each)?;
+                            let image = other
+                                .decode()
+                                .map_err(|e| VisionError::Input(format!("{what}: {e}")))?;
+                            each(Frame { time, image }, area.cloned())?;
+                        }
                     }
-                    let image = message.decode().map_err(|e| {
-                        VisionError::Input(format!("{} frame {index}: {e}", file.display()))
-                    })?;
-                    each(Frame { time, image }, area.cloned())?;
                 }
-                Ok(())
+                pending.flush(area, need, each)
             }
         }
+    }
+}
+
+/// Frames read from a source but not decoded yet: they are decoded a batch at a time,
+/// on all cores ([`decode_batch_for_area`]), and handed on in order.
+#[derive(Default)]
+struct PendingFrames {
+    times: Vec<f64>,
+    jobs: Vec<(Vec<u8>, String)>,
+}
+
+impl PendingFrames {
+    /// Frames decoded together: enough to keep two to four cores busy, few enough that
+    /// their pixels stay small.
+    const BATCH: usize = 16;
+
+    fn push(&mut self, time: f64, bytes: Vec<u8>, what: String) {
+        self.times.push(time);
+        self.jobs.push((bytes, what));
+    }
+
+    fn flush_when_full(
+        &mut self,
+        area: Option<&GazingArea>,
+        need: Option<u32>,
+        each: &mut dyn FnMut(Frame, Option<GazingArea>) -> Result<(), VisionError>,
+    ) -> Result<(), VisionError> {
+        if self.jobs.len() >= Self::BATCH {
+            self.flush(area, need, each)?;
+        }
+        Ok(())
+    }
+
+    fn flush(
+        &mut self,
+        area: Option<&GazingArea>,
+        need: Option<u32>,
+        each: &mut dyn FnMut(Frame, Option<GazingArea>) -> Result<(), VisionError>,
+    ) -> Result<(), VisionError> {
+        if self.jobs.is_empty() {
+            return Ok(());
+        }
+        let jobs: Vec<(&[u8], String)> = self
+            .jobs
+            .iter()
+            .map(|(bytes, what)| (bytes.as_slice(), what.clone()))
+            .collect();
+        let decoded = decode_batch_for_area(&jobs, area, need)?;
+        for (time, frame) in self.times.drain(..).zip(decoded) {
+            each(
+                Frame {
+                    time,
+                    image: frame.image,
+                },
+                frame.area,
+            )?;
+        }
+        self.jobs.clear();
+        Ok(())
     }
 }
 
