@@ -27,6 +27,12 @@
 //! - two more cameras, held out of every choice here: butter 3.92 / 0.85 -> 4.17 /
 //!   2.04, water 21.37 / 39.41 -> 0.61 / 21.20, egg 17.01 / 9.33 -> 5.76 / 5.26.
 //!
+//! These were measured with the decision window counted in frames. With the window in
+//! seconds ([`super::detector::DecisionRule::Sustained`]) the same runs give the same
+//! figures but the egg's: 4.83 / 5.30 on the five cameras, 5.82 / 5.07 on the two others
+//! (these cameras film at 4 or 5 frames/s, where 0.6 s rounded to two frames of 0.25 s
+//! before and is now held for three).
+//!
 //! On the simulator (trained on 12 seeds, 11 others held out, probes reading the look
 //! alone): butter 0.49 -> 0.57, water 0.32 -> 0.38, egg 1.53 -> 1.48. Across the
 //! simulator's randomized looks (trained on three looks, evaluated on four others):
