@@ -166,15 +166,15 @@ const MAX_DECODE_THREADS: usize = 4;
 /// another, and while they decode the encoder has nothing to do. Each job is the
 /// frame's bytes and the name an error gives it; the first frame that fails, in order,
 /// is the error.
-pub fn decode_batch_for_area(
-    jobs: &[(&[u8], String)],
+pub fn decode_batch_for_area<B: AsRef<[u8]> + Sync>(
+    jobs: &[(B, String)],
     area: Option<&GazingArea>,
     need: Option<u32>,
 ) -> Result<Vec<AreaFrame>, VisionError> {
-    let decode = |chunk: &[(&[u8], String)]| {
+    let decode = |chunk: &[(B, String)]| {
         chunk
             .iter()
-            .map(|(bytes, what)| decode_for_area(bytes, what, area, need))
+            .map(|(bytes, what)| decode_for_area(bytes.as_ref(), what, area, need))
             .collect::<Result<Vec<_>, _>>()
     };
     let threads = std::thread::available_parallelism()
@@ -434,8 +434,9 @@ mod tests {
                 assert_eq!((one.factor, &one.area), (alone.factor, &alone.area));
             }
         }
+        let none: [(&[u8], String); 0] = [];
         assert!(
-            decode_batch_for_area(&[], Some(&area), None)
+            decode_batch_for_area(&none, Some(&area), None)
                 .unwrap()
                 .is_empty()
         );

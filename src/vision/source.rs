@@ -211,8 +211,8 @@ impl Source {
     /// area in the decoded frame's pixels; times are seconds from the recording's first
     /// message. JPEG frames are decoded for `area` and an encoder needing crops of
     /// `need` pixels as the live recogniser decodes them
-    /// ([`super::frame::decode_for_area`]), so that a probe is trained on what it will see. A frame
-    /// that cannot be read is an error that names it.
+    /// ([`super::frame::decode_for_area`]), so that a probe is trained on what it will
+    /// see. A frame that cannot be read is an error that names it.
     pub(crate) fn for_each_frame(
         &self,
         topic: &str,
@@ -220,15 +220,14 @@ impl Source {
         need: Option<u32>,
         each: &mut dyn FnMut(Frame, Option<GazingArea>) -> Result<(), VisionError>,
     ) -> Result<(), VisionError> {
-        let mut pending = PendingFrames::default();
+        let mut pending = PendingFrames::new(area, need);
         match self {
             Source::Frames { dir } => {
                 for (time, path) in list_frame_dir(dir)? {
                     let bytes = std::fs::read(&path).map_err(|e| VisionError::io(&path, e))?;
-                    pending.push(time, bytes, path.display().to_string());
-                    pending.flush_when_full(area, need, each)?;
+                    pending.push(time, bytes, path.display().to_string(), each)?;
                 }
-                pending.flush(area, need, each)
+                pending.flush(each)
             }
             Source::Mcap { reader, file } => {
                 let start = reader.start_ns().unwrap_or(0);
@@ -244,13 +243,12 @@ impl Source {
                             format: CompressedFormat::Jpeg,
                             data,
                         } => {
-                            pending.push(time, data, what);
-                            pending.flush_when_full(area, need, each)?;
+                            pending.push(time, data, what, each)?;
                         }
                         other => {
                             // Frames reach `each` in time order: the JPEGs before this
                             // one first.
-                            pending.flush(area, need, each)?;
+                            pending.flush(each)?;
                             let image = other
                                 .decode()
                                 .map_err(|e| VisionError::Input(format!("{what}: {e}")))?;
@@ -258,7 +256,7 @@ impl Source {
                         }
                     }
                 }
-                pending.flush(area, need, each)
+                pending.flush(each)
             }
         }
     }
@@ -266,59 +264,54 @@ impl Source {
 
 /// Frames read from a source but not decoded yet: they are decoded a batch at a time,
 /// on all cores ([`decode_batch_for_area`]), and handed on in order.
-#[derive(Default)]
-struct PendingFrames {
+struct PendingFrames<'a> {
+    area: Option<&'a GazingArea>,
+    need: Option<u32>,
     times: Vec<f64>,
     jobs: Vec<(Vec<u8>, String)>,
 }
 
-impl PendingFrames {
+impl<'a> PendingFrames<'a> {
     /// Frames decoded together: enough to keep two to four cores busy, few enough that
     /// their pixels stay small.
     const BATCH: usize = 16;
 
-    fn push(&mut self, time: f64, bytes: Vec<u8>, what: String) {
-        self.times.push(time);
-        self.jobs.push((bytes, what));
+    fn new(area: Option<&'a GazingArea>, need: Option<u32>) -> Self {
+        PendingFrames {
+            area,
+            need,
+            times: Vec::with_capacity(Self::BATCH),
+            jobs: Vec::with_capacity(Self::BATCH),
+        }
     }
 
-    fn flush_when_full(
+    /// Adds a frame, and hands the batch on once it is full.
+    fn push(
         &mut self,
-        area: Option<&GazingArea>,
-        need: Option<u32>,
+        time: f64,
+        bytes: Vec<u8>,
+        what: String,
         each: &mut dyn FnMut(Frame, Option<GazingArea>) -> Result<(), VisionError>,
     ) -> Result<(), VisionError> {
+        self.times.push(time);
+        self.jobs.push((bytes, what));
         if self.jobs.len() >= Self::BATCH {
-            self.flush(area, need, each)?;
+            self.flush(each)?;
         }
         Ok(())
     }
 
+    /// Decodes the frames held and hands them on.
     fn flush(
         &mut self,
-        area: Option<&GazingArea>,
-        need: Option<u32>,
         each: &mut dyn FnMut(Frame, Option<GazingArea>) -> Result<(), VisionError>,
     ) -> Result<(), VisionError> {
-        if self.jobs.is_empty() {
-            return Ok(());
-        }
-        let jobs: Vec<(&[u8], String)> = self
-            .jobs
-            .iter()
-            .map(|(bytes, what)| (bytes.as_slice(), what.clone()))
-            .collect();
-        let decoded = decode_batch_for_area(&jobs, area, need)?;
-        for (time, frame) in self.times.drain(..).zip(decoded) {
-            each(
-                Frame {
-                    time,
-                    image: frame.image,
-                },
-                frame.area,
-            )?;
-        }
+        let decoded = decode_batch_for_area(&self.jobs, self.area, self.need)?;
         self.jobs.clear();
+        for (time, frame) in self.times.drain(..).zip(decoded) {
+            let image = frame.image;
+            each(Frame { time, image }, frame.area)?;
+        }
         Ok(())
     }
 }
