@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Context;
-use souschef::vision::detector::{DecisionRule, DetectorConfig};
+use souschef::vision::detector::{DEFAULT_SUSTAINED_SHARE, DecisionRule, DetectorConfig};
 use souschef::vision::encoder::{ClipOptions, EncoderSpec};
 use souschef::vision::eval::{self, EvalRow};
 use souschef::vision::probe::{Probe, ProbeMeta, ProbeOptions};
@@ -382,9 +382,6 @@ fn detector_config(args: &EvalRecognizeArgs, probe: &Probe) -> Result<DetectorCo
     Ok(config)
 }
 
-/// Share of the window `--sustained SECONDS` asks for without a share.
-const DEFAULT_SUSTAINED_SHARE: f64 = 0.75;
-
 /// `--sustained SECONDS[/SHARE]` or `--k-of-n K/N` (clap keeps them apart), or the first
 /// frame at the threshold without either.
 fn decision_rule(
@@ -402,7 +399,17 @@ fn decision_rule(
             None => Some(DEFAULT_SUSTAINED_SHARE),
         };
         return match (span_s, share) {
-            (Some(span_s), Some(share)) => Ok(DecisionRule::Sustained { span_s, share }),
+            (Some(span_s), Some(share)) => {
+                // Checked here, so that a span or share out of range names the flag.
+                let rule = DecisionRule::Sustained { span_s, share };
+                DetectorConfig {
+                    rule,
+                    ..DetectorConfig::default()
+                }
+                .validate()
+                .map(|()| rule)
+                .map_err(|e| VisionError::Input(format!("--sustained `{text}`: {e}")))
+            }
             _ => Err(VisionError::Input(format!(
                 "--sustained `{text}`: expected SECONDS or SECONDS/SHARE, e.g. 1.0/0.75"
             ))),

@@ -338,8 +338,9 @@ const CANDIDATE_THRESHOLDS: [f64; 7] = [0.5, 0.4, 0.6, 0.3, 0.7, 0.8, 0.9];
 /// so that a camera at another rate than the training recordings waits as long: a
 /// window of frames chosen at 10 frames/s declared a melt 2.3 s late at 5.
 const CANDIDATE_SPANS_S: [f64; 5] = [0.6, 1.0, 1.5, 2.0, 3.0];
-/// Share of a window's time that p must reach the threshold for.
-const WINDOW_HIT_SHARE: f64 = 0.75;
+/// Share of a window's time that p must reach the threshold for, in the windows the
+/// choice tries and in one set by hand without a share.
+pub const DEFAULT_SUSTAINED_SHARE: f64 = 0.75;
 /// A rule replaces a simpler one only when it is better by more than this (seconds)
 /// and by more than [`RULE_GAIN_SHARE`] of the simpler one's error: held-out traces
 /// are few, and a small gain is noise. Measured: a 0.08 s gain on six butter traces
@@ -363,7 +364,7 @@ pub(crate) fn choose_rule(traces: &[HeldOutTrace]) -> Option<RuleChoice> {
     for span_s in CANDIDATE_SPANS_S {
         let rule = DecisionRule::Sustained {
             span_s,
-            share: WINDOW_HIT_SHARE,
+            share: DEFAULT_SUSTAINED_SHARE,
         };
         for threshold in CANDIDATE_THRESHOLDS {
             let config = DetectorConfig {
